@@ -11,8 +11,7 @@
 #include <set>
 #include <unordered_map>
 
-#include "agent/oracle_agent.h"
-#include "agent/replay_agent.h"
+#include "bridge/agent_factory.h"
 #include "bridge/nav_graph_view.h"
 #include "bridge/world.h"
 #include "sim/collision.h"
@@ -164,28 +163,7 @@ std::set<std::string> recoverRun(const std::string& path) {
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir) {
   validateEpisodes(episodes, worlds.graphs());
-  // Agents that need inputs: check them before anything runs.
-  std::unordered_map<std::string, std::vector<std::string>> replay;
-  double noise = 0.0;
-  if (options.agent.rfind("replay:", 0) == 0) {
-    const std::string file = options.agent.substr(7);
-    for (auto& p : loadPredictions(file)) replay[p.instr_id] = std::move(p.viewpoints);
-    for (const auto& e : episodes) {
-      if (!replay.count(e.instr_id)) {
-        throw InputError(file, "", "no trajectory for episode " + e.instr_id);
-      }
-    }
-  } else if (options.agent.rfind("noisy:", 0) == 0) {
-    char* end = nullptr;
-    const std::string p = options.agent.substr(6);
-    noise = std::strtod(p.c_str(), &end);
-    if (p.empty() || *end != '\0' || !(noise >= 0.0 && noise <= 1.0)) {
-      throw InputError("--agent", "", "noisy:P needs a probability P in [0, 1], got " + p);
-    }
-  } else if (options.agent != "oracle" && options.agent != "random") {
-    throw InputError("--agent", "",
-                     "expected oracle, random, noisy:P or replay:FILE, got " + options.agent);
-  }
+  const AgentFactory agents(options.agent, episodes);
   fs::create_directories(out_dir);
   const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
   std::set<std::string> done;
@@ -218,16 +196,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
     if (!runner) runner = std::make_unique<EpisodeRunner>(w, options.bridge);
     auto& view = views[e->scan];
     if (!view) view = std::make_unique<NavGraphView>(*w.graph);
-    std::unique_ptr<agent::Agent> a;
-    if (options.agent == "oracle") {
-      a = std::make_unique<agent::OracleAgent>(*view, e->path);
-    } else if (options.agent == "random") {
-      a = std::make_unique<agent::RandomAgent>();
-    } else if (options.agent.rfind("noisy:", 0) == 0) {
-      a = std::make_unique<agent::NoisyOracleAgent>(*view, e->path, noise);
-    } else {
-      a = std::make_unique<agent::ReplayAgent>(replay.at(e->instr_id));
-    }
+    std::unique_ptr<agent::Agent> a = agents.make(*e, *view);
     EpisodeRecord rec;
     const std::uint64_t seed = episodeSeed(options.seed, e->instr_id);
     try {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <set>
 
+#include "bridge/agent_factory.h"
 #include "bridge/episodes.h"
 #include "bridge/evaluation.h"
 #include "bridge/world.h"
@@ -64,10 +65,7 @@ Command addEval(CLI::App& app) {
   app.add_option("--episodes", o->episodes, "Episode files (R2R / RxR JSON or JSON Lines)");
   app.add_option("--episode-set", o->episode_sets,
                  "Episode sets of the worlds by name (e.g. val_seen_r2r), from world.yaml");
-  app.add_option("--agent", o->agent,
-                 "oracle, random, noisy:P (the oracle with a wrong move at probability P) or "
-                 "replay:FILE (an R2R submission)")
-      ->default_val("oracle");
+  app.add_option("--agent", o->agent, bridge::AgentFactory::kHelp)->default_val("oracle");
   app.add_option("--mode", o->mode, "teleport, kinematic or physics")->default_val("physics");
   app.add_option("--robot", o->robot,
                  "Robot body (configs/robots/*.yaml); required unless teleport");

@@ -1,0 +1,62 @@
+#include "bridge/agent_factory.h"
+
+#include <cstdlib>
+
+#include "agent/oracle_agent.h"
+#include "agent/replay_agent.h"
+#include "sim/error.h"
+
+namespace navbridge::bridge {
+
+const char* AgentFactory::kHelp =
+    "oracle, random, noisy:P (the oracle with a wrong move at probability P) or replay:FILE (an "
+    "R2R submission)";
+
+AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes)
+    : spec_(spec) {
+  if (spec == "oracle") {
+    kind_ = Kind::kOracle;
+  } else if (spec == "random") {
+    kind_ = Kind::kRandom;
+  } else if (spec.rfind("noisy:", 0) == 0) {
+    kind_ = Kind::kNoisy;
+    char* end = nullptr;
+    const std::string p = spec.substr(6);
+    noise_ = std::strtod(p.c_str(), &end);
+    if (p.empty() || *end != '\0' || !(noise_ >= 0.0 && noise_ <= 1.0)) {
+      throw InputError("--agent", "", "noisy:P needs a probability P in [0, 1], got " + p);
+    }
+  } else if (spec.rfind("replay:", 0) == 0) {
+    kind_ = Kind::kReplay;
+    const std::string file = spec.substr(7);
+    for (auto& p : loadPredictions(file)) replay_[p.instr_id] = std::move(p.viewpoints);
+    for (const auto& e : episodes) {
+      if (!replay_.count(e.instr_id)) {
+        throw InputError(file, "", "no trajectory for episode " + e.instr_id);
+      }
+    }
+  } else {
+    throw InputError("--agent", "", "expected oracle, random, noisy:P or replay:FILE, got " + spec);
+  }
+}
+
+AgentFactory::~AgentFactory() = default;
+AgentFactory::AgentFactory(AgentFactory&&) noexcept = default;
+AgentFactory& AgentFactory::operator=(AgentFactory&&) noexcept = default;
+
+std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
+                                                 const agent::GraphView& graph) const {
+  switch (kind_) {
+    case Kind::kOracle:
+      return std::make_unique<agent::OracleAgent>(graph, episode.path);
+    case Kind::kRandom:
+      return std::make_unique<agent::RandomAgent>();
+    case Kind::kNoisy:
+      return std::make_unique<agent::NoisyOracleAgent>(graph, episode.path, noise_);
+    case Kind::kReplay:
+      return std::make_unique<agent::ReplayAgent>(replay_.at(episode.instr_id));
+  }
+  return nullptr;
+}
+
+}  // namespace navbridge::bridge

@@ -1,0 +1,48 @@
+#pragma once
+
+// Agents by name, as `--agent` gives them to eval (and robustness): one parser, one place to
+// add an agent kind.
+//
+//   oracle        follows the reference path, then the shortest path to the goal;
+//   random        a uniformly chosen candidate (or STOP) at every step;
+//   noisy:P       the oracle, with a wrong move at probability P;
+//   replay:FILE   the trajectories of an R2R submission (one per episode).
+
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "agent/agent.h"
+#include "agent/graph_view.h"
+#include "bridge/episodes.h"
+
+namespace navbridge::bridge {
+
+/// Makes one agent per episode from an `--agent` spec. Construction parses the spec and loads
+/// what it needs, and checks that every episode can be served, so bad input fails before any
+/// episode runs. `make` is const and thread-safe: workers call it concurrently.
+class AgentFactory {
+ public:
+  /// Throws InputError naming `--agent` (or the file) for a bad spec or missing data.
+  AgentFactory(const std::string& spec, const std::vector<Episode>& episodes);
+  ~AgentFactory();
+  AgentFactory(AgentFactory&&) noexcept;
+  AgentFactory& operator=(AgentFactory&&) noexcept;
+
+  /// A fresh agent for `episode`; `graph` (the episode's scan) must outlive it.
+  std::unique_ptr<agent::Agent> make(const Episode& episode, const agent::GraphView& graph) const;
+  const std::string& spec() const { return spec_; }
+
+  /// The accepted forms, for --help and error messages.
+  static const char* kHelp;
+
+ private:
+  enum class Kind { kOracle, kRandom, kNoisy, kReplay };
+  std::string spec_;
+  Kind kind_ = Kind::kOracle;
+  double noise_ = 0.0;
+  std::unordered_map<std::string, std::vector<std::string>> replay_;
+};
+
+}  // namespace navbridge::bridge
