@@ -2,13 +2,17 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <set>
+#include <thread>
 #include <unordered_map>
 
 #include "bridge/agent_factory.h"
@@ -160,6 +164,58 @@ std::set<std::string> recoverRun(const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+// The complete lines of an episodes.jsonl keyed by instruction id (a later duplicate of an
+// identical line is dropped; a conflicting one is an error naming the file).
+void readRecordLines(const std::string& path, std::map<std::string, std::string>& lines) {
+  const std::string text = readFileText(path);
+  std::size_t start = 0;
+  int line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.empty()) continue;
+    std::string id;
+    try {
+      id = Json::parse(line).at("instr_id").get<std::string>();
+    } catch (const std::exception& e) {
+      throw InputError(path, "line " + std::to_string(line_no),
+                       std::string("not an episode record: ") + e.what());
+    }
+    auto [it, added] = lines.emplace(id, line);
+    if (!added && it->second != line) {
+      throw InputError(path, "line " + std::to_string(line_no),
+                       "episode " + id + " is already in the run with a different record");
+    }
+  }
+}
+
+// Rewrites `path` with `lines` in instruction-id order, atomically (write, then rename), so a
+// finished run's file does not depend on the number of threads, shards or restarts.
+void writeSortedRecords(const std::string& path, const std::map<std::string, std::string>& lines) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(tmp, "", "cannot open for writing");
+    for (const auto& [id, line] : lines) out << line << '\n';
+    out.flush();
+    if (!out) throw InputError(tmp, "", "write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+int resolveThreads(int threads) {
+  if (threads > 0) return threads;
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+}  // namespace
+
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir) {
   validateEpisodes(episodes, worlds.graphs());
@@ -176,71 +232,132 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   std::ofstream out(jsonl, std::ios::binary | std::ios::app);
   if (!out) throw InputError(jsonl, "", "cannot open for writing");
 
-  std::vector<const Episode*> pending;
+  // This process's episodes: its shard, up to max_episodes of them, minus those already done.
+  std::vector<const Episode*> todo;
+  std::size_t total = 0;
   for (const auto& e : episodes) {
-    if (options.max_episodes >= 0 && static_cast<int>(pending.size()) >= options.max_episodes)
-      break;
-    pending.push_back(&e);
+    if (!inShard(e.instr_id, options.shard)) continue;
+    if (options.max_episodes >= 0 && static_cast<int>(total) >= options.max_episodes) break;
+    ++total;
+    if (!done.count(e.instr_id)) todo.push_back(&e);
   }
-  std::map<std::string, std::unique_ptr<EpisodeRunner>> runners;
+  // One read-only graph view per scan, shared by the workers (NavGraph is thread-safe).
   std::map<std::string, std::unique_ptr<NavGraphView>> views;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::size_t finished = 0;
-  for (const Episode* e : pending) {
-    if (done.count(e->instr_id)) {
-      ++finished;
-      continue;
-    }
-    const EmbodiedWorld& w = worlds.world(e->scan);
-    auto& runner = runners[e->scan];
-    if (!runner) runner = std::make_unique<EpisodeRunner>(w, options.bridge);
+  for (const Episode* e : todo) {
     auto& view = views[e->scan];
-    if (!view) view = std::make_unique<NavGraphView>(*w.graph);
-    std::unique_ptr<agent::Agent> a = agents.make(*e, *view);
-    EpisodeRecord rec;
-    const std::uint64_t seed = episodeSeed(options.seed, e->instr_id);
-    try {
-      rec = runner->run(*e, *a, seed);
-    } catch (const std::exception& ex) {
-      // A failure inside an episode is recorded, never dropped, and never ends the run.
-      rec = EpisodeRecord{};
-      rec.instr_id = e->instr_id;
-      rec.scan = e->scan;
-      rec.mode = bridgeModeName(options.bridge.mode);
-      rec.agent = a->name();
-      rec.end = "error";
-      rec.error = ex.what();
-      rec.first_failure = "error";
+    if (!view) view = std::make_unique<NavGraphView>(*worlds.world(e->scan).graph);
+  }
+
+  std::atomic<std::size_t> next{0};
+  std::mutex out_mutex;
+  std::size_t finished = total - todo.size();
+  const auto t0 = std::chrono::steady_clock::now();
+  // A worker owns its runners (one dynamics world per scan) and takes episodes in turn. Every
+  // record depends only on the episode and the run seed, never on the worker that ran it.
+  auto work = [&] {
+    std::map<std::string, std::unique_ptr<EpisodeRunner>> runners;
+    for (std::size_t i = next++; i < todo.size(); i = next++) {
+      const Episode& e = *todo[i];
+      EpisodeRecord rec;
+      std::string agent_name = options.agent;
+      try {
+        const EmbodiedWorld& w = worlds.world(e.scan);
+        auto& runner = runners[e.scan];
+        if (!runner) runner = std::make_unique<EpisodeRunner>(w, options.bridge);
+        std::unique_ptr<agent::Agent> a = agents.make(e, *views.at(e.scan));
+        agent_name = a->name();
+        rec = runner->run(e, *a, episodeSeed(options.seed, e.instr_id));
+      } catch (const std::exception& ex) {
+        // A failure inside an episode is recorded, never dropped, and never ends the run.
+        rec = EpisodeRecord{};
+        rec.instr_id = e.instr_id;
+        rec.scan = e.scan;
+        rec.mode = bridgeModeName(options.bridge.mode);
+        rec.agent = agent_name;
+        rec.end = "error";
+        rec.error = ex.what();
+        rec.first_failure = "error";
+      }
+      const std::string line = episodeRecordJson(rec) + "\n";
+      std::lock_guard<std::mutex> lock(out_mutex);
+      out << line;
+      out.flush();
+      ++finished;
+      if (options.progress) {
+        progressBar(finished, total,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
     }
-    out << episodeRecordJson(rec) << '\n';
-    out.flush();
-    ++finished;
-    if (options.progress) {
-      progressBar(finished, pending.size(),
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
+  };
+  const int threads = std::min<int>(resolveThreads(options.threads),
+                                    std::max<int>(1, static_cast<int>(todo.size())));
+  if (threads <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+    for (auto& t : pool) t.join();
   }
   if (options.progress) std::fprintf(stderr, "\n");
   out.close();
+  std::map<std::string, std::string> lines;
+  readRecordLines(jsonl, lines);
+  writeSortedRecords(jsonl, lines);
   EvalSummary summary = summarizeRun(jsonl);
-  std::ofstream(fs::path(out_dir) / "summary.json") << evalSummaryJson(summary, options);
+  writeSummary(out_dir, summary, options);
+  return summary;
+}
+
+EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::string& out_dir) {
+  if (run_dirs.empty()) throw InputError("merge", "", "no run folders given");
+  std::map<std::string, std::string> lines;
+  Json first;
+  std::string first_path;
+  for (const auto& dir : run_dirs) {
+    const std::string summary_path = (fs::path(dir) / "summary.json").string();
+    const std::string jsonl = (fs::path(dir) / "episodes.jsonl").string();
+    if (!fs::exists(jsonl)) throw InputError(jsonl, "", "missing: not a finished run folder");
+    if (!fs::exists(summary_path)) {
+      throw InputError(summary_path, "", "missing: the run has not finished (resume it first)");
+    }
+    const Json s = parseJson(readFileText(summary_path), summary_path);
+    if (first_path.empty()) {
+      first = s;
+      first_path = summary_path;
+    } else {
+      for (const char* key : {"mode", "agent", "robot", "seed"}) {
+        if (s.value(key, Json()) != first.value(key, Json())) {
+          throw InputError(summary_path, key,
+                           "differs from " + first_path +
+                               ": runs of different settings cannot "
+                               "be merged");
+        }
+      }
+    }
+    readRecordLines(jsonl, lines);
+  }
+  fs::create_directories(out_dir);
+  const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
+  writeSortedRecords(jsonl, lines);
+  EvalSummary summary = summarizeRun(jsonl);
+  EvalOptions options;
+  options.bridge.mode = parseBridgeMode(first.value("mode", "physics"), first_path);
+  options.agent = first.value("agent", "");
+  options.robot_name = first.value("robot", "");
+  options.seed = first.value("seed", std::uint64_t{1});
+  writeSummary(out_dir, summary, options);
   return summary;
 }
 
 EvalSummary summarizeRun(const std::string& episodes_jsonl) {
   EvalSummary s;
-  const std::string text = readFileText(episodes_jsonl);
+  std::map<std::string, std::string> lines;
+  readRecordLines(episodes_jsonl, lines);
   std::map<std::string, double> dsum;
   std::map<std::string, double> csum;
   std::map<std::string, int> dcount;
   std::map<std::string, int> ccount;
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    if (line.empty()) continue;
+  for (const auto& [id, line] : lines) {
     const Json j = Json::parse(line);
     ++s.episodes;
     for (const auto& [k, v] : j.at("discrete").items()) {
@@ -272,6 +389,18 @@ EvalSummary summarizeRun(const std::string& episodes_jsonl) {
   for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
   for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
   return s;
+}
+
+void writeSummary(const std::string& out_dir, const EvalSummary& summary,
+                  const EvalOptions& options) {
+  const fs::path path = fs::path(out_dir) / "summary.json";
+  const fs::path tmp = fs::path(out_dir) / "summary.json.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << evalSummaryJson(summary, options);
+    if (!out) throw InputError(tmp.string(), "", "write failed");
+  }
+  fs::rename(tmp, path);
 }
 
 std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {

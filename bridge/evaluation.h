@@ -4,6 +4,11 @@
 // RUN_DIR/episodes.jsonl (one line per episode, appended and flushed as each ends) and
 // RUN_DIR/summary.json. A run can be resumed: finished episodes are kept and skipped, a line
 // cut short by a kill is dropped, so a resumed run's file equals an uninterrupted run's.
+//
+// Episodes run on worker threads (one dynamics world per worker and scan, over the shared
+// read-only worlds); records are appended as they finish and, when the run ends, the file is
+// rewritten in instruction-id order, so a finished run's files do not depend on the number of
+// threads, on sharding (bridge/shard.h, merged by mergeRuns) or on restarts.
 
 #include <cstdint>
 #include <functional>
@@ -15,6 +20,7 @@
 #include "bridge/embodied.h"
 #include "bridge/episodes.h"
 #include "bridge/nav_graph.h"
+#include "bridge/shard.h"
 
 namespace navbridge::bridge {
 
@@ -55,7 +61,9 @@ struct EvalOptions {
   std::string agent = "oracle";  ///< oracle | random | replay:FILE
   std::uint64_t seed = 1;
   bool resume = false;
-  int max_episodes = -1;  ///< < 0: all.
+  int max_episodes = -1;  ///< < 0: all (of this shard).
+  int threads = 0;        ///< worker threads; 0: all cores. Records do not depend on it.
+  Shard shard;            ///< this process runs only its shard of the episodes.
   bool progress = false;  ///< draw a progress bar on stderr.
   std::string robot_name;
 };
@@ -76,7 +84,17 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
                           const EvalOptions& options, const std::string& out_dir);
 
 /// Reads RUN_DIR/episodes.jsonl and computes the summary (also used by resume and merge).
+/// Records are summed in instruction-id order, so the summary does not depend on line order.
 EvalSummary summarizeRun(const std::string& episodes_jsonl);
 std::string evalSummaryJson(const EvalSummary& summary, const EvalOptions& options);
+/// Writes RUN_DIR/summary.json atomically (a kill leaves the old file or the new, never half).
+void writeSummary(const std::string& out_dir, const EvalSummary& summary,
+                  const EvalOptions& options);
+
+/// Merges finished runs of the same settings (shards, job-array parts, MPI ranks) into
+/// `out_dir`: the union of their records (an episode in several runs must have the same
+/// record), sorted by instruction id, and the summary. Throws InputError naming the run folder
+/// for a missing or unfinished run, conflicting records or different settings.
+EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::string& out_dir);
 
 }  // namespace navbridge::bridge

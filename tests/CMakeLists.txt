@@ -10,7 +10,9 @@ target_include_directories(navbridge_test_common INTERFACE ${PROJECT_SOURCE_DIR}
 target_compile_definitions(navbridge_test_common INTERFACE
   NAVBRIDGE_SHARED_DIR="${NAVBRIDGE_SHARED_DIR}"
   NAVBRIDGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  NAVBRIDGE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  NAVBRIDGE_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  # mpiexec when navbridge was built with --mpi support, else empty (the MPI tests skip).
+  NAVBRIDGE_MPIEXEC="$<$<BOOL:${NAVBRIDGE_HAVE_MPI}>:${NAVBRIDGE_MPIEXEC}>")
 target_link_libraries(navbridge_test_common INTERFACE GTest::gtest GTest::gtest_main)
 
 # Every tests/<folder>/<name>_test.cpp is one GoogleTest program, <folder>_<name>_test, linked

@@ -13,6 +13,7 @@
 #include "sim/body_spec.h"
 #include "sim/error.h"
 #include "tools/navbridge/commands.h"
+#include "tools/navbridge/eval_setup.h"
 
 namespace navbridge::tools {
 namespace {
@@ -45,95 +46,43 @@ void printSummary(const bridge::EvalSummary& s) {
 }  // namespace
 
 Command addEval(CLI::App& app) {
-  struct Options : WorldSourceOptions {
-    std::vector<std::string> episodes;
-    std::vector<std::string> episode_sets;
-    std::string agent = "oracle";
-    std::string mode = "physics";
-    std::string robot;
-    std::string planner;
-    std::string controller;
+  struct Options : EvalSetupOptions {
     std::string out;
     bool resume = false;
-    std::uint64_t seed = 1;
-    int max_episodes = -1;
-    int max_actions = 30;
-    bool quiet = false;
   };
   auto o = std::make_shared<Options>();
-  addWorldSourceOptions(app, *o);
-  app.add_option("--episodes", o->episodes, "Episode files (R2R / RxR JSON or JSON Lines)");
-  app.add_option("--episode-set", o->episode_sets,
-                 "Episode sets of the worlds by name (e.g. val_seen_r2r), from world.yaml");
-  app.add_option("--agent", o->agent, bridge::AgentFactory::kHelp)->default_val("oracle");
-  app.add_option("--mode", o->mode, "teleport, kinematic or physics")->default_val("physics");
-  app.add_option("--robot", o->robot,
-                 "Robot body (configs/robots/*.yaml); required unless teleport");
-  app.add_option("--planner", o->planner, "Planner settings YAML (configs/planner/*.yaml)");
-  app.add_option("--controller", o->controller,
-                 "Controller settings YAML (configs/controller/*.yaml)");
+  addEvalSetupOptions(app, *o);
   app.add_option("--out", o->out, "Run folder: episodes.jsonl and summary.json")->required();
   app.add_flag("--resume", o->resume, "Continue the run in --out, skipping finished episodes");
-  app.add_option("--seed", o->seed, "Run seed (every draw is seeded from it and the episode id)")
-      ->default_val(1);
-  app.add_option("--max-episodes", o->max_episodes, "Run at most this many episodes");
-  app.add_option("--max-actions", o->max_actions, "Agent actions per episode before it is stopped")
-      ->default_val(30);
-  app.add_flag("--quiet", o->quiet, "No progress bar");
   app.footer(
       "Modes: teleport jumps to the chosen node (Matterport3D); kinematic follows the planned,\n"
       "collision-checked path exactly; physics drives the Bullet body along it. Discrete metrics\n"
       "are computed on the localised node path, continuous ones on the true trajectory\n"
-      "(docs/eval.md).");
+      "(docs/eval.md). Episodes run on --threads workers; --shard i/K or --mpi split a run\n"
+      "over processes or machines and `navbridge merge` joins the parts (docs/scale.md).");
   return [o] {
-    bridge::EvalOptions eo;
-    eo.bridge.mode = bridge::parseBridgeMode(o->mode);
-    eo.bridge.max_actions = o->max_actions;
-    eo.agent = o->agent;
-    eo.seed = o->seed;
-    eo.resume = o->resume;
-    eo.max_episodes = o->max_episodes;
-    eo.progress = !o->quiet && isatty(2);
-    if (!o->planner.empty()) eo.bridge.planner = bridge::loadPlannerConfig(o->planner);
-    if (!o->controller.empty()) eo.bridge.controller = bridge::loadControllerConfig(o->controller);
-    const bool embodied = eo.bridge.mode != bridge::BridgeMode::kTeleport;
-    if (embodied && o->robot.empty())
-      throw InputError("--robot", "", "required in " + o->mode + " mode");
-    sim::BodySpec body;
-    if (!o->robot.empty()) body = sim::loadBodySpec(o->robot);
-    eo.robot_name = body.name;
-    checkWorldSource(*o);
-    std::vector<bridge::Episode> episodes;
-    for (const auto& f : o->episodes) {
-      auto more = bridge::loadEpisodes(f);
-      episodes.insert(episodes.end(), more.begin(), more.end());
-    }
-    for (const auto& set : o->episode_sets) {
-      if (o->worlds.empty()) throw InputError("--episode-set", "", "needs --world");
-      for (const auto& dir : o->worlds) {
-        bridge::WorldLoadOptions wo;
-        wo.load_mesh = false;
-        const bridge::World w = bridge::loadWorld(dir, wo);
-        if (!w.spec.episodes.count(set)) continue;
-        auto more = bridge::loadEpisodes(w.episodesPath(set));
-        episodes.insert(episodes.end(), more.begin(), more.end());
-      }
-    }
-    if (episodes.empty())
-      throw InputError("--episodes", "", "no episodes given (or none in the sets)");
-    bridge::EvalWorlds worlds;
-    if (!o->worlds.empty()) {
-      worlds = bridge::EvalWorlds::fromWorldDirs(o->worlds, body, embodied,
-                                                 eo.bridge.mode == bridge::BridgeMode::kPhysics);
-    } else {
-      std::vector<std::string> scans;
-      for (const auto& e : episodes) scans.push_back(e.scan);
-      worlds = bridge::EvalWorlds::fromConnectivity(o->connectivity, o->scenes, o->scene_up, scans,
-                                                    body, embodied,
-                                                    eo.bridge.mode == bridge::BridgeMode::kPhysics);
-    }
-    const auto summary = bridge::runEvaluation(worlds, episodes, eo, o->out);
+    EvalSetup setup = loadEvalSetup(*o);
+    setup.options.resume = o->resume;
+    const auto summary = runEvalDistributed(setup, setup.options, o->out, o->mpi);
     printSummary(summary);
+    return 0;
+  };
+}
+
+Command addMerge(CLI::App& app) {
+  struct Options {
+    std::vector<std::string> runs;
+    std::string out;
+  };
+  auto o = std::make_shared<Options>();
+  app.add_option("runs", o->runs, "Finished run folders of the same settings (shards)")->required();
+  app.add_option("--out", o->out, "Folder for the merged run")->required();
+  app.footer(
+      "Joins the runs of `eval --shard i/K` (or any runs of the same mode, agent, robot and seed)\n"
+      "into one run folder: records sorted by instruction id, summary recomputed. An episode in\n"
+      "two runs must have the same record.");
+  return [o] {
+    printSummary(bridge::mergeRuns(o->runs, o->out));
     return 0;
   };
 }

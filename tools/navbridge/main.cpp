@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
       "continuous metrics");
   add(navbridge::tools::addValidate, "validate",
       "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
+  add(navbridge::tools::addMerge, "merge",
+      "Join the shards of an eval run (--shard i/K or job arrays) into one run folder");
 
   try {
     app.parse(argc, argv);
