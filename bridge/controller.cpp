@@ -122,8 +122,13 @@ ControllerConfig loadControllerConfig(const std::string& path) {
 
 DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3d>& path_W,
                       const ControllerConfig& config,
-                      const std::function<void(const sim::BodyState&)>& on_step) {
+                      const std::function<void(const sim::BodyState&)>& on_step,
+                      const DriveSlip* slip) {
   NAVBRIDGE_CHECK(!path_W.empty(), "drivePath needs a path");
+  // Wheel odometry under slip: each step's true motion, in the body frame, divided by the slip
+  // factors, integrated from the true pose at the start.
+  Eigen::Vector2d odo_p = world.state().pose.p_WB().head<2>();
+  double odo_h = world.state().pose.heading_rad;
   const sim::BodySpec& body = world.body();
   const Eigen::Vector2d goal = path_W.back().head<2>();
   const double t_start = world.state().time_s;
@@ -136,7 +141,8 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
   bool arrived = false;
   while (true) {
     const sim::BodyState& s = world.state();
-    const Eigen::Vector2d p = s.pose.p_WB().head<2>();
+    const Eigen::Vector2d p = slip ? odo_p : Eigen::Vector2d(s.pose.p_WB().head<2>());
+    const double heading = slip ? odo_h : s.pose.heading_rad;
     const double to_goal = (p - goal).norm();
     sim::VelocityCommand cmd;
     if (!arrived && to_goal <= config.goal_tolerance_m) arrived = true;
@@ -151,8 +157,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       segment = prog.segment;
       const Eigen::Vector2d aim = to_goal < config.lookahead_m ? goal : prog.lookahead;
       const Eigen::Vector2d d = aim - p;
-      const double error =
-          d.norm() > 1e-9 ? wrapPi(headingOf(d.x(), d.y()) - s.pose.heading_rad) : 0.0;
+      const double error = d.norm() > 1e-9 ? wrapPi(headingOf(d.x(), d.y()) - heading) : 0.0;
       cmd.heading_rate_radps =
           std::clamp(config.heading_gain_per_s * error, -body.max_angular_velocity_radps,
                      body.max_angular_velocity_radps);
@@ -171,8 +176,28 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
     }
     // Turning on the spot is not expected to make progress.
     if (!arrived && cmd.forward_mps == 0.0) last_progress_t = s.time_s;
+    const Eigen::Vector2d before_p = s.pose.p_WB().head<2>();
+    const double before_h = s.pose.heading_rad;
+    if (slip) {
+      cmd.forward_mps *= slip->linear_scale;
+      cmd.lateral_mps *= slip->linear_scale;
+      cmd.heading_rate_radps *= slip->angular_scale;
+    }
     const sim::StepStatus status = world.step(cmd);
     const sim::BodyState& after = world.state();
+    if (slip) {
+      // The true step in the body frame (forward along the heading, lateral to its right), as
+      // the wheels count it.
+      const Eigen::Vector2d dp = after.pose.p_WB().head<2>() - before_p;
+      const Eigen::Vector2d fwd(std::sin(before_h), std::cos(before_h));
+      const Eigen::Vector2d right(std::cos(before_h), -std::sin(before_h));
+      const double f = dp.dot(fwd) / slip->linear_scale;
+      const double l = dp.dot(right) / slip->linear_scale;
+      const Eigen::Vector2d ofwd(std::sin(odo_h), std::cos(odo_h));
+      const Eigen::Vector2d oright(std::cos(odo_h), -std::sin(odo_h));
+      odo_p += f * ofwd + l * oright;
+      odo_h = wrapTwoPi(odo_h + wrapPi(after.pose.heading_rad - before_h) / slip->angular_scale);
+    }
     on_step(after);
     const auto& events = world.contactEvents();
     for (; contact_events < events.size(); ++contact_events)
@@ -193,7 +218,8 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       result.blocking_object = last_object;
       return result;
     }
-    const double d_goal = (after.pose.p_WB().head<2>() - goal).norm();
+    const double d_goal =
+        ((slip ? odo_p : Eigen::Vector2d(after.pose.p_WB().head<2>())) - goal).norm();
     if (d_goal < best_goal_dist - config.progress_m) {
       best_goal_dist = d_goal;
       last_progress_t = after.time_s;

@@ -39,10 +39,20 @@ struct DriveResult {
   int blocking_object = -1;  ///< object of the last contact when blocked or stuck.
 };
 
+/// Wheel slip during a drive (bridge/noise.h): the body achieves the commanded linear and angular
+/// velocities times these factors, and the controller tracks the path on wheel odometry (which
+/// counts the commanded motion), so it ends off the path's end. 1, 1 is no slip.
+struct DriveSlip {
+  double linear_scale = 1.0;
+  double angular_scale = 1.0;
+};
+
 /// Drives the body of `world` along `path_W` (floor points, the first near the body). Calls
-/// `on_step` after every physics step. Does not reset the world.
+/// `on_step` after every physics step. Does not reset the world. `slip` null: no slip, the
+/// controller tracks the true pose.
 DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3d>& path_W,
                       const ControllerConfig& config,
-                      const std::function<void(const sim::BodyState&)>& on_step);
+                      const std::function<void(const sim::BodyState&)>& on_step,
+                      const DriveSlip* slip = nullptr);
 
 }  // namespace navbridge::bridge

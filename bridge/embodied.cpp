@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <random>
 
 #include "bridge/localiser.h"
 #include "sim/angles.h"
@@ -63,6 +64,11 @@ struct EpisodeRunner::State {
   Eigen::Vector3d failed_from = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   PlanResult failed_plan;
   std::vector<PoseSample> trajectory;
+  // Noise (bridge/noise.h): the pose the bridge believes, the episode's draws.
+  Eigen::Vector3d p_W_believed = Eigen::Vector3d::Zero();
+  double heading_believed_rad = 0.0;
+  std::mt19937_64 rng;
+  double drift_sign = 1.0;
 };
 
 EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
@@ -160,20 +166,128 @@ double euclideanNdtw(const std::vector<Eigen::Vector3d>& q, const std::vector<Ei
 
 PlanResult EpisodeRunner::planTo(State& s, int target, std::uint64_t seed) {
   const NavGraph& g = *world_.graph;
-  if (target == s.failed_target && s.p_W == s.failed_from) return s.failed_plan;
-  if (s.on_node) {
+  // The bridge plans from where it believes the body is (the true pose without noise).
+  const Eigen::Vector3d& from = s.p_W_believed;
+  if (target == s.failed_target && from == s.failed_from) return s.failed_plan;
+  const bool cacheable = s.on_node && from == s.p_W;
+  if (cacheable) {
     if (auto cached = world_.plan_cache->find(s.node, target)) return *cached;
     // Cached plans must not depend on which episode planned first: seed them by the edge.
     seed = (static_cast<std::uint64_t>(s.node) << 32) ^ static_cast<std::uint64_t>(target);
   }
-  PlanResult plan = planner_->plan(s.p_W, g.floorPoint(target), seed);
-  if (s.on_node) world_.plan_cache->store(s.node, target, plan);
+  PlanResult plan = planner_->plan(from, g.floorPoint(target), seed);
+  if (cacheable) world_.plan_cache->store(s.node, target, plan);
   if (plan.status != PlanStatus::kPlanned) {
     s.failed_target = target;
-    s.failed_from = s.p_W;
+    s.failed_from = from;
     s.failed_plan = plan;
   }
   return plan;
+}
+
+bool EpisodeRunner::noisy() const {
+  return config_.mode != BridgeMode::kTeleport && !config_.noise.off();
+}
+
+void EpisodeRunner::relocalise(State& s, ActionRecord* rec) {
+  s.p_W_believed = s.p_W;
+  s.heading_believed_rad = s.heading_rad;
+  const NoiseConfig& n = config_.noise;
+  if (!noisy() || n.localisation <= 0.0) return;
+  const double t = n.truncate_sigma;
+  const double sp = n.localisation * n.localisation_position_sigma_m;
+  const double sy = n.localisation * n.localisation_yaw_sigma_rad;
+  const double ex = truncatedGaussian(s.rng, 0.0, sp, t);
+  const double ey = truncatedGaussian(s.rng, 0.0, sp, t);
+  const double eh = truncatedGaussian(s.rng, 0.0, sy, t);
+  s.p_W_believed += Eigen::Vector3d(ex, ey, 0.0);
+  s.heading_believed_rad = wrapTwoPi(s.heading_rad + eh);
+  if (rec) {
+    rec->localisation_error_m = std::hypot(ex, ey);
+    rec->localisation_error_rad = eh;
+  }
+}
+
+bool EpisodeRunner::walkClamped(State& s, const Eigen::Vector3d& to, double top, int* object) {
+  const Eigen::Vector2d d = (to - s.p_W).head<2>();
+  const double len = d.norm();
+  const double res = config_.planner.resolution_m;
+  const int n = std::max(1, static_cast<int>(std::ceil(len / res)));
+  const Eigen::Vector3d from = s.p_W;
+  for (int i = 1; i <= n; ++i) {
+    const double f = static_cast<double>(i) / n;
+    const Eigen::Vector2d xy = from.head<2>() + d * f;
+    const auto p = planner_->surfacePoint(xy.x(), xy.y(), top);
+    if (!p || std::abs(p->z() - s.p_W.z()) > world_.body.max_step_height_m) return false;
+    const sim::CollisionCheck c = world_.collision->check(
+        world_.body, sim::toIsometry(sim::PlanarPose{p->x(), p->y(), p->z(), s.heading_rad}));
+    if (c.colliding) {
+      if (object) *object = c.object_id;
+      return false;
+    }
+    s.p_W = *p;
+  }
+  return true;
+}
+
+std::vector<Eigen::Vector3d> EpisodeRunner::executedPath(const State& s,
+                                                         const std::vector<Eigen::Vector3d>& path,
+                                                         const MotionError& e) const {
+  std::vector<Eigen::Vector3d> out = path;
+  // Believed frame -> true frame: rotate about the believed position by the heading error
+  // (clockwise angle a maps (x, y) to (x cos a + y sin a, -x sin a + y cos a)), then put the
+  // believed position on the true one.
+  const double a = wrapPi(s.heading_rad - s.heading_believed_rad);
+  if (a != 0.0 || s.p_W_believed != s.p_W) {
+    const double c = std::cos(a);
+    const double sn = std::sin(a);
+    for (auto& p : out) {
+      const Eigen::Vector2d v = (p - s.p_W_believed).head<2>();
+      p.x() = s.p_W.x() + v.x() * c + v.y() * sn;
+      p.y() = s.p_W.y() - v.x() * sn + v.y() * c;
+    }
+  }
+  if (e.along_m == 0.0 && e.across_m == 0.0) return out;
+  // The motion error grows along the path to (along, across) at its end, in the frame of the
+  // last direction of travel.
+  Eigen::Vector2d dir(0.0, 1.0);
+  for (std::size_t i = out.size(); i-- > 1;) {
+    const Eigen::Vector2d d = (out[i] - out[i - 1]).head<2>();
+    if (d.norm() > 1e-9) {
+      dir = d.normalized();
+      break;
+    }
+  }
+  const Eigen::Vector2d right(dir.y(), -dir.x());
+  const Eigen::Vector2d err = e.along_m * dir + e.across_m * right;
+  double total = 0.0;
+  for (std::size_t i = 1; i < out.size(); ++i) total += (out[i] - out[i - 1]).head<2>().norm();
+  if (total <= 0.0) return out;
+  std::vector<Eigen::Vector3d> bent = out;
+  double run = 0.0;
+  for (std::size_t i = 1; i < out.size(); ++i) {
+    run += (out[i] - out[i - 1]).head<2>().norm();
+    bent[i].head<2>() += err * (run / total);
+  }
+  return bent;
+}
+
+MotionError EpisodeRunner::drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path) {
+  if (!noisy()) return {};
+  double length = 0.0;
+  double turn = 0.0;
+  double net = 0.0;
+  double h = s.heading_rad;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector2d d = (path[i] - path[i - 1]).head<2>();
+    if (d.norm() < 1e-9) continue;
+    length += d.norm();
+    const double dh = wrapPi(headingOf(d.x(), d.y()) - h);
+    turn += std::abs(dh);
+    net += dh;
+    h = headingOf(d.x(), d.y());
+  }
+  return motionError(config_.noise, s.rng, length, turn, net < 0.0 ? -1.0 : 1.0, s.drift_sign);
 }
 
 void EpisodeRunner::executeTeleport(State& s, int target, ActionRecord& rec) {
@@ -205,7 +319,12 @@ std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, Action
 void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
   const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
   if (!planned) return;
-  const PlanResult& plan = *planned;
+  PlanResult plan = *planned;
+  const bool noise = noisy();
+  if (noise) {
+    rec.motion_error = drawMotionError(s, plan.path_W);
+    plan.path_W = executedPath(s, plan.path_W, rec.motion_error);
+  }
   // Follow the path exactly: turn in place to each segment, then move along it, at the body's
   // velocity limits; heights come from the walking surface.
   const sim::BodySpec& body = world_.body;
@@ -225,7 +344,21 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, st
   };
   for (std::size_t i = 1; i < plan.path_W.size(); ++i) {
     const Eigen::Vector3d a = i == 1 ? s.p_W : plan.path_W[i - 1];
-    const Eigen::Vector3d b = plan.path_W[i];
+    Eigen::Vector3d b = plan.path_W[i];
+    if (noise) {
+      // The executed path is no longer the checked plan: walk it, and stop where it collides.
+      State probe = s;
+      probe.p_W = a;
+      int object = -1;
+      if (!walkClamped(probe, b, top, &object)) {
+        b = probe.p_W;
+        plan.path_W.resize(i + 1);
+        plan.path_W[i] = b;
+        rec.outcome = "blocked";
+        rec.reason = "the executed path (with noise) meets the scene";
+        rec.blocking_object = object;
+      }
+    }
     const Eigen::Vector2d d = (b - a).head<2>();
     const double len = d.norm();
     if (len < 1e-9) continue;
@@ -241,25 +374,59 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, st
     });
   }
   s.p_W = plan.path_W.back();
+  if (noise) s.heading_rad = wrapTwoPi(s.heading_rad + rec.motion_error.yaw_rad);
   s.on_node = (s.p_W - world_.graph->floorPoint(target)).head<2>().norm() < 1e-9;
-  rec.outcome = "reached";
+  if (rec.outcome != "blocked") rec.outcome = "reached";
   record(s, true);
 }
 
 void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
   const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
   if (!planned) return;
-  const PlanResult& plan = *planned;
+  std::vector<Eigen::Vector3d> path = planned->path_W;
+  DriveSlip slip;
+  const NoiseConfig& n = config_.noise;
+  const bool noise = noisy();
+  if (noise) {
+    rec.motion_error = drawMotionError(s, path);
+    path = executedPath(s, path, rec.motion_error);
+    if (n.slip > 0.0) {
+      auto factor = [&](double sigma) {
+        return std::clamp(1.0 + truncatedGaussian(s.rng, 0.0, n.slip * sigma, n.truncate_sigma),
+                          0.2, 2.0);
+      };
+      slip.linear_scale = factor(n.slip_linear_sigma);
+      slip.angular_scale = factor(n.slip_angular_sigma);
+      rec.slip_linear = slip.linear_scale;
+      rec.slip_angular = slip.angular_scale;
+    }
+  }
   const std::size_t events0 = physics_->contactEvents().size();
-  const DriveResult drive =
-      drivePath(*physics_, plan.path_W, config_.controller, [&](const sim::BodyState& b) {
-        const Eigen::Vector3d p = b.pose.p_WB();
-        rec.path_length_m += (p - s.p_W).norm();
-        s.p_W = p;
-        s.heading_rad = b.pose.heading_rad;
-        s.t_s = b.time_s;
-        record(s, false);
-      });
+  auto on_step = [&](const sim::BodyState& b) {
+    const Eigen::Vector3d p = b.pose.p_WB();
+    rec.path_length_m += (p - s.p_W).norm();
+    s.p_W = p;
+    s.heading_rad = b.pose.heading_rad;
+    s.t_s = b.time_s;
+    record(s, false);
+  };
+  const bool slipping = slip.linear_scale != 1.0 || slip.angular_scale != 1.0;
+  DriveResult drive =
+      drivePath(*physics_, path, config_.controller, on_step, slipping ? &slip : nullptr);
+  if (noise && drive.outcome == "reached" && rec.motion_error.yaw_rad != 0.0) {
+    // The yaw part of the motion error: the body ends turned by it.
+    const double goal = s.heading_rad + rec.motion_error.yaw_rad;
+    const double w = world_.body.max_angular_velocity_radps;
+    for (int i = 0; i < 2000; ++i) {
+      const double err = wrapPi(goal - s.heading_rad);
+      if (std::abs(err) < 0.01) break;
+      sim::VelocityCommand cmd;
+      cmd.heading_rate_radps = std::clamp(config_.controller.heading_gain_per_s * err, -w, w);
+      const sim::StepStatus st = physics_->step(cmd);
+      on_step(physics_->state());
+      if (st != sim::StepStatus::kOk) break;
+    }
+  }
   s.contacts += static_cast<int>(physics_->contactEvents().size() - events0);
   rec.outcome = drive.outcome;
   rec.reason = drive.reason;
@@ -276,6 +443,7 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   out.scan = episode.scan;
   out.mode = bridgeModeName(config_.mode);
   out.agent = agent.name();
+  out.noisy = noisy();
   std::vector<int> reference;
   for (const auto& id : episode.path) {
     const auto ix = g.find(id);
@@ -291,7 +459,26 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
     const double top = planner_->surfaceTop(s.p_W.z(), s.p_W.z());
     if (const auto p = planner_->surfacePoint(s.p_W.x(), s.p_W.y(), top)) s.p_W = *p;
   }
+  s.rng = noiseGenerator(seed);
+  const NoiseConfig& noise = config_.noise;
+  if (noisy()) {
+    if (noise.drift > 0.0) s.drift_sign = (s.rng() & 1u) ? 1.0 : -1.0;
+    if (noise.start > 0.0 && (noise.start_radius_m > 0.0 || noise.start_yaw_sigma_rad > 0.0)) {
+      // Uniform in the disc of the start radius; the body stops short of anything in the way.
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double r = noise.start * noise.start_radius_m * std::sqrt(u(s.rng));
+      const double a = 2.0 * 3.141592653589793 * u(s.rng);
+      const Eigen::Vector3d to = s.p_W + Eigen::Vector3d(r * std::sin(a), r * std::cos(a), 0.0);
+      const Eigen::Vector3d node_floor = s.p_W;
+      walkClamped(s, to, planner_->surfaceTop(s.p_W.z(), s.p_W.z()), nullptr);
+      s.heading_rad = wrapTwoPi(
+          s.heading_rad + truncatedGaussian(s.rng, 0.0, noise.start * noise.start_yaw_sigma_rad,
+                                            noise.truncate_sigma));
+      s.on_node = s.p_W == node_floor;
+    }
+  }
   if (physics_) physics_->reset(sim::PlanarPose{s.p_W.x(), s.p_W.y(), s.p_W.z(), s.heading_rad});
+  relocalise(s, nullptr);
   record(s, true);
 
   agent::EpisodeStart start{episode.instr_id,     episode.scan,  episode.instruction,
@@ -303,8 +490,11 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   out.actions.reserve(static_cast<std::size_t>(std::min(config_.max_actions, 64)));
   out.end = "max-actions";
   for (int step = 0; step < config_.max_actions; ++step) {
-    const Eigen::Vector3d camera = s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
-    observe(g, s.node, camera, s.heading_rad, step, obs);
+    // The agent's candidates are relative to the pose the bridge believes (the true pose
+    // without localisation noise).
+    const Eigen::Vector3d camera =
+        s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
+    observe(g, s.node, camera, s.heading_believed_rad, step, obs);
     const agent::Action action = agent.act(obs);
     if (action.stop) {
       out.end = "stop";
@@ -339,9 +529,12 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
     rec.contacts = s.contacts - contacts0;
     if (config_.mode == BridgeMode::kTeleport) {
       s.node = target;
+      relocalise(s, nullptr);
     } else {
-      const Eigen::Vector3d cam = s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
-      const Localisation loc = localiser.localise(s.p_W, cam);
+      relocalise(s, &rec);
+      const Eigen::Vector3d cam =
+          s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
+      const Localisation loc = localiser.localise(s.p_W_believed, cam);
       s.node = loc.node;
       rec.off_graph = loc.off_graph;
       rec.localise_distance_m = loc.distance_m;
@@ -437,6 +630,15 @@ std::string episodeRecordJson(const EpisodeRecord& r) {
     if (!a.reason.empty()) j["reason"] = a.reason;
     if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
     if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
+    if (r.noisy) {
+      j["noise"] = {{"along_m", a.motion_error.along_m},
+                    {"across_m", a.motion_error.across_m},
+                    {"yaw_rad", a.motion_error.yaw_rad},
+                    {"slip_linear", a.slip_linear},
+                    {"slip_angular", a.slip_angular},
+                    {"localisation_error_m", a.localisation_error_m},
+                    {"localisation_error_rad", a.localisation_error_rad}};
+    }
     actions.push_back(std::move(j));
   }
   o["actions"] = std::move(actions);

@@ -28,6 +28,7 @@
 #include "bridge/episodes.h"
 #include "bridge/metrics.h"
 #include "bridge/nav_graph.h"
+#include "bridge/noise.h"
 #include "bridge/planner.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
@@ -50,6 +51,7 @@ struct BridgeConfig {
   double ndtw_resample_m = 0.25;  ///< continuous nDTW: both paths resampled this densely.
   PlannerConfig planner;
   ControllerConfig controller;
+  NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/noise.h).
 };
 
 /// The read-only world an episode runs in. `collision` and `physics` may be null in teleport
@@ -87,6 +89,12 @@ struct ActionRecord {
   int contacts = 0;
   double path_length_m = 0.0;  ///< true distance travelled during the action.
   double sim_time_s = 0.0;
+  // With noise on (recorded only then):
+  MotionError motion_error;             ///< actuation + drift error applied to the motion.
+  double slip_linear = 1.0;             ///< physics: achieved / commanded linear velocity.
+  double slip_angular = 1.0;            ///< physics: achieved / commanded angular velocity.
+  double localisation_error_m = 0.0;    ///< believed minus true position, after the action.
+  double localisation_error_rad = 0.0;  ///< believed minus true heading, after the action.
 };
 
 struct ContinuousMetrics {
@@ -115,6 +123,7 @@ struct EpisodeRecord {
   ContinuousMetrics continuous;
   /// The first action outcome other than "reached" (or "off-graph"), empty when none.
   std::string first_failure;
+  bool noisy = false;  ///< noise was on: actions carry their noise draws.
 };
 
 class EpisodeRunner {
@@ -138,6 +147,18 @@ class EpisodeRunner {
   /// Plans an action and records the plan in `rec`; nullopt (outcome recorded) without a plan.
   std::optional<PlanResult> planAction(State& s, int target, ActionRecord& rec, std::uint64_t seed);
   void record(State& s, bool force);
+  bool noisy() const;
+  /// The believed pose from the true one (a fresh localisation error when that noise is on).
+  void relocalise(State& s, ActionRecord* rec);
+  /// Moves the body from its pose straight towards `to` on the walking surface (top `top`),
+  /// stopping at the last free sample; returns whether it got there.
+  bool walkClamped(State& s, const Eigen::Vector3d& to, double top, int* object);
+  /// The planned path (believed frame) as the body really executes it: moved rigidly to the
+  /// true pose and bent by the motion error.
+  std::vector<Eigen::Vector3d> executedPath(const State& s,
+                                            const std::vector<Eigen::Vector3d>& path,
+                                            const MotionError& e) const;
+  MotionError drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path);
   void computeContinuous(const Episode& episode, State& s, EpisodeRecord& out, std::uint64_t seed);
 
   const EmbodiedWorld& world_;

@@ -325,7 +325,7 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
       first = s;
       first_path = summary_path;
     } else {
-      for (const char* key : {"mode", "agent", "robot", "seed"}) {
+      for (const char* key : {"mode", "agent", "robot", "seed", "noise"}) {
         if (s.value(key, Json()) != first.value(key, Json())) {
           throw InputError(summary_path, key,
                            "differs from " + first_path +
@@ -345,6 +345,16 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
   options.agent = first.value("agent", "");
   options.robot_name = first.value("robot", "");
   options.seed = first.value("seed", std::uint64_t{1});
+  if (first.contains("noise")) {
+    const Json& n = first["noise"];
+    NoiseConfig& c = options.bridge.noise;
+    c.name = n.value("profile", "");
+    c.actuation = n.value("actuation", 0.0);
+    c.slip = n.value("slip", 0.0);
+    c.drift = n.value("drift", 0.0);
+    c.localisation = n.value("localisation", 0.0);
+    c.start = n.value("start", 0.0);
+  }
   writeSummary(out_dir, summary, options);
   return summary;
 }
@@ -410,6 +420,11 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
   o["agent"] = options.agent;
   o["robot"] = options.robot_name;
   o["seed"] = options.seed;
+  const NoiseConfig& n = options.bridge.noise;
+  if (!n.off()) {
+    o["noise"] = {{"profile", n.name}, {"actuation", n.actuation},       {"slip", n.slip},
+                  {"drift", n.drift},  {"localisation", n.localisation}, {"start", n.start}};
+  }
   o["discrete"] = s.discrete;
   o["continuous"] = s.continuous;
   o["outcomes"] = s.outcomes;

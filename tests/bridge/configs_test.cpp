@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "bridge/controller.h"
+#include "bridge/noise.h"
 #include "bridge/planner.h"
 #include "sim/body_spec.h"
 #include "sim/error.h"
@@ -35,6 +36,8 @@ TEST(Configs, EveryFileLoads) {
       EXPECT_NO_THROW(loadPlannerConfig(path));
     } else if (folder == "controller") {
       EXPECT_NO_THROW(loadControllerConfig(path));
+    } else if (folder == "noise") {
+      EXPECT_NO_THROW(loadNoiseConfig(path));
     } else {
       ADD_FAILURE() << "no loader for configs/" << folder;
     }
@@ -52,6 +55,15 @@ TEST(Configs, EveryFileLoads) {
       loadControllerConfig(navbridge::testing::sourceDir() + "/configs/controller/default.yaml");
   EXPECT_EQ(c.goal_tolerance_m, ControllerConfig{}.goal_tolerance_m);
   EXPECT_DOUBLE_EQ(c.physics.dt_s, 1.0 / 120.0);
+  // The LoCoBot profile: PyRobot's ILQR numbers, RobustNav's drift, every model on.
+  const NoiseConfig n =
+      loadNoiseConfig(navbridge::testing::sourceDir() + "/configs/noise/locobot.yaml");
+  EXPECT_DOUBLE_EQ(n.along_m.sigma, 0.077);
+  EXPECT_NEAR(n.yaw_rad.sigma, 0.063, 1e-3);
+  EXPECT_NEAR(n.drift_rad_per_m * 0.25, 1.15 * 3.141592653589793 / 180.0, 1e-9);
+  EXPECT_EQ(n.actuation, 1.0);
+  EXPECT_EQ(n.localisation, 1.0);
+  EXPECT_FALSE(n.off());
 }
 
 TEST(Configs, StrictLoadingNamesFileAndKey) {
@@ -76,7 +88,17 @@ TEST(Configs, StrictLoadingNamesFileAndKey) {
       HasSubstr("nb_c2.yaml: physics.gravity: unknown key"));
   EXPECT_THAT(inputErrorOf([&] { loadControllerConfig(dir + "/nb_absent.yaml"); }),
               HasSubstr("nb_absent.yaml: cannot open file"));
-  for (const char* f : {"nb_p1.yaml", "nb_p2.yaml", "nb_p3.yaml", "nb_c1.yaml", "nb_c2.yaml"}) {
+  EXPECT_THAT(inputErrorOf([&] {
+                loadNoiseConfig(write("nb_n1.yaml", "actuation:\n  along_m: {mean: 0, sd: 1}\n"));
+              }),
+              HasSubstr("nb_n1.yaml: actuation.along_m.sd: unknown key (accepted: mean, sigma)"));
+  EXPECT_THAT(
+      inputErrorOf([&] { loadNoiseConfig(write("nb_n2.yaml", "drift:\n  deg_per_m: -1\n")); }),
+      HasSubstr("nb_n2.yaml: drift.deg_per_m"));
+  EXPECT_THAT(inputErrorOf([&] { loadNoiseConfig(write("nb_n3.yaml", "wind: 3\n")); }),
+              HasSubstr("nb_n3.yaml: wind: unknown key"));
+  for (const char* f : {"nb_p1.yaml", "nb_p2.yaml", "nb_p3.yaml", "nb_c1.yaml", "nb_c2.yaml",
+                        "nb_n1.yaml", "nb_n2.yaml", "nb_n3.yaml"}) {
     fs::remove(dir + "/" + f);
   }
 }

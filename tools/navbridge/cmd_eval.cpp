@@ -14,6 +14,7 @@
 #include "sim/error.h"
 #include "tools/navbridge/commands.h"
 #include "tools/navbridge/eval_setup.h"
+#include "tools/navbridge/mpi_session.h"
 
 namespace navbridge::tools {
 namespace {
@@ -63,7 +64,9 @@ Command addEval(CLI::App& app) {
   return [o] {
     EvalSetup setup = loadEvalSetup(*o);
     setup.options.resume = o->resume;
-    const auto summary = runEvalDistributed(setup, setup.options, o->out, o->mpi);
+    std::unique_ptr<MpiSession> mpi;
+    if (o->mpi) mpi = std::make_unique<MpiSession>();
+    const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());
     printSummary(summary);
     return 0;
   };

@@ -35,5 +35,6 @@ Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
 Command addMerge(CLI::App& app);
+Command addRobustness(CLI::App& app);
 
 }  // namespace navbridge::tools

@@ -19,17 +19,28 @@ namespace navbridge::tools {
 
 namespace fs = std::filesystem;
 
-void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o) {
+void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
   addWorldSourceOptions(app, o);
   app.add_option("--episodes", o.episodes, "Episode files (R2R / RxR JSON or JSON Lines)");
   app.add_option("--episode-set", o.episode_sets,
                  "Episode sets of the worlds by name (e.g. val_seen_r2r), from world.yaml");
   app.add_option("--agent", o.agent, bridge::AgentFactory::kHelp)->default_val("oracle");
-  app.add_option("--mode", o.mode, "teleport, kinematic or physics")->default_val("physics");
-  app.add_option("--robot", o.robot, "Robot body (configs/robots/*.yaml); required unless teleport");
+  if (curves) {
+    app.add_option("--mode", o.modes, "kinematic or physics (repeatable: one curve each)")
+        ->required();
+    app.add_option("--robot", o.robots, "Robot body (configs/robots/*.yaml; repeatable)")
+        ->required();
+  } else {
+    app.add_option("--mode", o.mode, "teleport, kinematic or physics")->default_val("physics");
+    app.add_option("--robot", o.robot,
+                   "Robot body (configs/robots/*.yaml); required unless teleport");
+  }
   app.add_option("--planner", o.planner, "Planner settings YAML (configs/planner/*.yaml)");
   app.add_option("--controller", o.controller,
                  "Controller settings YAML (configs/controller/*.yaml)");
+  app.add_option("--noise", o.noise,
+                 "Noise profile (configs/noise/*.yaml): actuation, slip, drift, localisation and "
+                 "start-pose noise; kinematic and physics modes (docs/robustness.md)");
   app.add_option("--seed", o.seed, "Run seed (every draw is seeded from it and the episode id)")
       ->default_val(1);
   app.add_option("--max-episodes", o.max_episodes, "Run at most this many episodes (of a shard)");
@@ -65,6 +76,12 @@ EvalSetup loadEvalSetup(const EvalSetupOptions& o) {
   eo.progress = !o.quiet && isatty(2);
   if (!o.planner.empty()) eo.bridge.planner = bridge::loadPlannerConfig(o.planner);
   if (!o.controller.empty()) eo.bridge.controller = bridge::loadControllerConfig(o.controller);
+  if (!o.noise.empty()) {
+    eo.bridge.noise = bridge::loadNoiseConfig(o.noise);
+    if (eo.bridge.mode == bridge::BridgeMode::kTeleport)
+      throw InputError("--noise", "",
+                       "teleport mode has no body to be noisy: use kinematic or physics");
+  }
   const bool embodied = eo.bridge.mode != bridge::BridgeMode::kTeleport;
   if (embodied && o.robot.empty())
     throw InputError("--robot", "", "required in " + o.mode + " mode");
@@ -115,9 +132,9 @@ int localRanks() {
 }  // namespace
 
 bridge::EvalSummary runEvalDistributed(const EvalSetup& setup, bridge::EvalOptions options,
-                                       const std::string& out_dir, bool mpi) {
+                                       const std::string& out_dir, const MpiSession* mpi) {
   if (!mpi) return bridge::runEvaluation(setup.worlds, setup.episodes, options, out_dir);
-  MpiSession session;
+  const MpiSession& session = *mpi;
   const int k = session.size();
   const int r = session.rank();
   options.shard = {r, k};

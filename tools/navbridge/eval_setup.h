@@ -25,17 +25,21 @@ struct EvalSetupOptions : WorldSourceOptions {
   std::string robot;
   std::string planner;
   std::string controller;
+  std::string noise;
   std::uint64_t seed = 1;
   int max_episodes = -1;
   int max_actions = 30;
   int threads = 0;
   std::string shard;
   bool mpi = false;
+  std::vector<std::string> modes;   ///< with curves: every --mode.
+  std::vector<std::string> robots;  ///< with curves: every --robot.
   bool quiet = false;
 };
 
-/// Registers the options of EvalSetupOptions on `app`.
-void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o);
+/// Registers the options of EvalSetupOptions on `app`. With `curves`, --mode and --robot are
+/// repeatable, into `modes` and `robots` (robustness: one curve per mode and robot).
+void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves = false);
 
 /// The loaded inputs of a run.
 struct EvalSetup {
@@ -48,10 +52,12 @@ struct EvalSetup {
 /// Loads everything (throws InputError naming the file or option for bad input).
 EvalSetup loadEvalSetup(const EvalSetupOptions& o);
 
-/// Runs `options` into `out_dir`, on this process's threads, or with `mpi` as one rank of an
-/// MPI job: each rank runs its shard into OUT/shards/rank-R-of-K/ and rank 0 merges them into
-/// OUT. Returns the run's summary (on ranks other than 0: the rank's own).
+class MpiSession;
+
+/// Runs `options` into `out_dir`, on this process's threads, or with `mpi` (non-null) as one
+/// rank of an MPI job: each rank runs its shard into OUT/shards/rank-R-of-K/ and rank 0 merges
+/// them into OUT. Returns the run's summary (on ranks other than 0: the rank's own).
 bridge::EvalSummary runEvalDistributed(const EvalSetup& setup, bridge::EvalOptions options,
-                                       const std::string& out_dir, bool mpi);
+                                       const std::string& out_dir, const MpiSession* mpi);
 
 }  // namespace navbridge::tools

@@ -36,6 +36,9 @@ int main(int argc, char** argv) {
       "continuous metrics");
   add(navbridge::tools::addValidate, "validate",
       "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
+  add(navbridge::tools::addRobustness, "robustness",
+      "Sweep actuation, slip, drift, localisation or start-pose noise: metrics with 95% "
+      "intervals and plots");
   add(navbridge::tools::addMerge, "merge",
       "Join the shards of an eval run (--shard i/K or job arrays) into one run folder");
 
