@@ -1,9 +1,9 @@
 // End-to-end tests of parallel and distributed runs: threads, shards and merge, MPI ranks, and a
 // run killed with SIGKILL and resumed.
 
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -38,10 +38,10 @@ std::string nb() { return navbridge::testing::navbridgeCommand(); }
 
 // Physics runs of the noisy oracle (wrong moves and recoveries) on a two-storey world.
 std::vector<std::string> evalArgs() {
-  return {"eval",    "--quiet",     "--world",   kWorlds + "/house_0002",
+  return {"eval",          "--quiet",      "--world",       kWorlds + "/house_0002",
           "--episode-set", "val_seen_r2r", "--episode-set", "train_r2r",
-          "--agent",  "noisy:0.3",   "--mode",    "physics",
-          "--robot",  kVlnce};
+          "--agent",       "noisy:0.3",    "--mode",        "physics",
+          "--robot",       kVlnce};
 }
 
 std::string evalCommand(const std::string& extra) {
@@ -61,9 +61,9 @@ class ScaleCli : public navbridge::testing::TempDirTest {
   // The uninterrupted single-thread run every other run must equal, made once for the suite.
   static void SetUpTestSuite() {
     // Per process: ctest runs each test of the suite in its own process, in parallel.
-    ref_ = (fs::temp_directory_path() /
-            ("navbridge_ScaleCli_reference_" + std::to_string(getpid())))
-               .string();
+    ref_ =
+        (fs::temp_directory_path() / ("navbridge_ScaleCli_reference_" + std::to_string(getpid())))
+            .string();
     fs::remove_all(ref_);
     const auto r = runCommand(evalCommand("--threads 1 --out " + shellQuote(ref_)));
     ref_ok_ = r.status == 0;
@@ -90,8 +90,8 @@ TEST_F(ScaleCli, AnyNumberOfThreadsGivesTheSameRun) {
   EXPECT_GT(countLines(ref("episodes.jsonl")), 100u);
   for (int n : {2, 3}) {
     const std::string dir = path("threads" + std::to_string(n));
-    const auto r = runCommand(evalCommand("--threads " + std::to_string(n) + " --out " +
-                                          shellQuote(dir)));
+    const auto r =
+        runCommand(evalCommand("--threads " + std::to_string(n) + " --out " + shellQuote(dir)));
     ASSERT_EQ(r.status, 0) << r.output;
     expectSameRun(dir);
   }
@@ -102,8 +102,8 @@ TEST_F(ScaleCli, MergedShardsEqualTheUnshardedRun) {
   std::size_t lines = 0;
   for (int i = 0; i < 3; ++i) {
     const std::string dir = path("shard" + std::to_string(i));
-    const auto r = runCommand(evalCommand("--shard " + std::to_string(i) + "/3 --out " +
-                                          shellQuote(dir)));
+    const auto r =
+        runCommand(evalCommand("--shard " + std::to_string(i) + "/3 --out " + shellQuote(dir)));
     ASSERT_EQ(r.status, 0) << r.output;
     lines += countLines(dir + "/episodes.jsonl");
     EXPECT_GT(countLines(dir + "/episodes.jsonl"), 10u) << "shards are unbalanced";
@@ -141,7 +141,8 @@ TEST_F(ScaleCli, MpiRanksGiveTheSameRunAsOneProcess) {
   if (mpiexec.empty()) GTEST_SKIP() << "navbridge was built without MPI (libopenmpi-dev absent)";
   // As root (CI), OpenMPI needs to be told that this is intended.
   const auto r = runCommand(
-      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 " +
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+      "OMPI_MCA_rmaps_base_oversubscribe=1 " +
       shellQuote(mpiexec) + " --oversubscribe -np 2 " +
       evalCommand("--mpi --out " + shellQuote(path("mpi"))));
   ASSERT_EQ(r.status, 0) << r.output;
