@@ -3,3 +3,5 @@ file(GLOB NAVBRIDGE_AGENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(navbridge_agent ${NAVBRIDGE_AGENT_SOURCES})
 target_include_directories(navbridge_agent PUBLIC ${PROJECT_SOURCE_DIR})
 navbridge_warnings(navbridge_agent)
+# nlohmann::json for the external-agent protocol (header-only).
+target_link_libraries(navbridge_agent PUBLIC nlohmann_json::nlohmann_json)

@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "agent/dagger_expert.h"
 #include "agent/oracle_agent.h"
 #include "agent/replay_agent.h"
 #include "sim/error.h"
@@ -9,8 +10,10 @@
 namespace navbridge::bridge {
 
 const char* AgentFactory::kHelp =
-    "oracle, random, noisy:P (the oracle with a wrong move at probability P) or replay:FILE (an "
-    "R2R submission)";
+    "oracle, random, noisy:P (the oracle with a wrong move at probability P), replay:FILE (an "
+    "R2R submission), dagger (MARVAL's DAgger expert; also expert) or cmd:PROGRAM ARGS... (an "
+    "external agent over JSON lines, docs/agent-protocol.md; cmd@S:... sets a per-step timeout "
+    "of S seconds, default 30)";
 
 AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes)
     : spec_(spec) {
@@ -35,8 +38,30 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
         throw InputError(file, "", "no trajectory for episode " + e.instr_id);
       }
     }
+  } else if (spec == "dagger" || spec == "expert") {
+    kind_ = Kind::kDagger;
+  } else if (spec.rfind("cmd:", 0) == 0 || spec.rfind("cmd@", 0) == 0) {
+    kind_ = Kind::kExternal;
+    const std::size_t colon = spec.find(':');
+    agent::ExternalAgentOptions options;
+    if (spec[3] == '@') {
+      const std::string t =
+          spec.substr(4, colon == std::string::npos ? std::string::npos : colon - 4);
+      char* end = nullptr;
+      options.step_timeout_s = std::strtod(t.c_str(), &end);
+      if (colon == std::string::npos || t.empty() || *end != '\0' ||
+          !(options.step_timeout_s > 0.0 && options.step_timeout_s < 1e6)) {
+        throw InputError("--agent", "",
+                         "cmd@S:PROGRAM needs a timeout S in seconds (> 0), got " + spec);
+      }
+    }
+    options.argv = agent::splitCommandLine(spec.substr(colon + 1));
+    if (options.argv.empty()) throw InputError("--agent", "", "cmd:PROGRAM needs a program");
+    pool_ = std::make_shared<agent::AgentProcessPool>(std::move(options));
   } else {
-    throw InputError("--agent", "", "expected oracle, random, noisy:P or replay:FILE, got " + spec);
+    throw InputError(
+        "--agent", "",
+        "expected oracle, random, noisy:P, replay:FILE, dagger or cmd:PROGRAM, got " + spec);
   }
 }
 
@@ -55,6 +80,10 @@ std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
       return std::make_unique<agent::NoisyOracleAgent>(graph, episode.path, noise_);
     case Kind::kReplay:
       return std::make_unique<agent::ReplayAgent>(replay_.at(episode.instr_id));
+    case Kind::kDagger:
+      return std::make_unique<agent::DaggerExpertAgent>(graph, episode.path);
+    case Kind::kExternal:
+      return std::make_unique<agent::ExternalAgent>(pool_, episode.path);
   }
   return nullptr;
 }

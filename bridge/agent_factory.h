@@ -6,7 +6,11 @@
 //   oracle        follows the reference path, then the shortest path to the goal;
 //   random        a uniformly chosen candidate (or STOP) at every step;
 //   noisy:P       the oracle, with a wrong move at probability P;
-//   replay:FILE   the trajectories of an R2R submission (one per episode).
+//   replay:FILE   the trajectories of an R2R submission (one per episode);
+//   dagger        the DAgger expert of MARVAL (agent/dagger_expert.h; also `expert`);
+//   cmd:PROGRAM ARGS...    an external program over JSON lines (docs/agent-protocol.md),
+//                 started directly with argv split on spaces (no quoting, no shell);
+//   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30).
 
 #include <memory>
 #include <string>
@@ -14,6 +18,7 @@
 #include <vector>
 
 #include "agent/agent.h"
+#include "agent/external_agent.h"
 #include "agent/graph_view.h"
 #include "bridge/episodes.h"
 
@@ -38,11 +43,13 @@ class AgentFactory {
   static const char* kHelp;
 
  private:
-  enum class Kind { kOracle, kRandom, kNoisy, kReplay };
+  enum class Kind { kOracle, kRandom, kNoisy, kReplay, kDagger, kExternal };
   std::string spec_;
   Kind kind_ = Kind::kOracle;
   double noise_ = 0.0;
   std::unordered_map<std::string, std::vector<std::string>> replay_;
+  // External agents: idle processes, shared by every agent the factory makes (one per worker).
+  std::shared_ptr<agent::AgentProcessPool> pool_;
 };
 
 }  // namespace navbridge::bridge

@@ -99,8 +99,8 @@ TEST_F(EvalCli, ResumedRunEqualsUninterruptedRun) {
 TEST_F(EvalCli, BadInputStopsBeforeTheRun) {
   auto r = runCommand(demoEval("--mode teleport --agent wizard --out " + shellQuote(path("a"))));
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.output,
-              HasSubstr("--agent: expected oracle, random, noisy:P or replay:FILE, got wizard"));
+  EXPECT_THAT(r.output, HasSubstr("--agent: expected oracle, random, noisy:P, replay:FILE, dagger "
+                                  "or cmd:PROGRAM, got wizard"));
   r = runCommand(demoEval("--mode physics --out " + shellQuote(path("b"))));
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--robot: required in physics mode"));

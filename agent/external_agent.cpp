@@ -1,0 +1,330 @@
+#include "agent/external_agent.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+namespace navbridge::agent {
+namespace {
+
+using Json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::size_t kMaxLineBytes = 64u << 20;  // a reply longer than this is garbage
+
+std::string brief(const std::string& text) {
+  std::string out = text.size() > 200 ? text.substr(0, 200) + "..." : text;
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+  }
+  return out;
+}
+
+void ignoreSigpipe() {
+  static std::once_flag once;
+  std::call_once(once, [] { ::signal(SIGPIPE, SIG_IGN); });
+}
+
+}  // namespace
+
+std::vector<std::string> splitCommandLine(const std::string& text) {
+  std::vector<std::string> out;
+  std::string word;
+  for (char c : text) {
+    if (c == ' ') {
+      if (!word.empty()) out.push_back(std::move(word));
+      word.clear();
+    } else {
+      word += c;
+    }
+  }
+  if (!word.empty()) out.push_back(std::move(word));
+  return out;
+}
+
+AgentProcess::AgentProcess(const ExternalAgentOptions& options) : options_(options) {
+  if (options_.argv.empty()) throw ExternalAgentError("external agent: empty command");
+  ignoreSigpipe();
+  int to_child[2];
+  int from_child[2];
+  int exec_error[2];
+  if (::pipe2(to_child, O_CLOEXEC) != 0 || ::pipe2(from_child, O_CLOEXEC) != 0 ||
+      ::pipe2(exec_error, O_CLOEXEC) != 0) {
+    throw ExternalAgentError(std::string("external agent: pipe: ") + std::strerror(errno));
+  }
+  // Everything the child needs is prepared before fork (only async-signal-safe calls after).
+  std::vector<char*> args;
+  for (const auto& a : options_.argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0)
+    throw ExternalAgentError(std::string("external agent: fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::dup2(to_child[0], 0);
+    ::dup2(from_child[1], 1);
+    ::execvp(args[0], args.data());
+    const int e = errno;
+    [[maybe_unused]] const ssize_t n = ::write(exec_error[1], &e, sizeof e);
+    ::_exit(127);
+  }
+  pid_ = pid;
+  ::close(to_child[0]);
+  ::close(from_child[1]);
+  ::close(exec_error[1]);
+  in_fd_ = to_child[1];
+  out_fd_ = from_child[0];
+  int e = 0;
+  const ssize_t n = ::read(exec_error[0], &e, sizeof e);
+  ::close(exec_error[0]);
+  if (n == static_cast<ssize_t>(sizeof e)) {
+    ::waitpid(pid_, &wait_status_, 0);
+    reaped_ = true;
+    terminate();
+    throw ExternalAgentError("external agent: cannot start " + options_.argv[0] + ": " +
+                             std::strerror(e));
+  }
+  // The handshake; on failure the process is ended here (a throwing constructor runs no
+  // destructor).
+  try {
+    handshake();
+  } catch (...) {
+    terminate();
+    throw;
+  }
+}
+
+void AgentProcess::handshake() {
+  Json hello = {{"type", "hello"}, {"protocol", kAgentProtocolVersion}, {"navbridge", "0.1.0"}};
+  send(hello.dump());
+  const std::string reply = receive(std::max(options_.start_timeout_s, options_.step_timeout_s));
+  Json j;
+  try {
+    j = Json::parse(reply);
+  } catch (const std::exception&) {
+    fail("answered the hello with garbage: " + brief(reply));
+  }
+  if (!j.is_object() || j.value("type", "") != "hello" || !j.contains("protocol") ||
+      !j["protocol"].is_number_integer()) {
+    fail("answered the hello without {\"type\": \"hello\", \"protocol\": N}: " + brief(reply));
+  }
+  if (j["protocol"].get<int>() != kAgentProtocolVersion) {
+    fail("speaks protocol " + j["protocol"].dump() + ", navbridge speaks " +
+         std::to_string(kAgentProtocolVersion));
+  }
+  if (j.contains("name") && j["name"].is_string()) name_ = j["name"].get<std::string>();
+  if (j.contains("reference") && j["reference"].is_boolean()) {
+    wants_reference_ = j["reference"].get<bool>();
+  }
+}
+
+AgentProcess::~AgentProcess() { terminate(); }
+
+void AgentProcess::terminate() {
+  if (in_fd_ >= 0) ::close(in_fd_);
+  if (out_fd_ >= 0) ::close(out_fd_);
+  in_fd_ = out_fd_ = -1;
+  if (pid_ > 0 && !reaped_) {
+    // A well-behaved agent exits when its stdin closes; give it a second, then kill it.
+    for (int i = 0; i < 100; ++i) {
+      if (::waitpid(pid_, &wait_status_, WNOHANG) == pid_) {
+        reaped_ = true;
+        return;
+      }
+      ::usleep(10000);
+    }
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, &wait_status_, 0);
+    reaped_ = true;
+  }
+}
+
+std::string AgentProcess::exitDescription() {
+  if (!reaped_) {
+    // Give an exiting process a moment to be reaped, so the reason names its exit.
+    for (int i = 0; i < 50 && !reaped_; ++i) {
+      if (::waitpid(pid_, &wait_status_, WNOHANG) == pid_) {
+        reaped_ = true;
+      } else {
+        ::usleep(2000);
+      }
+    }
+  }
+  if (!reaped_) return "closed its stdout";
+  if (WIFEXITED(wait_status_))
+    return "exited with status " + std::to_string(WEXITSTATUS(wait_status_));
+  if (WIFSIGNALED(wait_status_)) {
+    return std::string("was killed by signal ") + std::to_string(WTERMSIG(wait_status_)) + " (" +
+           ::strsignal(WTERMSIG(wait_status_)) + ")";
+  }
+  return "stopped";
+}
+
+void AgentProcess::fail(const std::string& what) {
+  throw ExternalAgentError("external agent " + options_.argv[0] + " (pid " + std::to_string(pid_) +
+                           ") " + what);
+}
+
+void AgentProcess::send(const std::string& line) {
+  std::string data = line;
+  data += '\n';
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(in_fd_, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(exitDescription() + " (writing to it failed: " + std::strerror(errno) + ")");
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+std::string AgentProcess::receive(double timeout_s) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(timeout_s));
+  for (;;) {
+    const std::size_t nl = buffer_.find('\n');
+    if (nl != std::string::npos) {
+      std::string line = buffer_.substr(0, nl);
+      buffer_.erase(0, nl + 1);
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      return line;
+    }
+    if (buffer_.size() > kMaxLineBytes) fail("sent a line longer than 64 MiB");
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (left.count() <= 0) {
+      char secs[32];
+      std::snprintf(secs, sizeof secs, "%g", timeout_s);
+      fail(std::string("did not answer within ") + secs + " s (timeout)");
+    }
+    pollfd p{out_fd_, POLLIN, 0};
+    const int r = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count() + 1, 1 << 30)));
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) fail(std::string("poll failed: ") + std::strerror(errno));
+    if (r == 0) continue;
+    char chunk[65536];
+    const ssize_t n = ::read(out_fd_, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(exitDescription());
+    buffer_.append(chunk, static_cast<std::size_t>(n));
+  }
+}
+
+std::unique_ptr<AgentProcess> AgentProcessPool::acquire() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!idle_.empty()) {
+      auto p = std::move(idle_.back());
+      idle_.pop_back();
+      return p;
+    }
+    ++started_;
+  }
+  return std::make_unique<AgentProcess>(options_);
+}
+
+void AgentProcessPool::release(std::unique_ptr<AgentProcess> process) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  idle_.push_back(std::move(process));
+}
+
+int AgentProcessPool::started() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return started_;
+}
+
+ExternalAgent::ExternalAgent(std::shared_ptr<AgentProcessPool> pool,
+                             std::vector<std::string> reference)
+    : pool_(std::move(pool)), reference_(std::move(reference)) {}
+
+ExternalAgent::~ExternalAgent() {
+  if (process_) pool_->release(std::move(process_));
+}
+
+std::string ExternalAgent::name() const {
+  const std::string& program = pool_->options().argv.front();
+  return "cmd:" + program.substr(program.find_last_of('/') + 1);
+}
+
+void ExternalAgent::fail(const std::string& reason) {
+  process_.reset();  // killed, never reused
+  throw ExternalAgentError(reason);
+}
+
+void ExternalAgent::reset(const EpisodeStart& start) {
+  episode_ = start.instr_id;
+  history_.clear();
+  try {
+    if (!process_) process_ = pool_->acquire();
+    Json j = {{"type", "reset"},
+              {"episode", start.instr_id},
+              {"scan", start.scan_id},
+              {"instruction", start.instruction},
+              {"start", start.start_viewpoint_id},
+              {"heading", start.heading_rad},
+              {"seed", start.seed}};
+    if (process_->wantsReference()) j["reference"] = reference_;
+    process_->send(j.dump());
+  } catch (const ExternalAgentError& e) {
+    fail(e.what());
+  }
+}
+
+Action ExternalAgent::act(const Observation& obs) {
+  if (!process_) fail("external agent: act before reset");
+  Json cands = Json::array();
+  for (const auto& c : obs.candidates) {
+    cands.push_back({{"viewpoint", c.viewpoint_id},
+                     {"heading", c.rel_heading_rad},
+                     {"elevation", c.rel_elevation_rad},
+                     {"distance", c.distance_m}});
+  }
+  const Json j = {{"type", "step"},
+                  {"episode", episode_},
+                  {"step", obs.step},
+                  {"viewpoint", obs.viewpoint_id},
+                  {"heading", obs.heading_rad},
+                  {"elevation", obs.elevation_rad},
+                  {"candidates", cands},
+                  {"history", history_}};
+  std::string reply;
+  try {
+    process_->send(j.dump());
+    reply = process_->receive(pool_->options().step_timeout_s);
+  } catch (const ExternalAgentError& e) {
+    fail(std::string(e.what()) + " at step " + std::to_string(obs.step));
+  }
+  history_.push_back(obs.viewpoint_id);
+  const std::string where = "external agent " + pool_->options().argv.front() + " answered step " +
+                            std::to_string(obs.step) + " with ";
+  Json r;
+  try {
+    r = Json::parse(reply);
+  } catch (const std::exception&) {
+    fail(where + "garbage (not JSON): " + brief(reply));
+  }
+  if (!r.is_object() || !r.contains("action")) {
+    fail(where + "no \"action\" (garbage): " + brief(reply));
+  }
+  const Json& a = r["action"];
+  if (a.is_string() && a.get<std::string>() == "stop") return Action::Stop();
+  if (a.is_number_integer()) {
+    const auto k = a.get<long long>();
+    if (k >= 0 && k < static_cast<long long>(obs.candidates.size())) {
+      return Action::MoveTo(static_cast<int>(k));
+    }
+    fail(where + "candidate " + std::to_string(k) + " of " + std::to_string(obs.candidates.size()) +
+         " (garbage)");
+  }
+  fail(where +
+       "an action that is neither \"stop\" nor a candidate index (garbage): " + brief(reply));
+}
+
+}  // namespace navbridge::agent

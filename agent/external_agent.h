@@ -1,0 +1,128 @@
+#pragma once
+
+// External agents: a program started directly (fork/exec, never a shell) that plays the agent
+// over JSON lines on its stdin/stdout, in the versioned protocol of docs/agent-protocol.md.
+//
+//   navbridge -> agent   {"type":"hello","protocol":1,...}      agent -> {"type":"hello",...}
+//   navbridge -> agent   {"type":"reset",...}                    (no reply)
+//   navbridge -> agent   {"type":"step",...}                     agent -> {"action":"stop"|K}
+//
+// Failures (the program cannot start, exits, closes its stdout, misses the per-step timeout, or
+// answers something that is not a valid reply) throw ExternalAgentError with the reason; the
+// process is then killed and not reused, and the next episode starts a fresh one. The bridge
+// records the reason as the episode's error (end "error") and the run goes on.
+//
+// Processes are pooled: an ExternalAgent takes an idle process from its pool at reset (or starts
+// one) and gives it back, healthy, when it is destroyed, so each worker thread keeps one process
+// across episodes. The pool is thread-safe; an ExternalAgent is not (one per worker).
+//
+// Writing to a process that has exited raises SIGPIPE; the first process started sets SIGPIPE to
+// be ignored for the whole program (write errors are then reported as failures).
+
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "agent/agent.h"
+
+namespace navbridge::agent {
+
+/// The protocol version navbridge speaks (docs/agent-protocol.md).
+constexpr int kAgentProtocolVersion = 1;
+
+/// A failure of an external agent; what() gives the reason.
+class ExternalAgentError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ExternalAgentOptions {
+  std::vector<std::string> argv;  ///< program and arguments; argv[0] is looked up in PATH.
+  double step_timeout_s = 30.0;   ///< the longest wait for one reply.
+  double start_timeout_s = 30.0;  ///< the longest wait for the hello reply of a fresh process.
+};
+
+/// Splits a command line on spaces (runs of spaces count as one). There is no quoting: an
+/// argument cannot contain a space.
+std::vector<std::string> splitCommandLine(const std::string& text);
+
+/// One running agent program.
+class AgentProcess {
+ public:
+  /// Starts the program and does the handshake; throws ExternalAgentError on failure.
+  explicit AgentProcess(const ExternalAgentOptions& options);
+  ~AgentProcess();  ///< closes its stdin, then kills it if it has not exited within 1 s.
+  AgentProcess(const AgentProcess&) = delete;
+  AgentProcess& operator=(const AgentProcess&) = delete;
+
+  /// Sends one line (a newline is appended).
+  void send(const std::string& line);
+  /// Reads one line, waiting at most `timeout_s`; throws ExternalAgentError on exit, EOF or
+  /// timeout.
+  std::string receive(double timeout_s);
+
+  /// From the hello reply.
+  const std::string& agentName() const { return name_; }
+  bool wantsReference() const { return wants_reference_; }
+  int pid() const { return pid_; }
+
+ private:
+  [[noreturn]] void fail(const std::string& what);
+  std::string exitDescription();
+  void handshake();
+  void terminate();  // closes the pipes, then ends and reaps the process
+
+  ExternalAgentOptions options_;
+  int pid_ = -1;
+  int in_fd_ = -1;   // our end of the child's stdin
+  int out_fd_ = -1;  // our end of the child's stdout
+  bool reaped_ = false;
+  int wait_status_ = 0;
+  std::string buffer_;
+  std::string name_;
+  bool wants_reference_ = false;
+};
+
+/// Idle processes of one command, shared by every ExternalAgent made from it.
+class AgentProcessPool {
+ public:
+  explicit AgentProcessPool(ExternalAgentOptions options) : options_(std::move(options)) {}
+  /// An idle process, or a fresh one (throws ExternalAgentError when it cannot start).
+  std::unique_ptr<AgentProcess> acquire();
+  /// Gives a healthy process back for the next episode.
+  void release(std::unique_ptr<AgentProcess> process);
+  const ExternalAgentOptions& options() const { return options_; }
+  /// Processes started so far (restarts included).
+  int started() const;
+
+ private:
+  ExternalAgentOptions options_;
+  mutable std::mutex mutex_;
+  std::vector<std::unique_ptr<AgentProcess>> idle_;
+  int started_ = 0;
+};
+
+/// The Agent that forwards to a pooled process. `reference` is sent in reset only to agents
+/// that ask for it in their hello (debugging agents such as docs/examples/oracle_agent.py).
+class ExternalAgent : public Agent {
+ public:
+  ExternalAgent(std::shared_ptr<AgentProcessPool> pool, std::vector<std::string> reference);
+  ~ExternalAgent() override;
+  std::string name() const override;
+  void reset(const EpisodeStart& start) override;
+  Action act(const Observation& obs) override;
+
+ private:
+  [[noreturn]] void fail(const std::string& reason);
+
+  std::shared_ptr<AgentProcessPool> pool_;
+  std::vector<std::string> reference_;
+  std::unique_ptr<AgentProcess> process_;
+  std::string episode_;
+  std::vector<std::string> history_;
+};
+
+}  // namespace navbridge::agent

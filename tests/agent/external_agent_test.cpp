@@ -1,0 +1,166 @@
+// External agents over JSON lines (agent/external_agent.h): the example oracle reaches the
+// built-in oracle's success rate; crashing, hanging and garbage-answering agents fail their
+// episodes with the reason, are restarted, and the run goes on.
+
+#include "agent/external_agent.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "bridge/agent_factory.h"
+#include "bridge/embodied.h"
+#include "bridge/episodes.h"
+#include "bridge/evaluation.h"
+#include "bridge/nav_graph_view.h"
+#include "bridge/world.h"
+#include "sim/error.h"
+#include "sim/json_input.h"
+#include "tests/common/temp_dir_test.h"
+
+namespace navbridge::agent {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fx = navbridge::testing;
+
+const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kOracleExample = fx::sourceDir() + "/docs/examples/oracle_agent.py";
+const std::string kRandomExample = fx::sourceDir() + "/docs/examples/random_agent.py";
+const std::string kMisbehaving = fx::sourceDir() + "/tests/agent/misbehaving_agent.py";
+
+std::vector<bridge::Episode> episodes() {
+  bridge::WorldLoadOptions wo;
+  wo.load_mesh = false;
+  return bridge::loadEpisodes(bridge::loadWorld(kWorld, wo).episodesPath("val_seen_r2r"));
+}
+
+std::map<std::string, Json> records(const std::string& run_dir) {
+  std::map<std::string, Json> out;
+  for (const auto& j : parseJsonLines(readFileText(run_dir + "/episodes.jsonl"), "episodes.jsonl"))
+    out[j.at("instr_id").get<std::string>()] = j;
+  return out;
+}
+
+class ExternalAgentTest : public fx::TempDirTest {
+ protected:
+  bridge::EvalSummary run(const std::string& agent, const std::string& name, int max = -1) {
+    bridge::EvalOptions o;
+    o.bridge.mode = bridge::BridgeMode::kTeleport;
+    o.agent = agent;
+    o.max_episodes = max;
+    return bridge::runEvaluation(worlds_, episodes_, o, path(name));
+  }
+  std::vector<bridge::Episode> episodes_ = episodes();
+  bridge::EvalWorlds worlds_ =
+      bridge::EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, false, false);
+};
+
+TEST(SplitCommandLine, SplitsOnRunsOfSpacesWithoutQuoting) {
+  EXPECT_EQ(splitCommandLine("  python3  a.py --x 1 "),
+            (std::vector<std::string>{"python3", "a.py", "--x", "1"}));
+  EXPECT_EQ(splitCommandLine("'a b'"), (std::vector<std::string>{"'a", "b'"}));
+  EXPECT_TRUE(splitCommandLine("   ").empty());
+}
+
+TEST_F(ExternalAgentTest, TheExampleOracleReachesTheOraclesSuccessRate) {
+  const auto oracle = run("oracle", "oracle");
+  const auto external = run("cmd:python3 " + kOracleExample, "external");
+  ASSERT_EQ(external.episodes, static_cast<int>(episodes_.size()));
+  EXPECT_EQ(external.discrete.at("success"), oracle.discrete.at("success"));
+  EXPECT_EQ(external.discrete.at("success"), 1.0);
+  EXPECT_EQ(external.discrete.at("ndtw"), oracle.discrete.at("ndtw"));
+  EXPECT_EQ(external.outcomes.count("episode-error"), 0u);
+  // The same paths, episode by episode.
+  auto a = records(path("oracle"));
+  auto b = records(path("external"));
+  for (const auto& [id, r] : a) {
+    EXPECT_EQ(b.at(id).at("discrete_path"), r.at("discrete_path")) << id;
+    EXPECT_EQ(b.at(id).at("agent"), "cmd:python3");
+  }
+}
+
+TEST_F(ExternalAgentTest, TheRandomExampleIsReproducible) {
+  run("cmd:python3 " + kRandomExample, "r1", 8);
+  run("cmd:python3 " + kRandomExample, "r2", 8);
+  EXPECT_EQ(readFileText(path("r1/episodes.jsonl")), readFileText(path("r2/episodes.jsonl")));
+  for (const auto& [id, r] : records(path("r1"))) EXPECT_EQ(r.at("end"), "stop") << id;
+}
+
+TEST_F(ExternalAgentTest, OneProcessServesEveryEpisode) {
+  auto pool = std::make_shared<AgentProcessPool>(
+      ExternalAgentOptions{{"python3", kOracleExample}, 30.0, 30.0});
+  bridge::EmbodiedWorld w = worlds_.world(episodes_.front().scan);
+  bridge::BridgeConfig cfg;
+  cfg.mode = bridge::BridgeMode::kTeleport;
+  bridge::EpisodeRunner runner(w, cfg);
+  for (std::size_t i = 0; i < 6; ++i) {
+    ExternalAgent a(pool, episodes_[i].path);
+    EXPECT_EQ(runner.run(episodes_[i], a, 1).discrete.success, 1.0);
+  }
+  EXPECT_EQ(pool->started(), 1);
+}
+
+struct Misbehaviour {
+  const char* mode;
+  const char* reason;  // part of the recorded error
+};
+
+class Misbehaving : public ExternalAgentTest, public ::testing::WithParamInterface<Misbehaviour> {};
+
+TEST_P(Misbehaving, FailsItsEpisodesWithTheReasonAndTheRunGoesOn) {
+  // Episodes 2 and 5 go wrong; the others are played like the oracle, by restarted processes.
+  const std::string bad1 = episodes_[2].instr_id;
+  const std::string bad2 = episodes_[5].instr_id;
+  const auto s = run(std::string("cmd@1:python3 ") + kMisbehaving + " " + GetParam().mode + " " +
+                         bad1 + " " + bad2,
+                     "run", 8);
+  EXPECT_EQ(s.episodes, 8);
+  const auto recs = records(path("run"));
+  ASSERT_EQ(recs.size(), 8u);
+  for (const auto& [id, r] : recs) {
+    if (id == bad1 || id == bad2) {
+      EXPECT_EQ(r.at("end"), "error") << id;
+      EXPECT_THAT(r.at("error").get<std::string>(), HasSubstr(GetParam().reason)) << id;
+      EXPECT_THAT(r.at("error").get<std::string>(), HasSubstr("step 0")) << id;
+    } else {
+      EXPECT_EQ(r.at("end"), "stop") << id << ": " << r.at("error");
+      EXPECT_EQ(r.at("discrete").at("success"), 1.0) << id;
+    }
+  }
+  EXPECT_EQ(s.outcomes.at("episode-error"), 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Modes, Misbehaving,
+    ::testing::Values(Misbehaviour{"crash", "exited with status 3"},
+                      Misbehaviour{"hang", "did not answer within 1 s (timeout)"},
+                      Misbehaviour{"garbage", "garbage (not JSON): this is not json"},
+                      Misbehaviour{"badindex", "candidate 999 of"}),
+    [](const auto& param_info) { return std::string(param_info.param.mode); });
+
+TEST_F(ExternalAgentTest, AProgramThatCannotStartFailsEveryEpisode) {
+  const auto s = run("cmd:/nonexistent/agent --flag", "missing", 3);
+  EXPECT_EQ(s.episodes, 3);
+  for (const auto& [id, r] : records(path("missing"))) {
+    EXPECT_EQ(r.at("end"), "error");
+    EXPECT_THAT(r.at("error").get<std::string>(),
+                HasSubstr("cannot start /nonexistent/agent: No such file or directory"));
+  }
+}
+
+TEST(AgentFactorySpecs, ExternalAndExpertSpecs) {
+  const std::vector<bridge::Episode> none;
+  EXPECT_NO_THROW(bridge::AgentFactory("dagger", none));
+  EXPECT_NO_THROW(bridge::AgentFactory("expert", none));
+  EXPECT_NO_THROW(bridge::AgentFactory("cmd:python3 x.py", none));
+  EXPECT_NO_THROW(bridge::AgentFactory("cmd@2.5:python3 x.py", none));
+  EXPECT_THROW(bridge::AgentFactory("cmd:", none), InputError);
+  EXPECT_THROW(bridge::AgentFactory("cmd@:python3", none), InputError);
+  EXPECT_THROW(bridge::AgentFactory("cmd@-1:python3", none), InputError);
+  EXPECT_THROW(bridge::AgentFactory("cmd@2", none), InputError);
+}
+
+}  // namespace
+}  // namespace navbridge::agent
