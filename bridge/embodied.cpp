@@ -305,6 +305,8 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   for (int step = 0; step < config_.max_actions; ++step) {
     const Eigen::Vector3d camera = s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
     observe(g, s.node, camera, s.heading_rad, step, obs);
+    if (observer_)
+      observer_({s.t_s, s.p_W, s.heading_rad}, out.actions.empty() ? nullptr : &out.actions.back());
     const agent::Action action = agent.act(obs);
     if (action.stop) {
       out.end = "stop";

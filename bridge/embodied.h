@@ -16,6 +16,7 @@
 // internally synchronised); each thread uses its own EpisodeRunner.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -129,6 +130,11 @@ class EpisodeRunner {
 
   const BridgeConfig& config() const { return config_; }
 
+  /// Called before every agent decision with the body's true pose and the record of the last
+  /// action (null before the first); for step-wise drivers (bridge/session.h).
+  using StepObserver = std::function<void(const PoseSample& pose, const ActionRecord* last)>;
+  void setStepObserver(StepObserver observer) { observer_ = std::move(observer); }
+
  private:
   struct State;
   void executeTeleport(State& s, int target, ActionRecord& rec);
@@ -144,6 +150,7 @@ class EpisodeRunner {
   BridgeConfig config_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<sim::PhysicsWorld> physics_;
+  StepObserver observer_;
 };
 
 /// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).
