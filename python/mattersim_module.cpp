@@ -1,0 +1,576 @@
+// The `MatterSim` Python module: MatterSim's batched API (spec/VLN-FORMATS.md §2) with its exact
+// semantics in teleport mode, over bridge::GraphSim; plus setEmbodiment(), which runs the same
+// agent loop on a robot body (kinematic or physics) through bridge::EmbodiedSession.
+// docs/python.md describes it.
+
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bridge/graph_sim.h"
+#include "bridge/session.h"
+#include "python/common.h"
+#include "sim/angles.h"
+#include "sim/error.h"
+
+namespace navbridge::python {
+namespace {
+
+namespace py = pybind11;
+using bridge::BridgeMode;
+using bridge::GraphSim;
+using bridge::GraphSimConfig;
+using bridge::NavGraph;
+using bridge::SimState;
+using bridge::ViewPoint;
+
+constexpr double kHeadingIncrement = kTwoPi / 12.0;
+constexpr double kElevationIncrement = kPi / 6.0;
+
+/// A ViewPoint as Python sees it: a snapshot (MatterSim creates new ViewPoints on every call).
+struct PyViewPoint {
+  std::string viewpointId;
+  int ix = 0;
+  double x = 0, y = 0, z = 0, rel_heading = 0, rel_elevation = 0, rel_distance = 0;
+};
+
+PyViewPoint toPy(const ViewPoint& v) {
+  return {v.viewpointId(), v.ix, v.x, v.y, v.z, v.rel_heading, v.rel_elevation, v.rel_distance};
+}
+
+/// Embodied extras of one agent.
+struct EmbodiedExtras {
+  double pose[4] = {0, 0, 0, 0};  // true floor point x, y, z and body heading
+  std::string outcome;            // last move's outcome ("" before any)
+  std::string reason;
+  bool off_graph = false;
+  bool ended = false;             // the body's episode ended (max actions, fell, error)
+  std::vector<int> candidate_of;  // navigableLocations[k] -> observation candidate (k >= 1)
+};
+
+class Simulator;
+
+/// Everything a Simulator owns; SimState proxies share it so they stay valid.
+struct Impl {
+  // Settings (MatterSim's defaults, spec §2.1).
+  GraphSimConfig config;
+  std::string nav_graph_path = "./connectivity";
+  std::string dataset_path = "./data/v1/scans/";
+  bool rendering = true, depth = false, preload = false;
+  int cache_size = 200;
+  // Embodiment.
+  BridgeMode mode = BridgeMode::kTeleport;
+  std::string robot_yaml;
+  bridge::BridgeConfig bridge_config;
+  // Runtime.
+  bool initialized = false;
+  std::shared_ptr<const bridge::EvalWorlds> worlds;
+  std::unique_ptr<GraphSim> sim;                                   // teleport
+  std::vector<std::unique_ptr<bridge::EmbodiedSession>> sessions;  // embodied, per agent
+  std::vector<SimState> emb_states;
+  std::vector<EmbodiedExtras> extras;
+  std::vector<py::object> proxies;
+  std::vector<py::object> nav_lists;
+  bool episode_started = false;
+
+  bool embodied() const { return mode != BridgeMode::kTeleport; }
+  std::size_t batch() const { return static_cast<std::size_t>(config.batch_size); }
+  const SimState& state(std::size_t a) const {
+    return embodied() ? emb_states[a] : sim->getState()[a];
+  }
+};
+
+/// Live view of an agent's navigableLocations (len, index, slice, iteration).
+struct NavList {
+  std::shared_ptr<Impl> impl;
+  std::size_t agent;
+  const std::vector<ViewPoint>& v() const { return impl->state(agent).navigableLocations; }
+};
+
+/// Live reference to one agent's state (MatterSim's getState() objects change on the next call).
+struct PyState {
+  std::shared_ptr<Impl> impl;
+  std::size_t agent;
+  const SimState& s() const { return impl->state(agent); }
+};
+
+void setHeadingElevation(const GraphSimConfig& cfg, SimState& state, double heading,
+                         double elevation) {
+  state.heading = wrapTwoPi(heading);
+  if (cfg.discretized_views) {
+    int step = static_cast<int>(std::lround(state.heading / kHeadingIncrement));
+    if (step == 12) step = 0;
+    state.heading = step * kHeadingIncrement;
+    if (elevation < -kElevationIncrement / 2.0) {
+      state.elevation = -kElevationIncrement;
+      state.viewIndex = step;
+    } else if (elevation > kElevationIncrement / 2.0) {
+      state.elevation = kElevationIncrement;
+      state.viewIndex = step + 24;
+    } else {
+      state.elevation = 0.0;
+      state.viewIndex = step + 12;
+    }
+  } else {
+    state.elevation = std::max(std::min(elevation, cfg.max_elevation_rad), cfg.min_elevation_rad);
+  }
+}
+
+// MatterSim's populateNavigable (spec §2.6) for a body: from the TRUE camera position, over the
+// localised node's neighbours; candidate_of maps each entry to its neighbour index.
+void populateEmbodied(const GraphSimConfig& cfg, const NavGraph& g, const Eigen::Vector3d& cam,
+                      SimState& state, std::vector<int>& candidate_of) {
+  auto& nav = state.navigableLocations;
+  nav.clear();
+  candidate_of.clear();
+  std::vector<double> keys;
+  nav.push_back(state.location);
+  keys.push_back(0.0);
+  candidate_of.push_back(-1);
+  const double adjusted = kPi / 2.0 - state.heading;
+  const float ux = static_cast<float>(std::cos(adjusted));
+  const float uy = static_cast<float>(std::sin(adjusted));
+  const double cos_half_hfov =
+      std::cos(cfg.vfov_rad * cfg.camera_width_px / cfg.camera_height_px / 2.0);
+  const Eigen::Vector3f c = cam.cast<float>();
+  const auto nb = g.neighbours(state.location.ix);
+  for (std::size_t k = 0; k < nb.size(); ++k) {
+    const int i = nb[k];
+    const Eigen::Vector3f& p = g.positionF(i);
+    const float tx = p.x() - c.x(), ty = p.y() - c.y(), tz = p.z() - c.z();
+    const float h2 = tx * tx + ty * ty;
+    if (cfg.restricted_navigation) {
+      if (!(h2 > 0.0f)) continue;
+      const float inv = 1.0f / std::sqrt(h2);
+      if (!(static_cast<double>((tx * inv) * ux + (ty * inv) * uy) >= cos_half_hfov)) continue;
+    }
+    const double rh =
+        std::atan2(static_cast<double>(tx * uy - ty * ux), static_cast<double>(tx * ux + ty * uy));
+    const double re =
+        std::atan2(static_cast<double>(tz), static_cast<double>(std::sqrt(h2))) - state.elevation;
+    const double key = std::sqrt(rh * rh + re * re);
+    ViewPoint vp{&g.viewpointId(i),
+                 i,
+                 p.x(),
+                 p.y(),
+                 p.z(),
+                 rh,
+                 re,
+                 static_cast<double>(std::sqrt(h2 + tz * tz))};
+    std::size_t j = nav.size();
+    nav.push_back(vp);
+    keys.push_back(key);
+    candidate_of.push_back(static_cast<int>(k));
+    while (j > 1 && keys[j - 1] > key) {
+      std::swap(nav[j], nav[j - 1]);
+      std::swap(keys[j], keys[j - 1]);
+      std::swap(candidate_of[j], candidate_of[j - 1]);
+      --j;
+    }
+  }
+}
+
+class Simulator {
+ public:
+  Simulator() : impl_(std::make_shared<Impl>()) {}
+  // The proxies hold the Impl; dropping them here breaks the cycle (proxies the caller still
+  // holds keep the Impl alive).
+  ~Simulator() {
+    impl_->proxies.clear();
+    impl_->nav_lists.clear();
+  }
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  // Pre-init setters: ignored once initialize() has run (MatterSim).
+  void setDatasetPath(const std::string& p) {
+    if (!impl_->initialized) impl_->dataset_path = p;
+  }
+  void setNavGraphPath(const std::string& p) {
+    if (!impl_->initialized) impl_->nav_graph_path = p;
+  }
+  void setRenderingEnabled(bool b) {
+    if (!impl_->initialized) impl_->rendering = b;
+  }
+  void setDiscretizedViewingAngles(bool b) {
+    if (!impl_->initialized) impl_->config.discretized_views = b;
+  }
+  void setRestrictedNavigation(bool b) {
+    if (!impl_->initialized) impl_->config.restricted_navigation = b;
+  }
+  void setPreloadingEnabled(bool b) {
+    if (!impl_->initialized) impl_->preload = b;
+  }
+  void setDepthEnabled(bool b) {
+    if (!impl_->initialized) impl_->depth = b;
+  }
+  void setBatchSize(unsigned n) {
+    if (impl_->initialized) return;
+    if (n < 1) throw InputError("setBatchSize", "size", "must be >= 1, got 0");
+    impl_->config.batch_size = static_cast<int>(n);
+  }
+  void setCacheSize(unsigned n) {
+    if (!impl_->initialized) impl_->cache_size = static_cast<int>(n);
+  }
+  void setSeed(int s) {
+    if (!impl_->initialized) impl_->config.seed = s;
+  }
+  // Not guarded.
+  void setCameraResolution(int w, int h) {
+    if (impl_->sim) {
+      impl_->sim->setCameraResolution(w, h);
+    } else if (w <= 0 || h <= 0) {
+      throw InputError("setCameraResolution", "", "width and height must be > 0");
+    }
+    impl_->config.camera_width_px = w;
+    impl_->config.camera_height_px = h;
+  }
+  void setCameraVFOV(double v) {
+    if (!std::isfinite(v) || v <= 0.0)
+      throw InputError("setCameraVFOV", "vfov", "must be a finite number of radians > 0");
+    if (impl_->sim) impl_->sim->setCameraVFOV(v);
+    impl_->config.vfov_rad = v;
+  }
+  bool setElevationLimits(double lo, double hi) {
+    if (impl_->sim) impl_->sim->setElevationLimits(lo, hi);
+    return impl_->config.setElevationLimits(lo, hi);
+  }
+
+  /// navbridge's extra setter: "teleport" (MatterSim), "kinematic" or "physics" on `robot`.
+  void setEmbodiment(const std::string& mode, const std::string& robot, const py::object& noise,
+                     int max_actions) {
+    const BridgeMode m = bridge::parseBridgeMode(mode, "setEmbodiment: mode");
+    if (m != BridgeMode::kTeleport && robot.empty())
+      throw InputError("setEmbodiment", "robot", "required in " + mode + " mode");
+    if (!noise.is_none())
+      throw InputError("setEmbodiment", "noise", "noise models are not available yet; pass None");
+    if (max_actions < 1) throw InputError("setEmbodiment", "max_actions", "must be >= 1");
+    impl_->mode = m;
+    impl_->robot_yaml = robot;
+    impl_->bridge_config = bridge::BridgeConfig{};
+    impl_->bridge_config.mode = m;
+    impl_->bridge_config.max_actions = max_actions;
+    impl_->sessions.clear();
+    impl_->episode_started = false;
+    if (impl_->initialized) load();
+  }
+  std::string embodiment() const { return bridge::bridgeModeName(impl_->mode); }
+
+  void initialize() {
+    if (impl_->initialized) return;
+    load();
+    impl_->initialized = true;
+  }
+
+  void newEpisode(const std::vector<std::string>& scans, const std::vector<std::string>& vps,
+                  const std::vector<double>& headings, const std::vector<double>& elevations) {
+    initialize();
+    Impl& im = *impl_;
+    if (!im.embodied()) {
+      im.sim->newEpisode(scans, vps, headings, elevations);
+      im.episode_started = true;
+      return;
+    }
+    // Validate exactly as GraphSim does (same messages), then start one body per agent.
+    GraphSim check(im.worlds->graphs(), im.config);
+    check.newEpisode(scans, vps, headings, elevations);
+    startEmbodied(check);
+  }
+
+  void newRandomEpisode(const std::vector<std::string>& scans) {
+    initialize();
+    Impl& im = *impl_;
+    im.sim->newRandomEpisode(scans);
+    im.episode_started = true;
+    if (im.embodied()) startEmbodied(*im.sim);
+  }
+
+  void makeAction(const std::vector<int>& indices, const std::vector<double>& dh,
+                  const std::vector<double>& de) {
+    Impl& im = *impl_;
+    if (!im.initialized)
+      throw std::runtime_error("makeAction: call initialize() (or newEpisode) first");
+    if (!im.episode_started) throw std::runtime_error("makeAction: call newEpisode first");
+    if (!im.embodied()) {
+      im.sim->makeAction(indices, dh, de);
+      return;
+    }
+    makeEmbodiedAction(indices, dh, de);
+  }
+
+  py::list getState() {
+    Impl& im = *impl_;
+    if (!im.initialized)
+      throw std::runtime_error("getState: call initialize() (or newEpisode) first");
+    py::list out(im.proxies.size());
+    for (std::size_t i = 0; i < im.proxies.size(); ++i) out[i] = im.proxies[i];
+    return out;
+  }
+
+  void close() {}
+  void resetTimers() {}
+  std::string timingInfo() const { return "navbridge MatterSim: no rendering, no timers"; }
+
+  const std::shared_ptr<Impl>& impl() const { return impl_; }
+
+ private:
+  void load() {
+    Impl& im = *impl_;
+    const bool embodied = im.embodied();
+    im.worlds = sharedWorlds(im.nav_graph_path, im.dataset_path, im.robot_yaml, embodied,
+                             im.mode == BridgeMode::kPhysics);
+    im.sim = std::make_unique<GraphSim>(im.worlds->graphs(), im.config);
+    im.emb_states.assign(im.batch(), SimState{});
+    im.extras.assign(im.batch(), EmbodiedExtras{});
+    im.sessions.clear();
+    im.sessions.resize(im.batch());
+    im.proxies.clear();
+    im.nav_lists.clear();
+    for (std::size_t a = 0; a < im.batch(); ++a) {
+      im.proxies.push_back(py::cast(PyState{impl_, a}));
+      im.nav_lists.push_back(py::cast(NavList{impl_, a}));
+    }
+  }
+
+  void refreshEmbodied(std::size_t a) {
+    Impl& im = *impl_;
+    bridge::EmbodiedSession& s = *im.sessions[a];
+    const NavGraph& g = *s.world().graph;
+    SimState& st = im.emb_states[a];
+    EmbodiedExtras& ex = im.extras[a];
+    const std::string& node_id =
+        s.done() ? (s.record().discrete_path.empty() ? st.location.viewpointId()
+                                                     : s.record().discrete_path.back())
+                 : s.observation().viewpoint_id;
+    const int ix = *g.find(node_id);
+    const Eigen::Vector3f& p = g.positionF(ix);
+    st.location = ViewPoint{&g.viewpointId(ix), ix, p.x(), p.y(), p.z(), 0.0, 0.0, 0.0};
+    const bridge::PoseSample& pose = s.pose();
+    ex.pose[0] = pose.p_W.x();
+    ex.pose[1] = pose.p_W.y();
+    ex.pose[2] = pose.p_W.z();
+    ex.pose[3] = pose.heading_rad;
+    ex.ended = s.done();
+    const Eigen::Vector3d cam = pose.p_W + Eigen::Vector3d(0, 0, s.world().body.camera_height_m);
+    populateEmbodied(im.config, g, cam, st, ex.candidate_of);
+  }
+
+  void startEmbodied(const GraphSim& from) {
+    Impl& im = *impl_;
+    for (std::size_t a = 0; a < im.batch(); ++a) {
+      const SimState& src = from.getState()[a];
+      const bridge::EmbodiedWorld& w = im.worlds->world(src.scanId);
+      if (!im.sessions[a] || &im.sessions[a]->world() != &w) {
+        im.sessions[a] = std::make_unique<bridge::EmbodiedSession>(w, im.bridge_config);
+      }
+      bridge::Episode e;
+      e.instr_id = "agent" + std::to_string(a);
+      e.scan = src.scanId;
+      e.path = {src.location.viewpointId()};
+      e.heading_rad = src.heading;
+      {
+        py::gil_scoped_release release;
+        im.sessions[a]->reset(
+            e, bridge::episodeSeed(static_cast<std::uint64_t>(im.config.seed), e.instr_id));
+      }
+      SimState& st = im.emb_states[a];
+      st.scanId = src.scanId;
+      st.step = 0;
+      st.heading = src.heading;
+      st.elevation = src.elevation;
+      st.viewIndex = src.viewIndex;
+      st.location = src.location;
+      im.extras[a] = EmbodiedExtras{};
+      refreshEmbodied(a);
+    }
+    im.episode_started = true;
+  }
+
+  void makeEmbodiedAction(const std::vector<int>& indices, const std::vector<double>& dh,
+                          const std::vector<double>& de) {
+    Impl& im = *impl_;
+    const std::size_t n = im.batch();
+    auto size_check = [&](const char* arg, std::size_t size) {
+      if (size != n)
+        throw InputError("makeAction", arg,
+                         "expected " + std::to_string(n) +
+                             " entries (one per agent, the batch size), got " +
+                             std::to_string(size));
+    };
+    size_check("indices", indices.size());
+    size_check("headingDeltas", dh.size());
+    size_check("elevationDeltas", de.size());
+    for (std::size_t a = 0; a < n; ++a) {
+      const std::size_t count = im.emb_states[a].navigableLocations.size();
+      if (indices[a] < 0 || static_cast<std::size_t>(indices[a]) >= count)
+        throw InputError("makeAction", "indices[" + std::to_string(a) + "]",
+                         "Invalid action index: " + std::to_string(indices[a]) +
+                             " in environment " + std::to_string(a) + " of " + std::to_string(n) +
+                             "; it has " + std::to_string(count) +
+                             " navigable locations (0 = stay)");
+      if (!std::isfinite(dh[a]) || !std::isfinite(de[a]))
+        throw InputError("makeAction", "headingDeltas/elevationDeltas[" + std::to_string(a) + "]",
+                         "expected a finite angle in radians");
+    }
+    for (std::size_t a = 0; a < n; ++a) {
+      SimState& st = im.emb_states[a];
+      EmbodiedExtras& ex = im.extras[a];
+      st.step += 1;
+      if (indices[a] > 0) {
+        const int k = ex.candidate_of[static_cast<std::size_t>(indices[a])];
+        bridge::EmbodiedSession& s = *im.sessions[a];
+        if (s.done()) {
+          ex.outcome = "episode-ended";
+          ex.reason = s.record().end;
+        } else {
+          {
+            py::gil_scoped_release release;
+            s.step(agent::Action::MoveTo(k));
+          }
+          if (const bridge::ActionRecord* r = s.lastAction()) {
+            ex.outcome = r->outcome;
+            ex.reason = r->reason;
+            ex.off_graph = r->off_graph;
+          }
+        }
+      }
+      double h = dh[a], e = de[a];
+      if (im.config.discretized_views) {
+        h = h > 0 ? kHeadingIncrement : (h < 0 ? -kHeadingIncrement : 0.0);
+        e = e > 0 ? kElevationIncrement : (e < 0 ? -kElevationIncrement : 0.0);
+      }
+      setHeadingElevation(im.config, st, st.heading + h, st.elevation + e);
+      refreshEmbodied(a);
+    }
+  }
+
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace
+}  // namespace navbridge::python
+
+PYBIND11_MODULE(MatterSim, m) {
+  namespace py = pybind11;
+  using namespace navbridge::python;
+  m.doc() =
+      "navbridge's MatterSim: the batched MatterSim API over the navigation graph (teleport, "
+      "exact MatterSim semantics), and on a robot body with setEmbodiment(). See docs/python.md.";
+  registerExceptions(m);
+
+  py::class_<PyViewPoint>(m, "ViewPoint")
+      .def_readonly("viewpointId", &PyViewPoint::viewpointId)
+      .def_readonly("ix", &PyViewPoint::ix)
+      .def_readonly("x", &PyViewPoint::x)
+      .def_readonly("y", &PyViewPoint::y)
+      .def_readonly("z", &PyViewPoint::z)
+      .def_readonly("rel_heading", &PyViewPoint::rel_heading)
+      .def_readonly("rel_elevation", &PyViewPoint::rel_elevation)
+      .def_readonly("rel_distance", &PyViewPoint::rel_distance)
+      .def("__repr__", [](const PyViewPoint& v) {
+        return "<ViewPoint " + v.viewpointId + " ix=" + std::to_string(v.ix) + ">";
+      });
+
+  py::class_<NavList>(m, "ViewPointList")
+      .def("__len__", [](const NavList& l) { return l.v().size(); })
+      .def("__getitem__",
+           [](const NavList& l, long long i) {
+             const auto& v = l.v();
+             const long long n = static_cast<long long>(v.size());
+             if (i < 0) i += n;
+             if (i < 0 || i >= n) throw py::index_error("navigableLocations index out of range");
+             return toPy(v[static_cast<std::size_t>(i)]);
+           })
+      .def("__getitem__",
+           [](const NavList& l, const py::slice& sl) {
+             const auto& v = l.v();
+             std::size_t start = 0, stop = 0, step = 0, len = 0;
+             if (!sl.compute(v.size(), &start, &stop, &step, &len)) throw py::error_already_set();
+             py::list out(len);
+             for (std::size_t k = 0; k < len; ++k) out[k] = py::cast(toPy(v[start + k * step]));
+             return out;
+           })
+      .def("__iter__", [](const NavList& l) {
+        py::list out;
+        for (const auto& vp : l.v()) out.append(py::cast(toPy(vp)));
+        return py::iter(out);
+      });
+
+  py::class_<PyState>(m, "SimState")
+      .def_property_readonly("scanId", [](const PyState& p) { return p.s().scanId; })
+      .def_property_readonly("step", [](const PyState& p) { return p.s().step; })
+      .def_property_readonly("location", [](const PyState& p) { return toPy(p.s().location); })
+      .def_property_readonly("heading", [](const PyState& p) { return p.s().heading; })
+      .def_property_readonly("elevation", [](const PyState& p) { return p.s().elevation; })
+      .def_property_readonly("viewIndex", [](const PyState& p) { return p.s().viewIndex; })
+      .def_property_readonly("navigableLocations",
+                             [](const PyState& p) { return p.impl->nav_lists[p.agent]; })
+      // Rendering is not available yet (docs/python.md): rgb and depth are None.
+      .def_property_readonly("rgb", [](const PyState&) { return py::none(); })
+      .def_property_readonly("depth", [](const PyState&) { return py::none(); })
+      // navbridge extras (both modes): the body's true pose and the last move's outcome.
+      .def_property_readonly(
+          "embodiment",
+          [](const PyState& p) { return navbridge::bridge::bridgeModeName(p.impl->mode); })
+      .def_property_readonly("pose",
+                             [](const PyState& p) {
+                               const Impl& im = *p.impl;
+                               if (im.embodied()) {
+                                 const auto& e = im.extras[p.agent];
+                                 return py::make_tuple(e.pose[0], e.pose[1], e.pose[2], e.pose[3]);
+                               }
+                               const SimState& s = p.s();
+                               const auto* g = im.worlds->graphs().find(s.scanId);
+                               const double h = g ? g->record(s.location.ix).height : 0.0;
+                               return py::make_tuple(s.location.x, s.location.y, s.location.z - h,
+                                                     s.heading);
+                             })
+      .def_property_readonly("actionOutcome",
+                             [](const PyState& p) {
+                               return p.impl->embodied() ? p.impl->extras[p.agent].outcome
+                                                         : std::string();
+                             })
+      .def_property_readonly("actionReason",
+                             [](const PyState& p) {
+                               return p.impl->embodied() ? p.impl->extras[p.agent].reason
+                                                         : std::string();
+                             })
+      .def_property_readonly(
+          "offGraph",
+          [](const PyState& p) { return p.impl->embodied() && p.impl->extras[p.agent].off_graph; })
+      .def_property_readonly("episodeEnded", [](const PyState& p) {
+        return p.impl->embodied() && p.impl->extras[p.agent].ended;
+      });
+
+  py::class_<Simulator>(m, "Simulator")
+      .def(py::init<>())
+      .def("setDatasetPath", &Simulator::setDatasetPath)
+      .def("setNavGraphPath", &Simulator::setNavGraphPath)
+      .def("setRenderingEnabled", &Simulator::setRenderingEnabled)
+      .def("setCameraResolution", &Simulator::setCameraResolution)
+      .def("setCameraVFOV", &Simulator::setCameraVFOV)
+      .def("setElevationLimits", &Simulator::setElevationLimits)
+      .def("setDiscretizedViewingAngles", &Simulator::setDiscretizedViewingAngles)
+      .def("setRestrictedNavigation", &Simulator::setRestrictedNavigation)
+      .def("setPreloadingEnabled", &Simulator::setPreloadingEnabled)
+      .def("setDepthEnabled", &Simulator::setDepthEnabled)
+      .def("setBatchSize", &Simulator::setBatchSize)
+      .def("setCacheSize", &Simulator::setCacheSize)
+      .def("setSeed", &Simulator::setSeed)
+      .def("setEmbodiment", &Simulator::setEmbodiment, py::arg("mode"), py::arg("robot") = "",
+           py::arg("noise") = py::none(), py::arg("max_actions") = 1000,
+           "navbridge: 'teleport' (MatterSim), or 'kinematic' / 'physics' on the robot YAML")
+      .def("embodiment", &Simulator::embodiment)
+      .def("initialize", &Simulator::initialize)
+      .def("newEpisode", &Simulator::newEpisode)
+      .def("newRandomEpisode", &Simulator::newRandomEpisode)
+      .def("makeAction", &Simulator::makeAction)
+      .def("getState", &Simulator::getState)
+      .def("close", &Simulator::close)
+      .def("resetTimers", &Simulator::resetTimers)
+      .def("timingInfo", &Simulator::timingInfo);
+}
