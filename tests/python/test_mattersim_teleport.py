@@ -68,6 +68,13 @@ def check_errors(path, scan, vp):
         pass
     assert sim.setElevationLimits(-0.5, 0.5) is True
     assert sim.setElevationLimits(0.1, 0.5) is False
+    # The HAMT 36-view sweep (spec §2.8): viewIndex follows the sweep.
+    sweep = L.make_sim(path, batch=1)
+    sweep.newEpisode([scan], [vp], [0.0], [math.radians(-30)])
+    assert sweep.getState()[0].viewIndex == 0
+    for ix in range(1, 36):
+        sweep.makeAction([0], [1.0], [1.0] if ix % 12 == 0 else [0.0])
+        assert sweep.getState()[0].viewIndex == ix, (ix, sweep.getState()[0].viewIndex)
     s = sim.getState()[0]
     assert s.rgb is None and s.depth is None
     assert len(s.navigableLocations) >= 1 and s.navigableLocations[0].viewpointId == vp
