@@ -63,6 +63,11 @@ ExpertAction DaggerExpert::nextAction(const std::string& current) const {
   return out;
 }
 
+ExpertAction daggerExpertAction(const GraphView& graph, const std::vector<std::string>& reference,
+                                const std::string& current) {
+  return DaggerExpert(graph, reference).nextAction(current);
+}
+
 Action DaggerExpertAgent::act(const Observation& obs) {
   last_ = expert_.nextAction(obs.viewpoint_id);
   if (last_.next.empty()) return Action::Stop();

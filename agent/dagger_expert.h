@@ -62,6 +62,11 @@ class DaggerExpert {
   bool reference_is_shortest_ = true;
 };
 
+/// A one-off query (for labelling a learner's states): the expert action from `current` for
+/// `reference`. Build a DaggerExpert to label many states of one episode.
+ExpertAction daggerExpertAction(const GraphView& graph, const std::vector<std::string>& reference,
+                                const std::string& current);
+
 /// The expert as an agent: moves to the candidate the expert names, stops at the goal, and
 /// stops when that viewpoint is not among the candidates (it never guesses).
 class DaggerExpertAgent : public Agent {

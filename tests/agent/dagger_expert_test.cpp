@@ -92,6 +92,7 @@ TEST_F(Mp3dExpert, OffAShortestReferenceItTakesTheShortestPathToTheGoal) {
   ASSERT_GE(to_goal.size(), 2u);
   EXPECT_EQ(a.next, g.viewpointId(to_goal[1]));
   EXPECT_EQ(a.toward, g.viewpointId(path.back()));
+  EXPECT_EQ(daggerExpertAction(*view_, ids(g, path), g.viewpointId(off)).next, a.next);
 }
 
 TEST_F(Mp3dExpert, OffANonShortestReferenceItReturnsToTheClosestReferenceNode) {
