@@ -22,20 +22,24 @@ WORLDS = os.path.join(SOURCE, "worlds")
 SKIP = 77  # ctest SKIP_RETURN_CODE
 
 BATCH = 8
+# The R2R EnvBatch settings (spec §2.8), and MatterSim's defaults with unrestricted navigation.
 CONFIG = {"batch_size": BATCH, "discretized": True, "restricted": True, "width": 640,
           "height": 480, "vfov": math.radians(60), "seed": 10}
+CONTINUOUS = {"batch_size": BATCH, "discretized": False, "restricted": False, "width": 320,
+              "height": 240, "vfov": 0.8, "seed": 3}
 
 
-def make_sim(path, batch=BATCH):
+def make_sim(path, batch=BATCH, config=CONFIG):
     import MatterSim
     sim = MatterSim.Simulator()
     sim.setNavGraphPath(path)
     sim.setRenderingEnabled(False)
-    sim.setDiscretizedViewingAngles(True)
-    sim.setCameraResolution(640, 480)
-    sim.setCameraVFOV(math.radians(60))
+    sim.setDiscretizedViewingAngles(config["discretized"])
+    sim.setRestrictedNavigation(config["restricted"])
+    sim.setCameraResolution(config["width"], config["height"])
+    sim.setCameraVFOV(config["vfov"])
     sim.setBatchSize(batch)
-    sim.setSeed(CONFIG["seed"])
+    sim.setSeed(config["seed"])
     return sim
 
 

@@ -90,25 +90,36 @@ def main(which):
     else:
         path, batches, steps = L.WORLDS, 12, 40
     worlds = navbridge.Worlds(path)
-    rng = random.Random(2024)
-    sim = L.make_sim(path)
-    trace = {"config": L.CONFIG, "episodes": []}
-    states = []
-    moves = 0
-    for starts, goals, graphs in starts_and_goals(worlds, rng, batches):
-        paths = L.drive(sim, graphs, starts, goals, steps, rng, trace=trace, snapshots=states)
-        moves += sum(len(p) - 1 for p in paths)
-    # newRandomEpisode draws as MatterSim does (seeded viewpoints, fixed headings).
-    scans = [rng.choice(worlds.scans()) for _ in range(L.BATCH)]
-    sim.newRandomEpisode(scans)
-    states.append(L.snapshot(sim.getState()))
-    trace["episodes"].append({"random_scans": scans, "actions": []})
-    n = L.compare(states, L.replay(path, trace))
-    assert moves > batches * L.BATCH, moves  # the agents did move
+    total = 0
+    for config in (L.CONFIG, L.CONTINUOUS):
+        rng = random.Random(2024)
+        sim = L.make_sim(path, config=config)
+        trace = {"config": config, "episodes": []}
+        states = []
+        moves = 0
+        for starts, goals, graphs in starts_and_goals(worlds, rng, batches):
+            paths = L.drive(sim, graphs, starts, goals, steps, rng, trace=trace, snapshots=states)
+            moves += sum(len(p) - 1 for p in paths)
+        # newRandomEpisode draws as MatterSim does (seeded viewpoints, fixed headings).
+        scans = [rng.choice(worlds.scans()) for _ in range(L.BATCH)]
+        sim.newRandomEpisode(scans)
+        states.append(L.snapshot(sim.getState()))
+        trace["episodes"].append({"random_scans": scans, "actions": []})
+        total += L.compare(states, L.replay(path, trace))
+        assert moves > batches * L.BATCH, moves  # the agents did move
     g = worlds.graph(worlds.scans()[0])
     vp = [v for v in g.viewpoints() if g.included(v)][0]
     check_errors(path, g.scan, vp)
-    print("OK: %d batch states identical to C++ GraphSim on %s (%d moves)" % (n, path, moves))
+    excluded = [(s, v) for s in worlds.scans() for v in worlds.graph(s).viewpoints()
+                if not worlds.graph(s).included(v)]
+    if excluded:  # the real graphs have some
+        sim = L.make_sim(path, batch=1)
+        try:
+            sim.newEpisode([excluded[0][0]], [excluded[0][1]], [0.0], [0.0])
+            sys.exit("an excluded viewpoint did not raise")
+        except ValueError as e:
+            assert "is excluded from the connectivity graph" in str(e), str(e)
+    print("OK: %d batch states identical to C++ GraphSim on %s" % (total, path))
     return 0
 
 
