@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <thread>
 
 #include "bridge/agent_factory.h"
 #include "bridge/embodied.h"
@@ -100,6 +101,29 @@ TEST_F(ExternalAgentTest, OneProcessServesEveryEpisode) {
     EXPECT_EQ(runner.run(episodes_[i], a, 1).discrete.success, 1.0);
   }
   EXPECT_EQ(pool->started(), 1);
+}
+
+TEST_F(ExternalAgentTest, WorkerThreadsShareThePoolWithOneProcessEach) {
+  auto pool = std::make_shared<AgentProcessPool>(
+      ExternalAgentOptions{{"python3", kOracleExample}, 30.0, 30.0});
+  const bridge::EmbodiedWorld& w = worlds_.world(episodes_.front().scan);
+  bridge::BridgeConfig cfg;
+  cfg.mode = bridge::BridgeMode::kTeleport;
+  std::vector<double> success(episodes_.size(), -1.0);
+  auto worker = [&](std::size_t first) {
+    bridge::EpisodeRunner runner(w, cfg);
+    for (std::size_t i = first; i < episodes_.size(); i += 2) {
+      ExternalAgent a(pool, episodes_[i].path);
+      success[i] = runner.run(episodes_[i], a, 1).discrete.success;
+    }
+  };
+  std::thread t0(worker, 0);
+  std::thread t1(worker, 1);
+  t0.join();
+  t1.join();
+  for (double s : success) EXPECT_EQ(s, 1.0);
+  EXPECT_GE(pool->started(), 1);
+  EXPECT_LE(pool->started(), 2);
 }
 
 struct Misbehaviour {

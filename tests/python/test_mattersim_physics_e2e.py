@@ -46,6 +46,16 @@ def main(mode):
     ndtw = sum(sc["ndtw"] for sc in scores) / len(scores)
     assert all(math.isfinite(sc["spl"]) for sc in scores)
     assert sr >= 0.5, (sr, paths)
+    # After max_actions moves the body's episode ends; later moves only report it.
+    short = L.make_sim(world, batch=1)
+    short.setEmbodiment("kinematic", robot, max_actions=1)
+    e = episodes[0]
+    short.newEpisode([e.scan], [e.path[0]], [e.heading], [0.0])
+    for _ in range(2):
+        locs = short.getState()[0].navigableLocations
+        short.makeAction([1 if len(locs) > 1 else 0], [1.0], [0.0])
+    s = short.getState()[0]
+    assert s.episodeEnded, s.actionOutcome
     print("OK: %s: %d episodes, SR %.3f, nDTW %.3f, last outcomes %s" %
           (mode, len(scores), sr, ndtw, sorted(outcomes)))
     return 0
