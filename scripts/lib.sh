@@ -14,6 +14,7 @@ NAVBRIDGE_PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   clang clang-format libclang-rt-14-dev
   libopenmpi-dev openmpi-bin libopencv-dev
+  pybind11-dev python3-dev python3-numpy
 )
 
 log() { printf '\033[1m[navbridge]\033[0m %s\n' "$*" >&2; }
