@@ -368,6 +368,7 @@ GraphValidation validateGraph(const sim::CollisionWorld& world, const NavGraph& 
     for (std::size_t k = next++; k < pending.size(); k = next++) {
       out.edges[k] =
           validateEdge(world, graph, body, pending[k].first, pending[k].second, config, objects);
+      if (config.progress != nullptr) config.progress->tick();
     }
   };
   unsigned n = config.threads ? config.threads : std::max(1u, std::thread::hardware_concurrency());

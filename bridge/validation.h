@@ -34,6 +34,7 @@
 
 #include "bridge/nav_graph.h"
 #include "bridge/planner.h"
+#include "bridge/progress.h"
 #include "bridge/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
@@ -66,6 +67,8 @@ struct ValidationConfig {
   /// Worker threads for validateGraph (0: all cores). Edges are independent and seeded by the
   /// edge, so the result does not depend on the number of threads.
   unsigned threads = 1;
+  /// Ticked once per validated edge by validateGraph, from its worker threads; may be null.
+  ProgressBar* progress = nullptr;
 };
 
 /// The verdict of one edge for one body.

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "bridge/progress.h"
 #include "bridge/worldgen/worldgen.h"
 #include "sim/error.h"
 #include "tools/navbridge/commands.h"
@@ -42,6 +43,7 @@ Command addWorldgen(CLI::App& app) {
     std::string out;
     std::string rooms = "5-14";
     std::string split = "seen";
+    bool quiet = false;
   };
   auto opt = std::make_shared<Options>();
   app.add_option("--seed", opt->gen.seed, "Seed of every random draw (0..9999999999)")->required();
@@ -62,6 +64,7 @@ Command addWorldgen(CLI::App& app) {
                  "seen: episodes split into train (4 in 5) and val_seen; unseen: all val_unseen")
       ->check(CLI::IsMember({"seen", "unseen"}))
       ->default_val("seen");
+  app.add_flag("--quiet", opt->quiet, "No progress bar");
   app.footer(
       "Writes world.yaml, house.glb (z-up metres; meshes object:<id> and structure:<kind>),\n"
       "connectivity.json (Matterport3D format, nodes 1.5 m above the floor), objects.json and\n"
@@ -72,8 +75,12 @@ Command addWorldgen(CLI::App& app) {
   return [opt] {
     parseRooms(opt->rooms, opt->gen);
     opt->gen.unseen = opt->split == "unseen";
+    // Two steps: generating (house, mesh, graph, episodes) and writing the files.
+    bridge::ProgressBar progress(2, "steps", opt->quiet);
     const bridge::worldgen::GeneratedWorld w = bridge::worldgen::generateWorld(opt->gen);
+    progress.update(1);
     bridge::worldgen::writeWorld(w, opt->out);
+    progress.finish();
     std::printf("%s\n",
                 fmt::format("wrote {} to {}: {} rooms on {} storey(s), {} objects, {} nodes, {} "
                             "edges (mean {:.2f} m, mean degree {:.2f}), {} R2R paths, {} RxR paths",
