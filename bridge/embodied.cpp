@@ -56,6 +56,7 @@ struct EpisodeRunner::State {
   int node = -1;        // localised node
   bool on_node = true;  // the true pose is exactly the node's (snapped) floor point
   int contacts = 0;
+  std::vector<ContactRecord> contact_points;
   bool fell = false;
   // The last plan that failed, and from where: retrying from the same pose gives the same
   // answer, so it is not planned again.
@@ -196,6 +197,7 @@ std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, Action
   rec.straight = plan.straight;
   rec.blocking_object = plan.blocking_object;
   rec.blocking_cause = plan.blocking_cause;
+  rec.planned_path = plan.path_W;
   if (plan.status == PlanStatus::kPlanned) return plan;
   rec.outcome = rec.plan;
   rec.reason = plan.reason;
@@ -260,7 +262,10 @@ void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std:
         s.t_s = b.time_s;
         record(s, false);
       });
-  s.contacts += static_cast<int>(physics_->contactEvents().size() - events0);
+  const auto& events = physics_->contactEvents();
+  s.contacts += static_cast<int>(events.size() - events0);
+  for (std::size_t i = events0; i < events.size(); ++i)
+    s.contact_points.push_back({events[i].time_s, events[i].p_W, events[i].object_id});
   rec.outcome = drive.outcome;
   rec.reason = drive.reason;
   if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
@@ -276,6 +281,7 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   out.scan = episode.scan;
   out.mode = bridgeModeName(config_.mode);
   out.agent = agent.name();
+  out.reference_path = episode.path;
   std::vector<int> reference;
   for (const auto& id : episode.path) {
     const auto ix = g.find(id);
@@ -359,6 +365,7 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   record(s, true);
   out.trajectory = std::move(s.trajectory);
   out.contacts = s.contacts;
+  out.contact_points = std::move(s.contact_points);
   out.sim_time_s = s.t_s;
   for (int i : discrete) out.discrete_path.push_back(g.viewpointId(i));
   MetricOptions mo;
@@ -415,6 +422,7 @@ std::string episodeRecordJson(const EpisodeRecord& r) {
   o["agent"] = r.agent;
   o["end"] = r.end;
   if (!r.error.empty()) o["error"] = r.error;
+  o["reference_path"] = r.reference_path;
   o["discrete_path"] = r.discrete_path;
   Json traj = Json::array();
   for (const auto& p : r.trajectory) {
@@ -437,10 +445,22 @@ std::string episodeRecordJson(const EpisodeRecord& r) {
     if (!a.reason.empty()) j["reason"] = a.reason;
     if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
     if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
+    if (!a.planned_path.empty()) {
+      Json plan = Json::array();
+      for (const auto& p : a.planned_path) plan.push_back({p.x(), p.y(), p.z()});
+      j["planned_path"] = std::move(plan);  // [x, y, z] waypoints
+    }
     actions.push_back(std::move(j));
   }
   o["actions"] = std::move(actions);
   o["contacts"] = r.contacts;
+  Json contact_points = Json::array();
+  for (const auto& c : r.contact_points) {
+    contact_points.push_back({{"t_s", c.t_s},
+                              {"p", {c.p_W.x(), c.p_W.y(), c.p_W.z()}},
+                              {"object_id", c.object_id >= 0 ? Json(c.object_id) : Json(nullptr)}});
+  }
+  o["contact_points"] = std::move(contact_points);
   o["true_path_length_m"] = r.continuous.trajectory_length;
   o["sim_time_s"] = r.sim_time_s;
   o["first_failure"] = r.first_failure;

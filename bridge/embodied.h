@@ -70,6 +70,13 @@ struct PoseSample {
   double heading_rad = 0.0;
 };
 
+/// Where the body began touching the scene (physics mode; sim::ContactEvent).
+struct ContactRecord {
+  double t_s = 0.0;                               ///< simulated time of the episode.
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< contact point on the scene.
+  int object_id = -1;                             ///< objects.json id, -1 for structure/unknown.
+};
+
 /// What happened to one agent action.
 struct ActionRecord {
   int step = 0;
@@ -87,6 +94,7 @@ struct ActionRecord {
   int contacts = 0;
   double path_length_m = 0.0;  ///< true distance travelled during the action.
   double sim_time_s = 0.0;
+  std::vector<Eigen::Vector3d> planned_path;  ///< the plan's waypoints (floor points), if any.
 };
 
 struct ContinuousMetrics {
@@ -104,12 +112,14 @@ struct EpisodeRecord {
   std::string scan;
   std::string mode;
   std::string agent;
-  std::vector<std::string> discrete_path;  ///< localised nodes, start first, one per action.
+  std::vector<std::string> reference_path;  ///< the episode's reference viewpoints.
+  std::vector<std::string> discrete_path;   ///< localised nodes, start first, one per action.
   std::vector<PoseSample> trajectory;
   std::vector<ActionRecord> actions;
   std::string end;    ///< stop, max-actions, fell, error.
   std::string error;  ///< set when end == "error".
   int contacts = 0;
+  std::vector<ContactRecord> contact_points;  ///< every contact event, in order (physics mode).
   double sim_time_s = 0.0;
   EpisodeMetrics discrete;
   ContinuousMetrics continuous;
