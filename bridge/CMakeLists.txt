@@ -6,7 +6,10 @@ add_library(navbridge_bridge ${NAVBRIDGE_BRIDGE_SOURCES})
 target_include_directories(navbridge_bridge PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(ompl REQUIRED CONFIG PATHS /usr/share/ompl/cmake)
 find_package(yaml-cpp REQUIRED)
+# Maps and reports draw with OpenCV (core, imgproc, imgcodecs); tests read the PNGs back.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 target_include_directories(navbridge_bridge SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
-target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent
+target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent opencv_core
+                                              opencv_imgproc opencv_imgcodecs
                                        PRIVATE fmt::fmt Threads::Threads yaml-cpp ${OMPL_LIBRARIES})
 navbridge_warnings(navbridge_bridge)

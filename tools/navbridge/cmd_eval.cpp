@@ -135,6 +135,11 @@ Command addEval(CLI::App& app) {
                                                     eo.bridge.mode == bridge::BridgeMode::kPhysics);
     }
     const auto summary = bridge::runEvaluation(worlds, episodes, eo, o->out);
+    // What `navbridge report` needs to draw maps of this run.
+    std::map<std::string, std::string> robot_file;
+    if (!o->robot.empty()) robot_file[""] = o->robot;
+    recordRunInputs((std::filesystem::path(o->out) / "summary.json").string(), o->worlds,
+                    robot_file);
     printSummary(summary);
     return 0;
   };

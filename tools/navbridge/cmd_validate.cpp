@@ -43,6 +43,7 @@ Command addValidate(CLI::App& app) {
     std::string out;
     bool directed = false;
     unsigned threads = 0;
+    bool quiet = false;
   };
   auto o = std::make_shared<Options>();
   addWorldSourceOptions(app, *o);
@@ -61,6 +62,7 @@ Command addValidate(CLI::App& app) {
       ->default_val(0);
   app.add_option("--out", o->out, "Output folder: edges.jsonl, episodes.jsonl, summary.json")
       ->required();
+  app.add_flag("--quiet", o->quiet, "No progress bar");
   app.footer(
       "Edge verdicts: free, detour, blocked, headroom, step, slope, no-floor (docs/validate.md).\n"
       "An episode or predicted trajectory is executable when all its edges are free or detour.");
@@ -135,6 +137,15 @@ Command addValidate(CLI::App& app) {
       for (const auto& t : trajectories) scans.insert(t.scan);
     }
     const std::vector<bridge::SceneObjectInfo> no_objects;
+    std::size_t edge_count = 0;
+    for (const auto& scan : scans) {
+      const bridge::NavGraph& g = graphs.scan(scan);
+      for (int i = 0; i < g.size(); ++i) {
+        for (int j : g.neighbours(i)) edge_count += (o->directed || j > i) ? 1 : 0;
+      }
+    }
+    bridge::ProgressBar progress(edge_count * bodies.size(), "edges", o->quiet);
+    config.progress = &progress;
     std::vector<bridge::RobotValidation> results;
     for (const auto& body : bodies) {
       bridge::RobotValidation r;
@@ -173,7 +184,12 @@ Command addValidate(CLI::App& app) {
       }
       results.push_back(std::move(r));
     }
+    progress.finish();
     bridge::writeValidation(results, graphs, o->out);
+    // What `navbridge report` needs to draw the verdicts over the meshes.
+    std::map<std::string, std::string> robot_files;
+    for (std::size_t i = 0; i < bodies.size(); ++i) robot_files[bodies[i].name] = o->robots[i];
+    recordRunInputs((fs::path(o->out) / "summary.json").string(), o->worlds, robot_files);
     std::printf("%s", bridge::validationTable(results).c_str());
     return 0;
   };

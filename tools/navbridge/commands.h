@@ -5,6 +5,7 @@
 // options and calls the libraries.
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,11 +29,19 @@ void addWorldSourceOptions(CLI::App& app, WorldSourceOptions& options);
 /// Throws InputError unless exactly one of --world and --connectivity was given.
 void checkWorldSource(const WorldSourceOptions& options);
 
+/// Records in a run's summary.json what `navbridge report` needs to draw maps: "worlds" (the
+/// world folders, absolute; empty with --connectivity) and the robot files: `robot_files` with
+/// one entry of empty name gives "robot_file", otherwise "robot_files" {name: file}.
+void recordRunInputs(const std::string& summary_path, const std::vector<std::string>& worlds,
+                     const std::map<std::string, std::string>& robot_files);
+
 Command addGraphStats(CLI::App& app);
 Command addScore(CLI::App& app);
 Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
+Command addMap(CLI::App& app);
+Command addReport(CLI::App& app);
 
 }  // namespace navbridge::tools

@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
       "continuous metrics");
   add(navbridge::tools::addValidate, "validate",
       "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
+  add(navbridge::tools::addMap, "map",
+      "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)");
+  add(navbridge::tools::addReport, "report",
+      "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)");
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,36 @@
+// navbridge report: a static HTML report of a run folder.
+
+#include <cstdio>
+#include <memory>
+
+#include "bridge/report.h"
+#include "tools/navbridge/commands.h"
+
+namespace navbridge::tools {
+
+Command addReport(CLI::App& app) {
+  struct Options {
+    std::string run;
+    bridge::ReportOptions report;
+  };
+  auto o = std::make_shared<Options>();
+  app.add_option("RUN_DIR", o->run, "An eval, validate or robustness run folder")->required();
+  app.add_option("--world", o->report.worlds,
+                 "World folders for the maps, where summary.json names none (repeatable)");
+  app.add_option("--robot", o->report.robot,
+                 "Robot body bounding the maps' slice, where summary.json names none");
+  app.add_option("--worst", o->report.worst, "Worst episodes shown with maps")->default_val(6);
+  app.add_option("--max-rows", o->report.max_rows, "Rows of the all-episodes table")
+      ->default_val(500);
+  app.add_flag("--quiet", o->report.quiet, "No progress bar");
+  app.footer(
+      "Writes RUN_DIR/report/index.html and report/images/: static, no scripts, no network.\n"
+      "See docs/reports.md.");
+  return [o] {
+    const std::string index = bridge::writeReport(o->run, o->report);
+    std::printf("wrote %s\n", index.c_str());
+    return 0;
+  };
+}
+
+}  // namespace navbridge::tools
