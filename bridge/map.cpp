@@ -137,7 +137,7 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
   const auto num = [&](const char* group, const char* key) {
     const JsonCursor g = c[group];
     return g.has(key) && g[key].json().is_number() ? fmt::format("{:.3g}", g[key].asDouble())
-                                                    : std::string("-");
+                                                   : std::string("-");
   };
   e.summary.push_back("end: " + c["end"].asString());
   if (c.has("first_failure") && !c["first_failure"].asString().empty())
@@ -176,8 +176,8 @@ struct TopDownMap::Impl {
   Eigen::AlignedBox2d box;
   double px_per_m = 1.0;
   int panel_w = 0;
-  int panel_h = 0;  // map area, without the panel title
-  cv::Mat canvas;   // BGR
+  int panel_h = 0;                                       // map area, without the panel title
+  cv::Mat canvas;                                        // BGR
   std::vector<std::pair<std::string, Rgb>> legend_fill;  // swatches: areas
   std::vector<std::pair<std::string, Rgb>> legend_line;  // swatches: lines
   std::vector<std::pair<std::string, Rgb>> legend_dot;   // swatches: markers
@@ -282,12 +282,33 @@ void TopDownMap::Impl::drawScene(const World& world) {
     cv::Mat roi = panelRoi(panel);
     const cv::Point2d o(panel * panel_w, kHeaderPx + kPanelTitlePx);
     // Three passes so that obstacles stay on top of floors: floor, raised surfaces, obstacles.
+    // Before the second, the footprints of the objects of objects.json that reach into the band:
+    // a slice through a tall hollow mesh (a fridge, a wardrobe) is only its outline.
     for (int pass = 0; pass < 3; ++pass) {
+      if (pass == 1) {
+        for (const auto& obj : world.objects) {
+          if (obj.center.z() + obj.size.z() / 2.0 < lo || obj.center.z() - obj.size.z() / 2.0 > hi)
+            continue;
+          const double c = std::cos(obj.yaw);
+          const double s = std::sin(obj.yaw);
+          std::vector<cv::Point> pts;
+          for (const auto& [u, v] : {std::pair{-1.0, -1.0}, {1.0, -1.0}, {1.0, 1.0}, {-1.0, 1.0}}) {
+            const double dx = u * obj.size.x() / 2.0;
+            const double dy = v * obj.size.y() / 2.0;
+            const Eigen::Vector2d q(obj.center.x() + c * dx - s * dy,
+                                    obj.center.y() + s * dx + c * dy);
+            pts.push_back(fixed(px(panel, q) - o));
+          }
+          cv::fillConvexPoly(roi, pts, bgr(map_colours::kObject), cv::LINE_8, kShift);
+          any_object = true;
+        }
+      }
       for (std::size_t t = 0; t < scene.triangles.size(); ++t) {
         const Eigen::Vector3i& tri = scene.triangles[t];
-        std::vector<Eigen::Vector3d> v = {scene.vertices[static_cast<std::size_t>(tri[0])].cast<double>(),
-                                          scene.vertices[static_cast<std::size_t>(tri[1])].cast<double>(),
-                                          scene.vertices[static_cast<std::size_t>(tri[2])].cast<double>()};
+        std::vector<Eigen::Vector3d> v = {
+            scene.vertices[static_cast<std::size_t>(tri[0])].cast<double>(),
+            scene.vertices[static_cast<std::size_t>(tri[1])].cast<double>(),
+            scene.vertices[static_cast<std::size_t>(tri[2])].cast<double>()};
         const Eigen::Vector3d n = (v[1] - v[0]).cross(v[2] - v[0]);
         const double nn = n.norm();
         if (nn <= 0.0) continue;
@@ -326,8 +347,9 @@ void TopDownMap::Impl::drawScene(const World& world) {
     }
   }
   addLegend(legend_fill, "floor", map_colours::kFloor);
-  addLegend(legend_fill, fmt::format("wall / structure ({:.2f}-{:.2f} m)", options.slice_bottom_m,
-                                     options.slice_top_m),
+  addLegend(legend_fill,
+            fmt::format("wall / structure ({:.2f}-{:.2f} m)", options.slice_bottom_m,
+                        options.slice_top_m),
             map_colours::kStructure);
   if (any_object) addLegend(legend_fill, "object", map_colours::kObject);
   if (any_raised) addLegend(legend_fill, "raised surface (stairs)", map_colours::kRaised);
@@ -403,7 +425,8 @@ void TopDownMap::drawGraph(const NavGraph& graph, const std::vector<MapEdgeColou
                            const std::vector<std::pair<std::string, Rgb>>& edge_legend) {
   Impl& m = *impl_;
   std::map<std::pair<int, int>, Rgb> colours;
-  for (const auto& e : edge_colours) colours[{std::min(e.from, e.to), std::max(e.from, e.to)}] = e.colour;
+  for (const auto& e : edge_colours)
+    colours[{std::min(e.from, e.to), std::max(e.from, e.to)}] = e.colour;
   // Grey edges first, coloured ones on top.
   for (const bool coloured : {false, true}) {
     for (int i = 0; i < graph.size(); ++i) {
@@ -571,7 +594,8 @@ void writeEpisodeMap(const World& world, const MapEpisode& episode, const MapOpt
     std::set<int> used;
     for (const auto& p : episode.trajectory_W) used.insert(storey(p.z()));
     for (const auto& id : episode.reference_path) {
-      if (const auto ix = world.graph->find(id)) used.insert(storey(world.graph->floorPoint(*ix).z()));
+      if (const auto ix = world.graph->find(id))
+        used.insert(storey(world.graph->floorPoint(*ix).z()));
     }
     o.floors.assign(used.begin(), used.end());
   }

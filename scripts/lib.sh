@@ -12,6 +12,7 @@ NAVBRIDGE_PACKAGES=(
   nlohmann-json3-dev libcli11-dev libfmt-dev libspdlog-dev libeigen3-dev libyaml-cpp-dev
   zlib1g-dev libassimp-dev libbullet-dev libfcl-dev libccd-dev liboctomap-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
+  libopencv-dev
   clang clang-format libclang-rt-14-dev
 )
 

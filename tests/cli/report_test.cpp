@@ -1,0 +1,249 @@
+// End-to-end tests of `navbridge report` and `navbridge map`: the report of a bundled-world eval
+// is well-formed static HTML whose every image exists and is a valid PNG; when chromium is
+// installed, headless Chromium loads the page with every image.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <set>
+
+#include "sim/json_input.h"
+#include "tests/common/run_command.h"
+#include "tests/common/temp_dir_test.h"
+#include "tests/common/test_data.h"
+
+namespace navbridge {
+namespace {
+
+namespace fs = std::filesystem;
+using navbridge::testing::runCommand;
+using navbridge::testing::shellQuote;
+using ::testing::HasSubstr;
+
+const std::string kWorlds = navbridge::testing::sourceDir() + "/worlds";
+const std::string kRobots = navbridge::testing::sourceDir() + "/configs/robots";
+
+std::string nb() { return navbridge::testing::navbridgeCommand(); }
+
+// Checks that the HTML's elements nest: every non-void element is closed, in order.
+void expectBalanced(const std::string& html) {
+  static const std::set<std::string> kVoid = {"meta", "img", "br", "hr", "link", "input"};
+  std::vector<std::string> open;
+  const std::regex tag("<(/?)([a-zA-Z][a-zA-Z0-9]*)[^>]*>");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), tag); it != std::sregex_iterator();
+       ++it) {
+    const std::string name = (*it)[2];
+    if (kVoid.count(name)) continue;
+    if ((*it)[1].length() == 0) {
+      open.push_back(name);
+    } else {
+      ASSERT_FALSE(open.empty()) << "</" << name << "> closes nothing";
+      ASSERT_EQ(open.back(), name) << "</" << name << "> closes <" << open.back() << ">";
+      open.pop_back();
+    }
+  }
+  EXPECT_TRUE(open.empty()) << "unclosed <" << (open.empty() ? "" : open.back()) << ">";
+}
+
+// The src of every <img>, which must be a relative path to a valid PNG.
+std::vector<std::string> expectImagesArePngs(const fs::path& report_dir, const std::string& html) {
+  std::vector<std::string> srcs;
+  const std::regex img("<img [^>]*src=\"([^\"]+)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), img); it != std::sregex_iterator();
+       ++it) {
+    const std::string src = (*it)[1];
+    srcs.push_back(src);
+    EXPECT_FALSE(fs::path(src).is_absolute()) << src;
+    EXPECT_EQ(src.find(':'), std::string::npos) << src;  // no scheme
+    const fs::path file = report_dir / src;
+    EXPECT_TRUE(fs::exists(file)) << src;
+    if (!fs::exists(file)) continue;
+    EXPECT_EQ(readFileText(file.string()).substr(0, 8), "\x89PNG\r\n\x1a\n") << src;
+    const cv::Mat m = cv::imread(file.string(), cv::IMREAD_COLOR);
+    EXPECT_FALSE(m.empty()) << src;
+    EXPECT_GT(m.cols, 100) << src;
+  }
+  return srcs;
+}
+
+std::string chromium() {
+  for (const char* exe : {"chromium", "chromium-browser"}) {
+    if (runCommand(std::string("command -v ") + exe).status == 0) return exe;
+  }
+  return "";
+}
+
+class ReportCli : public navbridge::testing::TempDirTest {
+ protected:
+  // A physics eval of the fetch body on house_0002: the first 15 episodes include path 200024,
+  // whose episodes have contacts, and several failures.
+  void runEval() {
+    const auto r = runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house_0002") +
+                              " --episode-set val_seen_r2r --max-episodes 15 --mode physics" +
+                              " --robot " + shellQuote(kRobots + "/fetch.yaml") + " --out " +
+                              shellQuote(path("run")));
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+};
+
+TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
+  runEval();
+  const Json summary = parseJson(readFileText(path("run/summary.json")), "summary.json");
+  ASSERT_TRUE(summary.contains("worlds"));
+  EXPECT_EQ(fs::path(summary["worlds"][0].get<std::string>()),
+            fs::absolute(kWorlds + "/house_0002").lexically_normal());
+  EXPECT_TRUE(fs::exists(summary["robot_file"].get<std::string>()));
+
+  const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("report/index.html"));
+  const fs::path report = path("run/report");
+  const std::string html = readFileText((report / "index.html").string());
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  expectBalanced(html);
+  // Static: no scripts, nothing fetched from the network.
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  EXPECT_EQ(html.find("https://"), std::string::npos);
+  // The summary table discrete vs continuous, the failure breakdown, the worst episodes.
+  EXPECT_THAT(html, HasSubstr("<th>discrete</th><th>continuous</th>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">success</td>"));
+  EXPECT_THAT(html, HasSubstr("action outcome"));
+  EXPECT_THAT(html, HasSubstr("first failure"));
+  EXPECT_THAT(html, HasSubstr("Worst "));
+  const auto srcs = expectImagesArePngs(report, html);
+  EXPECT_GE(srcs.size(), 3u);
+
+}
+
+TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
+  const std::string browser = chromium();
+  if (browser.empty()) {
+    GTEST_SKIP() << "chromium is not installed (it is not in the set-up scripts: about 115 MB to "
+                    "download); the HTML and images are checked structurally by "
+                    "EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng";
+  }
+  runEval();
+  const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path report = path("run/report");
+  const std::string html = readFileText((report / "index.html").string());
+  // A copy of the page with a script that records, after load, whether every image decoded.
+  std::string check = html;
+  check.replace(check.rfind("</body>"), 7,
+                "<script>window.addEventListener('load', () => { document.body.setAttribute("
+                "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
+                "0) ? 'loaded' : 'missing'); });</script></body>");
+  std::ofstream(report / "check.html") << check;
+  const std::string flags = " --headless --no-sandbox --disable-gpu --allow-file-access-from-files ";
+  const auto dom = runCommand(browser + flags + "--virtual-time-budget=10000 --dump-dom " +
+                              shellQuote("file://" + (report / "check.html").string()) +
+                              " 2>/dev/null");
+  ASSERT_EQ(dom.status, 0) << dom.output;
+  EXPECT_THAT(dom.output, HasSubstr("data-images=\"loaded\""));
+  const std::string shot = path("shot.png");
+  const auto s = runCommand(browser + flags + "--window-size=1400,3000 --screenshot=" +
+                            shellQuote(shot) + " " +
+                            shellQuote("file://" + (report / "index.html").string()) + " 2>&1");
+  ASSERT_EQ(s.status, 0) << s.output;
+  EXPECT_FALSE(cv::imread(shot).empty());
+}
+
+TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
+  runEval();
+  const auto r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+                            " --run " + shellQuote(path("run")) + " --episode 200024_0 --out " +
+                            shellQuote(path("ep.png")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(cv::imread(path("ep.png")).empty());
+  const auto w = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+                            " --floor 0 --out " + shellQuote(path("world.png")));
+  ASSERT_EQ(w.status, 0) << w.output;
+  EXPECT_FALSE(cv::imread(path("world.png")).empty());
+
+  // Bad input: an episode of another world, an unknown episode, a storey the world lacks.
+  const auto other = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+                                " --run " + shellQuote(path("run")) +
+                                " --episode 200024_0 --out " + shellQuote(path("x.png")));
+  EXPECT_EQ(other.status, 2) << other.output;
+  EXPECT_THAT(other.output, HasSubstr("ran in house_0002"));
+  const auto unknown = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+                                  " --run " + shellQuote(path("run")) +
+                                  " --episode nope_0 --out " + shellQuote(path("x.png")));
+  EXPECT_EQ(unknown.status, 2) << unknown.output;
+  EXPECT_THAT(unknown.output, HasSubstr("nope_0"));
+  const auto floor = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+                                " --floor 4 --out " + shellQuote(path("x.png")));
+  EXPECT_EQ(floor.status, 2) << floor.output;
+  EXPECT_THAT(floor.output, HasSubstr("--floor"));
+}
+
+TEST_F(ReportCli, ValidateReportDrawsTheVerdictMapsOverTheMesh) {
+  const auto v = runCommand(nb() + " validate --quiet --world " +
+                            shellQuote(kWorlds + "/house_0001") + " --robot " +
+                            shellQuote(kRobots + "/fetch.yaml") + " --out " +
+                            shellQuote(path("val")));
+  ASSERT_EQ(v.status, 0) << v.output;
+  const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("val")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string html = readFileText(path("val/report/index.html"));
+  expectBalanced(html);
+  EXPECT_THAT(html, HasSubstr("Edge verdicts"));
+  const auto srcs = expectImagesArePngs(path("val/report"), html);
+  EXPECT_EQ(srcs, std::vector<std::string>{"images/house_0001_fetch.png"});
+}
+
+TEST_F(ReportCli, RobustnessReportHasTheTableAndEveryPlot) {
+  fs::create_directories(path("rob/plots"));
+  std::ofstream(path("rob/robustness.csv")) << "noise,level,success\n"
+                                               "odometry,0.1,0.75\n"
+                                               "\"a, b\",0.2,0.5\n";
+  std::ofstream(path("rob/robustness.json")) << "{}\n";
+  for (const char* name : {"success.png", "spl.png"}) {
+    ASSERT_TRUE(cv::imwrite(path("rob/plots/") + name,
+                            cv::Mat(120, 160, CV_8UC3, cv::Scalar(200, 100, 50))));
+  }
+  const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("rob")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string html = readFileText(path("rob/report/index.html"));
+  expectBalanced(html);
+  EXPECT_THAT(html, HasSubstr("<td>odometry</td><td>0.1</td><td>0.75</td>"));
+  EXPECT_THAT(html, HasSubstr("<td>a, b</td>"));
+  EXPECT_EQ(expectImagesArePngs(path("rob/report"), html).size(), 2u);
+}
+
+TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {
+  runEval();
+  Json summary = parseJson(readFileText(path("run/summary.json")), "summary.json");
+  summary.erase("worlds");
+  summary.erase("robot_file");
+  std::ofstream(path("run/summary.json")) << summary.dump(2);
+  const auto bare = runCommand(nb() + " report --quiet --worst 2 " + shellQuote(path("run")));
+  ASSERT_EQ(bare.status, 0) << bare.output;
+  std::string html = readFileText(path("run/report/index.html"));
+  EXPECT_THAT(html, HasSubstr("No map: the world of scan house_0002 is not known"));
+  EXPECT_TRUE(expectImagesArePngs(path("run/report"), html).empty());
+
+  const auto given = runCommand(nb() + " report --quiet --worst 2 --world " +
+                                shellQuote(kWorlds + "/house_0002") + " " + shellQuote(path("run")));
+  ASSERT_EQ(given.status, 0) << given.output;
+  html = readFileText(path("run/report/index.html"));
+  EXPECT_EQ(html.find("No map"), std::string::npos);
+  EXPECT_EQ(expectImagesArePngs(path("run/report"), html).size(), 2u);
+}
+
+TEST_F(ReportCli, AFolderThatIsNoRunIsAnInputError) {
+  fs::create_directories(path("empty"));
+  const auto r = runCommand(nb() + " report " + shellQuote(path("empty")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("not a run folder"));
+}
+
+}  // namespace
+}  // namespace navbridge
