@@ -37,9 +37,9 @@ using Rgb = std::array<std::uint8_t, 3>;
 namespace map_colours {
 constexpr Rgb kBackground{255, 255, 255};
 constexpr Rgb kFloor{228, 224, 214};
-constexpr Rgb kRaised{178, 178, 178};    ///< walkable-looking surfaces above the floor (stairs)
-constexpr Rgb kStructure{64, 64, 64};    ///< walls, door frames, ... within the height band
-constexpr Rgb kObject{206, 176, 134};    ///< objects of objects.json within the band
+constexpr Rgb kRaised{178, 178, 178};  ///< walkable-looking surfaces above the floor (stairs)
+constexpr Rgb kStructure{64, 64, 64};  ///< walls, door frames, ... within the height band
+constexpr Rgb kObject{206, 176, 134};  ///< objects of objects.json within the band
 constexpr Rgb kObjectEdge{140, 105, 60};
 constexpr Rgb kGraphEdge{150, 150, 165};
 constexpr Rgb kGraphNode{40, 40, 60};
@@ -139,8 +139,7 @@ class TopDownMap {
   /// Draws an episode: reference path, planned paths, trajectory, start, goal (with the success
   /// radius), contacts on top. `graph` places the viewpoints. Throws InputError for a viewpoint
   /// not in the graph.
-  void drawEpisode(const MapEpisode& episode, const NavGraph& graph,
-                   double success_radius_m = 3.0);
+  void drawEpisode(const MapEpisode& episode, const NavGraph& graph, double success_radius_m = 3.0);
   /// Adds a line of text under the legend (episode outcome, metrics, ...).
   void addNote(const std::string& text);
 

@@ -33,10 +33,9 @@ ProgressBar::~ProgressBar() { finish(); }
 std::string ProgressBar::line(std::size_t done, std::size_t total, const std::string& unit,
                               double elapsed_s, int width) {
   const std::size_t shown = total ? std::min(done, total) : done;
-  const int fill =
-      total ? static_cast<int>(static_cast<double>(width) * static_cast<double>(shown) /
-                               static_cast<double>(total))
-            : 0;
+  const int fill = total ? static_cast<int>(static_cast<double>(width) *
+                                            static_cast<double>(shown) / static_cast<double>(total))
+                         : 0;
   const double rate = elapsed_s > 0.0 ? static_cast<double>(done) / elapsed_s : 0.0;
   std::string text = "[" + std::string(static_cast<std::size_t>(fill), '=') +
                      std::string(static_cast<std::size_t>(width - fill), ' ') + "] " +

@@ -92,8 +92,8 @@ double numberOr(const Json& j, const char* group, const char* key, double fallba
 // A table of counts with their shares of `total`.
 std::string countTable(const std::string& head, const std::map<std::string, int>& counts,
                        int total) {
-  std::string h = "<table><tr><th class=\"l\">" + htmlEscape(head) +
-                  "</th><th>count</th><th>share</th></tr>\n";
+  std::string h =
+      "<table><tr><th class=\"l\">" + htmlEscape(head) + "</th><th>count</th><th>share</th></tr>\n";
   std::vector<std::pair<std::string, int>> rows(counts.begin(), counts.end());
   std::stable_sort(rows.begin(), rows.end(),
                    [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -182,10 +182,18 @@ void evalSection(Context& c) {
   }
   h += "</table>\n";
   // Summary table: discrete vs continuous.
-  std::vector<std::string> metrics = {"success",           "oracle_success", "spl",
-                                      "ndtw",              "sdtw",           "cls",
-                                      "navigation_error",  "oracle_error",   "trajectory_length",
-                                      "collisions",        "steps",          "spl_ref_length"};
+  std::vector<std::string> metrics = {"success",
+                                      "oracle_success",
+                                      "spl",
+                                      "ndtw",
+                                      "sdtw",
+                                      "cls",
+                                      "navigation_error",
+                                      "oracle_error",
+                                      "trajectory_length",
+                                      "collisions",
+                                      "steps",
+                                      "spl_ref_length"};
   std::set<std::string> seen(metrics.begin(), metrics.end());
   for (const char* g : {"discrete", "continuous"}) {
     if (!s.contains(g)) continue;
@@ -264,8 +272,8 @@ void evalSection(Context& c) {
     const Json& r = records[i];
     const double cs = numberOr(r, "continuous", "success", 0.0);
     const double ds = numberOr(r, "discrete", "success", 0.0);
-    return std::make_tuple(cs, -(std::abs(cs - ds)), -numberOr(r, "continuous", "navigation_error",
-                                                                0.0));
+    return std::make_tuple(cs, -(std::abs(cs - ds)),
+                           -numberOr(r, "continuous", "navigation_error", 0.0));
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
@@ -276,10 +284,9 @@ void evalSection(Context& c) {
   for (std::size_t i : order) {
     if (static_cast<int>(shown.size()) >= c.options.worst) break;
     const Json& r = records[i];
-    const std::string sig = r.value("scan", std::string()) + "|" +
-                            r.value("reference_path", Json::array()).dump() + "|" +
-                            r.value("discrete_path", Json::array()).dump() + "|" +
-                            r.value("end", std::string());
+    const std::string sig =
+        r.value("scan", std::string()) + "|" + r.value("reference_path", Json::array()).dump() +
+        "|" + r.value("discrete_path", Json::array()).dump() + "|" + r.value("end", std::string());
     auto it = same.find(sig);
     if (it != same.end()) {
       shown[it->second].push_back(i);
@@ -312,7 +319,8 @@ void evalSection(Context& c) {
     if (shown[k].size() > 1) {
       std::string others;
       for (std::size_t m = 1; m < shown[k].size(); ++m)
-        others += (m > 1 ? ", " : "") + htmlEscape(records[shown[k][m]].value("instr_id", std::string()));
+        others +=
+            (m > 1 ? ", " : "") + htmlEscape(records[shown[k][m]].value("instr_id", std::string()));
       h += "<p class=\"muted\">The same path and outcome: " + others + ".</p>\n";
     }
     const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
@@ -343,9 +351,8 @@ void evalSection(Context& c) {
          htmlEscape(r.value("scan", std::string())) + "</td><td class=\"l\">" +
          htmlEscape(r.value("end", std::string())) + "</td><td class=\"l\">" +
          htmlEscape(r.value("first_failure", std::string())) + "</td><td>" +
-         fmtNumber(r["discrete"]["success"]) + "</td><td>" +
-         fmtNumber(r["continuous"]["success"]) + "</td><td>" +
-         fmtNumber(r["discrete"]["navigation_error"]) + "</td><td>" +
+         fmtNumber(r["discrete"]["success"]) + "</td><td>" + fmtNumber(r["continuous"]["success"]) +
+         "</td><td>" + fmtNumber(r["discrete"]["navigation_error"]) + "</td><td>" +
          fmtNumber(r["continuous"]["navigation_error"]) + "</td><td>" +
          fmtNumber(r["continuous"]["ndtw"]) + "</td><td>" +
          fmtNumber(r.value("contacts", Json(0))) + "</td></tr>\n";
@@ -370,9 +377,10 @@ void validateSection(Context& c) {
   for (EdgeVerdict v : allEdgeVerdicts()) {
     const std::string name = edgeVerdictName(v);
     const Rgb col = verdictColour(v);
-    h += fmt::format("<tr><td class=\"l\"><span style=\"color:rgb({},{},{})\">&#9632;</span> {}"
-                     "</td>",
-                     col[0], col[1], col[2], name);
+    h += fmt::format(
+        "<tr><td class=\"l\"><span style=\"color:rgb({},{},{})\">&#9632;</span> {}"
+        "</td>",
+        col[0], col[1], col[2], name);
     for (const auto& r : robots.items()) {
       const Json& e = r.value()["edges"];
       h += "<td>" +
@@ -569,9 +577,10 @@ std::string writeReport(const std::string& run_dir, const ReportOptions& options
   if (!robot.empty()) c.map_options = MapOptions::fromBody(sim::loadBodySpec(robot));
   c.map_options.px_per_m = 48.0;
 
-  c.html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
-           "navbridge report: " +
-           htmlEscape(c.run.filename().string()) + "</title>\n" + kStyle + "</head>\n<body>\n";
+  c.html =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+      "navbridge report: " +
+      htmlEscape(c.run.filename().string()) + "</title>\n" + kStyle + "</head>\n<body>\n";
   c.html += "<h1>navbridge report: " + htmlEscape(fs::absolute(c.run).lexically_normal().string()) +
             "</h1>\n<p class=\"muted\">Run kind: " + htmlEscape(kind) + ".</p>\n";
   if (isEval(c.run, c.summary)) evalSection(c);

@@ -41,7 +41,8 @@ Command addMap(CLI::App& app) {
       "trajectory, contacts, start and goal. See docs/reports.md.");
   return [o] {
     if (o->episode.empty() != o->run.empty())
-      throw InputError("--episode/--run", "", "give both --episode ID and --run RUN_DIR, or neither");
+      throw InputError("--episode/--run", "",
+                       "give both --episode ID and --run RUN_DIR, or neither");
     namespace fs = std::filesystem;
     std::string robot = o->robot;
     std::string jsonl = o->run;
