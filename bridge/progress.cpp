@@ -57,6 +57,7 @@ void ProgressBar::drawLocked(bool force) {
   if (!force && drawn_ && now - last_draw_ < std::chrono::milliseconds(100)) return;
   last_draw_ = now;
   drawn_ = true;
+  drawn_done_ = done_;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   // Trailing spaces clear what a longer previous line left.
   std::fprintf(stderr, "\r%s   ", line(done_, total_, unit_, elapsed).c_str());
@@ -90,7 +91,7 @@ std::size_t ProgressBar::done() const {
 void ProgressBar::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
-  drawLocked(true);
+  if (!drawn_ || drawn_done_ != done_) drawLocked(true);
   if (enabled_ && drawn_) {
     std::fprintf(stderr, "\n");
     std::fflush(stderr);

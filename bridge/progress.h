@@ -60,6 +60,7 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point last_draw_;
   bool drawn_ = false;
+  std::size_t drawn_done_ = 0;  ///< done_ when last drawn.
 };
 
 }  // namespace navbridge::bridge
