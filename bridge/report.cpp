@@ -83,8 +83,16 @@ std::string fmtNumber(const Json& v) {
   return htmlEscape(v.dump());
 }
 
+// j[group][key], or null when either is missing (records of other versions).
+Json field(const Json& j, const char* group, const char* key) {
+  if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
+    return Json();
+  return j[group][key];
+}
+
 double numberOr(const Json& j, const char* group, const char* key, double fallback) {
-  if (!j.contains(group) || !j[group].contains(key)) return fallback;
+  if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
+    return fallback;
   const Json& v = j[group][key];
   return v.is_number() ? v.get<double>() : fallback;
 }
@@ -313,9 +321,10 @@ void evalSection(Context& c) {
         htmlEscape(r.value("first_failure", std::string()).empty()
                        ? std::string("none")
                        : r.value("first_failure", std::string())),
-        fmtNumber(r["discrete"]["success"]), fmtNumber(r["continuous"]["success"]),
-        fmtNumber(r["discrete"]["navigation_error"]),
-        fmtNumber(r["continuous"]["navigation_error"]), fmtNumber(r.value("contacts", Json(0))));
+        fmtNumber(field(r, "discrete", "success")), fmtNumber(field(r, "continuous", "success")),
+        fmtNumber(field(r, "discrete", "navigation_error")),
+        fmtNumber(field(r, "continuous", "navigation_error")),
+        fmtNumber(r.value("contacts", Json(0))));
     if (shown[k].size() > 1) {
       std::string others;
       for (std::size_t m = 1; m < shown[k].size(); ++m)
@@ -351,10 +360,11 @@ void evalSection(Context& c) {
          htmlEscape(r.value("scan", std::string())) + "</td><td class=\"l\">" +
          htmlEscape(r.value("end", std::string())) + "</td><td class=\"l\">" +
          htmlEscape(r.value("first_failure", std::string())) + "</td><td>" +
-         fmtNumber(r["discrete"]["success"]) + "</td><td>" + fmtNumber(r["continuous"]["success"]) +
-         "</td><td>" + fmtNumber(r["discrete"]["navigation_error"]) + "</td><td>" +
-         fmtNumber(r["continuous"]["navigation_error"]) + "</td><td>" +
-         fmtNumber(r["continuous"]["ndtw"]) + "</td><td>" +
+         fmtNumber(field(r, "discrete", "success")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "success")) + "</td><td>" +
+         fmtNumber(field(r, "discrete", "navigation_error")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "navigation_error")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "ndtw")) + "</td><td>" +
          fmtNumber(r.value("contacts", Json(0))) + "</td></tr>\n";
   }
   h += "</table>\n";
@@ -368,7 +378,7 @@ std::optional<EdgeVerdict> verdictFromName(const std::string& name) {
 }
 
 void validateSection(Context& c) {
-  const Json& robots = c.summary["robots"];
+  const Json robots = c.summary["robots"].is_object() ? c.summary["robots"] : Json::object();
   std::string& h = c.html;
   h += "<h2>Validation</h2>\n<h3>Edge verdicts (share of edges)</h3>\n<table><tr>"
        "<th class=\"l\">verdict</th>";
@@ -382,33 +392,30 @@ void validateSection(Context& c) {
         "</td>",
         col[0], col[1], col[2], name);
     for (const auto& r : robots.items()) {
-      const Json& e = r.value()["edges"];
-      h += "<td>" +
-           (e.contains("shares") && e["shares"].contains(name) ? fmtNumber(e["shares"][name])
-                                                               : std::string("-")) +
-           "</td>";
+      const Json e = r.value().is_object() ? r.value().value("edges", Json()) : Json();
+      h += "<td>" + fmtNumber(field(e, "shares", name.c_str())) + "</td>";
     }
     h += "</tr>\n";
   }
   h += "<tr><td class=\"l\">executable</td>";
   for (const auto& r : robots.items())
-    h += "<td>" + fmtNumber(r.value()["edges"]["executable_share"]) + "</td>";
+    h += "<td>" + fmtNumber(field(r.value(), "edges", "executable_share")) + "</td>";
   h += "</tr>\n<tr><td class=\"l\">edges</td>";
   for (const auto& r : robots.items())
-    h += "<td>" + fmtNumber(r.value()["edges"]["total"]) + "</td>";
+    h += "<td>" + fmtNumber(field(r.value(), "edges", "total")) + "</td>";
   h += "</tr>\n";
   std::set<std::string> groups;
   for (const auto& r : robots.items()) {
-    if (r.value().contains("episodes")) {
+    if (r.value().is_object() && r.value().contains("episodes") &&
+        r.value()["episodes"].is_object()) {
       for (const auto& g : r.value()["episodes"].items()) groups.insert(g.key());
     }
   }
   for (const auto& g : groups) {
     h += "<tr><td class=\"l\">episodes " + htmlEscape(g) + " (executable share)</td>";
     for (const auto& r : robots.items()) {
-      const Json& e = r.value()["episodes"];
-      h += "<td>" + (e.contains(g) ? fmtNumber(e[g]["executable_share"]) : std::string("-")) +
-           "</td>";
+      const Json e = r.value().is_object() ? r.value().value("episodes", Json()) : Json();
+      h += "<td>" + fmtNumber(field(e, g.c_str(), "executable_share")) + "</td>";
     }
     h += "</tr>\n";
   }
