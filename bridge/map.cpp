@@ -117,10 +117,21 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
     const JsonCursor p = traj[i];
     e.trajectory_W.emplace_back(p[1].asDouble(), p[2].asDouble(), p[3].asDouble());
   }
+  std::vector<double> times;
+  for (std::size_t i = 0; i < traj.arraySize(); ++i) times.push_back(traj[i][0].asDouble());
   const JsonCursor actions = c["actions"];
+  double t_end = 0.0;
   for (std::size_t i = 0; i < actions.arraySize(); ++i) {
     if (actions[i].has("planned_path"))
       e.planned_paths.push_back(points3(actions[i]["planned_path"]));
+    t_end += actions[i]["sim_time_s"].asDouble();
+    if (actions[i]["off_graph"].asBool() && !times.empty()) {
+      // The sample recorded at the action's end: the last one at or before its end time.
+      const auto it = std::upper_bound(times.begin(), times.end(), t_end + 1e-6);
+      const std::size_t k =
+          it == times.begin() ? 0 : static_cast<std::size_t>(it - times.begin()) - 1;
+      e.off_graph_W.push_back(e.trajectory_W[k]);
+    }
   }
   if (c.has("contact_points")) {
     const JsonCursor cp = c["contact_points"];
@@ -474,6 +485,30 @@ void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double 
   if (e.trajectory_W.size() >= 2) {
     m.polyline(e.trajectory_W, map_colours::kTrajectory, 3);
     m.addLegend(m.legend_line, "true trajectory", map_colours::kTrajectory);
+  }
+  for (std::size_t i = 1; i < e.discrete_path.size(); ++i) {
+    const Eigen::Vector3d p = node(e.discrete_path[i]);
+    const int panel = m.panelOf(p.z());
+    if (panel < 0) continue;
+    cv::Mat roi = m.panelRoi(panel);
+    cv::circle(roi, m.fixed(m.px(panel, p.head<2>()) - m.offset(panel)), 6 << kShift,
+               bgr(map_colours::kLocalised), 2, cv::LINE_AA, kShift);
+  }
+  if (e.discrete_path.size() > 1)
+    m.addLegend(m.legend_dot, "localised node (ring)", map_colours::kLocalised);
+  for (const auto& p : e.off_graph_W) {
+    const int panel = m.panelOf(p.z());
+    if (panel < 0) continue;
+    cv::Mat roi = m.panelRoi(panel);
+    const cv::Point2d c = m.px(panel, p.head<2>()) - m.offset(panel);
+    cv::line(roi, c + cv::Point2d(-6, -6), c + cv::Point2d(6, 6), bgr(map_colours::kOffGraph), 3,
+             cv::LINE_AA);
+    cv::line(roi, c + cv::Point2d(-6, 6), c + cv::Point2d(6, -6), bgr(map_colours::kOffGraph), 3,
+             cv::LINE_AA);
+  }
+  if (!e.off_graph_W.empty()) {
+    m.addLegend(m.legend_dot, fmt::format("ended off the graph (cross, {})", e.off_graph_W.size()),
+                map_colours::kOffGraph);
   }
   if (!ref.empty()) {
     const Eigen::Vector3d goal = ref.back();

@@ -49,6 +49,8 @@ constexpr Rgb kTrajectory{20, 90, 235};
 constexpr Rgb kContact{235, 0, 235};
 constexpr Rgb kStart{0, 150, 0};
 constexpr Rgb kGoal{215, 0, 0};
+constexpr Rgb kLocalised{0, 110, 60};  ///< rings on the localised nodes (discrete path)
+constexpr Rgb kOffGraph{255, 60, 0};   ///< crosses where an action ended off the graph
 }  // namespace map_colours
 
 /// A storey: its index (0 = ground) and floor height in W, m.
@@ -89,6 +91,9 @@ struct MapEpisode {
   std::vector<Eigen::Vector3d> trajectory_W;
   std::vector<std::vector<Eigen::Vector3d>> planned_paths;  ///< one per action with a plan.
   std::vector<ContactRecord> contacts;
+  /// Where the body was when an action ended off the graph (localised to the nearest visible
+  /// node beyond localise_radius): the trajectory sample at that action's end.
+  std::vector<Eigen::Vector3d> off_graph_W;
   /// Lines for the map's notes: end, first failure, successes, navigation error, contacts.
   std::vector<std::string> summary;
 };
@@ -136,9 +141,9 @@ class TopDownMap {
   /// between storeys is drawn on both.
   void drawGraph(const NavGraph& graph, const std::vector<MapEdgeColour>& edge_colours = {},
                  const std::vector<std::pair<std::string, Rgb>>& edge_legend = {});
-  /// Draws an episode: reference path, planned paths, trajectory, start, goal (with the success
-  /// radius), contacts on top. `graph` places the viewpoints. Throws InputError for a viewpoint
-  /// not in the graph.
+  /// Draws an episode: reference path, planned paths, trajectory, the localised nodes (rings),
+  /// off-graph action ends (crosses), start, goal (with the success radius), contacts on top.
+  /// `graph` places the viewpoints. Throws InputError for a viewpoint not in the graph.
   void drawEpisode(const MapEpisode& episode, const NavGraph& graph, double success_radius_m = 3.0);
   /// Adds a line of text under the legend (episode outcome, metrics, ...).
   void addNote(const std::string& text);

@@ -160,6 +160,25 @@ TEST(EpisodeRecord, ContactPointsAreRecordedAndWrittenToTheJsonLine) {
   }
 }
 
+TEST(MapEpisode, OffGraphActionEndsAreTheSamplesAtThoseEnds) {
+  // Two actions of 1.0 s and 0.5 s; the second ends off the graph, at the sample of t = 1.5 s.
+  const std::string line =
+      R"({"instr_id":"1_0","scan":"s","end":"stop","first_failure":"off-graph","contacts":0,)"
+      R"("discrete_path":["a","b","c"],"trajectory":[[0,0,0,0,0],[1.0,1,0,0,0],[1.25,1.5,0,0,0],)"
+      R"([1.5,2,0.5,0,0]],"actions":[{"sim_time_s":1.0,"off_graph":false,)"
+      R"("planned_path":[[0,0,0],[1,0,0]]},{"sim_time_s":0.5,"off_graph":true}],)"
+      R"("discrete":{"success":0},"continuous":{"success":1}})";
+  const MapEpisode e = parseMapEpisode(line, "record");
+  ASSERT_EQ(e.off_graph_W.size(), 1u);
+  EXPECT_EQ(e.off_graph_W[0], Eigen::Vector3d(2.0, 0.5, 0.0));
+  ASSERT_EQ(e.planned_paths.size(), 1u);
+  EXPECT_EQ(e.planned_paths[0].back(), Eigen::Vector3d(1.0, 0.0, 0.0));
+  EXPECT_TRUE(e.reference_path.empty());  // records before reference_path was written
+  EXPECT_TRUE(e.contacts.empty());
+  EXPECT_EQ(e.summary.at(1), "first failure: off-graph");
+  EXPECT_THROW(parseMapEpisode(R"({"instr_id":"1_0"})", "record"), InputError);
+}
+
 class EpisodeMap : public navbridge::testing::TempDirTest {};
 
 TEST_F(EpisodeMap, ContactsArePaintedAtTheirRecordedPositions) {
@@ -200,10 +219,10 @@ TEST_F(EpisodeMap, ContactsArePaintedAtTheirRecordedPositions) {
     EXPECT_TRUE(object_near) << c.p_W.transpose();
   }
   // The start and goal markers sit on the reference path's ends.
-  const Eigen::Vector2i s = rounded(*map.pixel(run.world.graph->floorPoint(
-      *run.world.graph->find(e.reference_path.front()))));
-  const Eigen::Vector2i g = rounded(*map.pixel(run.world.graph->floorPoint(
-      *run.world.graph->find(e.reference_path.back()))));
+  const Eigen::Vector2i s = rounded(
+      *map.pixel(run.world.graph->floorPoint(*run.world.graph->find(e.reference_path.front()))));
+  const Eigen::Vector2i g = rounded(
+      *map.pixel(run.world.graph->floorPoint(*run.world.graph->find(e.reference_path.back()))));
   auto near_colour = [&](const Eigen::Vector2i& at, const Rgb& colour) {
     for (int dy = -6; dy <= 6; ++dy) {
       for (int dx = -6; dx <= 6; ++dx) {
