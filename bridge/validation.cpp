@@ -1,13 +1,15 @@
 #include "bridge/validation.h"
 
 #include <fmt/format.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <thread>
 
@@ -131,49 +133,6 @@ std::map<std::string, int> verdictCounts(const RobotValidation& r, int* total) {
   return counts;
 }
 
-void appendBigEndian(std::string& out, std::uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8)
-    out.push_back(static_cast<char>((v >> shift) & 0xff));
-}
-
-void appendChunk(std::string& out, const char* type, const std::string& data) {
-  appendBigEndian(out, static_cast<std::uint32_t>(data.size()));
-  const std::string body = std::string(type, 4) + data;
-  out += body;
-  const auto crc =
-      crc32(0L, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()));
-  appendBigEndian(out, static_cast<std::uint32_t>(crc));
-}
-
-// A minimal PNG encoder: 8-bit RGB, no filtering, one zlib-compressed IDAT chunk.
-std::string encodePng(int width, int height, const std::vector<std::uint8_t>& rgb) {
-  std::string raw;
-  raw.reserve(static_cast<std::size_t>(height) * (3 * static_cast<std::size_t>(width) + 1));
-  for (int y = 0; y < height; ++y) {
-    raw.push_back('\0');  // filter type: none
-    const auto* row =
-        rgb.data() + 3 * static_cast<std::size_t>(y) * static_cast<std::size_t>(width);
-    raw.append(reinterpret_cast<const char*>(row), 3 * static_cast<std::size_t>(width));
-  }
-  uLongf size = compressBound(static_cast<uLong>(raw.size()));
-  std::string packed(size, '\0');
-  const int rc = compress2(reinterpret_cast<Bytef*>(packed.data()), &size,
-                           reinterpret_cast<const Bytef*>(raw.data()),
-                           static_cast<uLong>(raw.size()), Z_BEST_SPEED);
-  NAVBRIDGE_CHECK(rc == Z_OK, "zlib compress2 failed with code " + std::to_string(rc));
-  packed.resize(size);
-  std::string out = "\x89PNG\r\n\x1a\n";
-  std::string header;
-  appendBigEndian(header, static_cast<std::uint32_t>(width));
-  appendBigEndian(header, static_cast<std::uint32_t>(height));
-  header +=
-      std::string("\x08\x02\x00\x00\x00", 5);  // 8 bits, RGB, deflate, no filter, no interlace
-  appendChunk(out, "IHDR", header);
-  appendChunk(out, "IDAT", packed);
-  appendChunk(out, "IEND", "");
-  return out;
-}
-
 void writeFile(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f << text;
@@ -248,7 +207,16 @@ void writeGraphPng(const GraphValidation& result, const NavGraph& graph, const s
   for (int i = 0; i < graph.size(); ++i) {
     if (graph.included(i)) dot(pixel(graph.floorPoint(i)), 3, {0, 0, 0});
   }
-  writeFile(path, encodePng(width, height, rgb));
+  // OpenCV writes BGR.
+  cv::Mat image(height, width, CV_8UC3, rgb.data());
+  cv::cvtColor(image, image, cv::COLOR_RGB2BGR);
+  bool written = false;
+  try {
+    written = cv::imwrite(path, image);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, "", std::string("cannot write the PNG: ") + e.what());
+  }
+  if (!written) throw InputError(path, "", "cannot write the PNG");
 }
 
 const char* edgeVerdictName(EdgeVerdict verdict) {

@@ -203,7 +203,7 @@ std::string validationTable(const std::vector<RobotValidation>& robots);
 /// blocked red, headroom orange, step purple, slope brown, no-floor grey.
 std::array<std::uint8_t, 3> verdictColour(EdgeVerdict verdict);
 
-/// Writes a top-down PNG of one scan's graph for one body: every validated edge as a line
+/// Writes a top-down PNG (OpenCV) of one scan's graph for one body: every validated edge as a line
 /// between its nodes' floor points in verdictColour(), nodes as black squares, on white; x to
 /// the right, y up, at most 50 pixels a metre and 1600 pixels a side, 1 m margin around the
 /// nodes. Throws InputError naming `path` when it cannot be written.

@@ -4,7 +4,8 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <zlib.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <array>
 #include <filesystem>
@@ -128,49 +129,23 @@ TEST(Validation, ObstaclesOnKnownEdgesBlockExactlyThoseEdges) {
   EXPECT_EQ(unknown.reason, "unknown-viewpoint");
 }
 
-// Decodes a PNG written by writeGraphPng (8-bit RGB, filter 0 rows): width, height, pixels.
+// Reads a PNG written by writeGraphPng (OpenCV): width, height, RGB pixels.
 struct Image {
   int width = 0;
   int height = 0;
-  std::vector<std::uint8_t> rgb;
+  cv::Mat bgr;
   std::array<std::uint8_t, 3> at(int x, int y) const {
-    const std::size_t i = 3 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
-                               static_cast<std::size_t>(x));
-    return {rgb[i], rgb[i + 1], rgb[i + 2]};
+    const cv::Vec3b v = bgr.at<cv::Vec3b>(y, x);
+    return {v[2], v[1], v[0]};
   }
 };
 
-Image decodePng(const std::string& data) {
-  auto be = [&](std::size_t at) {
-    std::uint32_t v = 0;
-    for (std::size_t k = 0; k < 4; ++k) v = (v << 8) | static_cast<std::uint8_t>(data[at + k]);
-    return v;
-  };
+Image readPng(const std::string& file) {
   Image img;
-  EXPECT_EQ(data.substr(0, 8), std::string("\x89PNG\r\n\x1a\n"));
-  std::string packed;
-  for (std::size_t at = 8; at + 8 <= data.size();) {
-    const std::uint32_t len = be(at);
-    const std::string type = data.substr(at + 4, 4);
-    if (type == "IHDR") {
-      img.width = static_cast<int>(be(at + 8));
-      img.height = static_cast<int>(be(at + 12));
-    } else if (type == "IDAT") {
-      packed += data.substr(at + 8, len);
-    }
-    at += 12 + len;
-  }
-  const std::size_t stride = 3 * static_cast<std::size_t>(img.width) + 1;
-  std::vector<std::uint8_t> raw(stride * static_cast<std::size_t>(img.height));
-  uLongf size = static_cast<uLongf>(raw.size());
-  EXPECT_EQ(uncompress(raw.data(), &size, reinterpret_cast<const Bytef*>(packed.data()),
-                       static_cast<uLong>(packed.size())),
-            Z_OK);
-  for (int y = 0; y < img.height; ++y) {
-    EXPECT_EQ(raw[static_cast<std::size_t>(y) * stride], 0);
-    img.rgb.insert(img.rgb.end(), raw.begin() + static_cast<long>(y * stride + 1),
-                   raw.begin() + static_cast<long>((y + 1) * stride));
-  }
+  EXPECT_EQ(readFileText(file).substr(0, 8), std::string("\x89PNG\r\n\x1a\n"));
+  img.bgr = cv::imread(file, cv::IMREAD_COLOR);
+  img.width = img.bgr.cols;
+  img.height = img.bgr.rows;
   return img;
 }
 
@@ -184,7 +159,7 @@ TEST(Validation, GraphPngColoursEdgesByVerdict) {
   const std::string file =
       (std::filesystem::temp_directory_path() / "navbridge_validation_rooms.png").string();
   writeGraphPng(g, *graph, file);
-  const Image img = decodePng(readFileText(file));
+  const Image img = readPng(file);
   std::filesystem::remove(file);
   // Nodes span x 1..15, y = 2; with the 1 m margin at 50 px/m: 800 x 100 pixels, y = 2 at
   // row 50, x at column (x - 0) * 50.
