@@ -84,10 +84,10 @@ class ReportCli : public navbridge::testing::TempDirTest {
   // A physics eval of the fetch body on house_0002: the first 15 episodes include path 200024,
   // whose episodes have contacts, and several failures.
   void runEval() {
-    const auto r = runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house_0002") +
-                              " --episode-set val_seen_r2r --max-episodes 15 --mode physics" +
-                              " --robot " + shellQuote(kRobots + "/fetch.yaml") + " --out " +
-                              shellQuote(path("run")));
+    const auto r =
+        runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house_0002") +
+                   " --episode-set val_seen_r2r --max-episodes 15 --mode physics" + " --robot " +
+                   shellQuote(kRobots + "/fetch.yaml") + " --out " + shellQuote(path("run")));
     ASSERT_EQ(r.status, 0) << r.output;
   }
 };
@@ -119,7 +119,6 @@ TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
   EXPECT_THAT(html, HasSubstr("Worst "));
   const auto srcs = expectImagesArePngs(report, html);
   EXPECT_GE(srcs.size(), 3u);
-
 }
 
 TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
@@ -141,16 +140,17 @@ TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
                 "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
                 "0) ? 'loaded' : 'missing'); });</script></body>");
   std::ofstream(report / "check.html") << check;
-  const std::string flags = " --headless --no-sandbox --disable-gpu --allow-file-access-from-files ";
-  const auto dom = runCommand(browser + flags + "--virtual-time-budget=10000 --dump-dom " +
-                              shellQuote("file://" + (report / "check.html").string()) +
-                              " 2>/dev/null");
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --allow-file-access-from-files ";
+  const auto dom =
+      runCommand(browser + flags + "--virtual-time-budget=10000 --dump-dom " +
+                 shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
   ASSERT_EQ(dom.status, 0) << dom.output;
   EXPECT_THAT(dom.output, HasSubstr("data-images=\"loaded\""));
   const std::string shot = path("shot.png");
-  const auto s = runCommand(browser + flags + "--window-size=1400,3000 --screenshot=" +
-                            shellQuote(shot) + " " +
-                            shellQuote("file://" + (report / "index.html").string()) + " 2>&1");
+  const auto s =
+      runCommand(browser + flags + "--window-size=1400,3000 --screenshot=" + shellQuote(shot) +
+                 " " + shellQuote("file://" + (report / "index.html").string()) + " 2>&1");
   ASSERT_EQ(s.status, 0) << s.output;
   EXPECT_FALSE(cv::imread(shot).empty());
 }
@@ -169,13 +169,13 @@ TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
 
   // Bad input: an episode of another world, an unknown episode, a storey the world lacks.
   const auto other = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
-                                " --run " + shellQuote(path("run")) +
-                                " --episode 200024_0 --out " + shellQuote(path("x.png")));
+                                " --run " + shellQuote(path("run")) + " --episode 200024_0 --out " +
+                                shellQuote(path("x.png")));
   EXPECT_EQ(other.status, 2) << other.output;
   EXPECT_THAT(other.output, HasSubstr("ran in house_0002"));
-  const auto unknown = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
-                                  " --run " + shellQuote(path("run")) +
-                                  " --episode nope_0 --out " + shellQuote(path("x.png")));
+  const auto unknown =
+      runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") + " --run " +
+                 shellQuote(path("run")) + " --episode nope_0 --out " + shellQuote(path("x.png")));
   EXPECT_EQ(unknown.status, 2) << unknown.output;
   EXPECT_THAT(unknown.output, HasSubstr("nope_0"));
   const auto floor = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
@@ -185,10 +185,9 @@ TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
 }
 
 TEST_F(ReportCli, ValidateReportDrawsTheVerdictMapsOverTheMesh) {
-  const auto v = runCommand(nb() + " validate --quiet --world " +
-                            shellQuote(kWorlds + "/house_0001") + " --robot " +
-                            shellQuote(kRobots + "/fetch.yaml") + " --out " +
-                            shellQuote(path("val")));
+  const auto v = runCommand(
+      nb() + " validate --quiet --world " + shellQuote(kWorlds + "/house_0001") + " --robot " +
+      shellQuote(kRobots + "/fetch.yaml") + " --out " + shellQuote(path("val")));
   ASSERT_EQ(v.status, 0) << v.output;
   const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("val")));
   ASSERT_EQ(r.status, 0) << r.output;
@@ -230,8 +229,9 @@ TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {
   EXPECT_THAT(html, HasSubstr("No map: the world of scan house_0002 is not known"));
   EXPECT_TRUE(expectImagesArePngs(path("run/report"), html).empty());
 
-  const auto given = runCommand(nb() + " report --quiet --worst 2 --world " +
-                                shellQuote(kWorlds + "/house_0002") + " " + shellQuote(path("run")));
+  const auto given =
+      runCommand(nb() + " report --quiet --worst 2 --world " + shellQuote(kWorlds + "/house_0002") +
+                 " " + shellQuote(path("run")));
   ASSERT_EQ(given.status, 0) << given.output;
   html = readFileText(path("run/report/index.html"));
   EXPECT_EQ(html.find("No map"), std::string::npos);
