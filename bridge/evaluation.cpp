@@ -345,6 +345,8 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
   options.agent = first.value("agent", "");
   options.robot_name = first.value("robot", "");
   options.seed = first.value("seed", std::uint64_t{1});
+  if (first.contains("worlds")) options.worlds = first["worlds"].get<std::vector<std::string>>();
+  options.robot_file = first.value("robot_file", "");
   if (first.contains("noise")) {
     const Json& n = first["noise"];
     NoiseConfig& c = options.bridge.noise;
@@ -420,6 +422,8 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
   o["agent"] = options.agent;
   o["robot"] = options.robot_name;
   o["seed"] = options.seed;
+  if (!options.worlds.empty()) o["worlds"] = options.worlds;
+  if (!options.robot_file.empty()) o["robot_file"] = options.robot_file;
   const NoiseConfig& n = options.bridge.noise;
   if (!n.off()) {
     o["noise"] = {{"profile", n.name}, {"actuation", n.actuation},       {"slip", n.slip},

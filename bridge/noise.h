@@ -41,19 +41,19 @@ struct NoiseConfig {
   double actuation = 0.0;  ///< multiplier.
   double step_m = 0.25;
   double turn_step_rad = 0.5235987755982988;  ///< 30°.
-  GaussianError along_m;           ///< per step, along the direction of travel.
-  GaussianError across_m;          ///< per step, to the right of it.
-  GaussianError yaw_rad;           ///< per step of forward motion.
-  GaussianError turn_yaw_rad;      ///< per turn step.
+  GaussianError along_m;                      ///< per step, along the direction of travel.
+  GaussianError across_m;                     ///< per step, to the right of it.
+  GaussianError yaw_rad;                      ///< per step of forward motion.
+  GaussianError turn_yaw_rad;                 ///< per turn step.
   // slip (physics only)
-  double slip = 0.0;  ///< multiplier.
+  double slip = 0.0;                ///< multiplier.
   double slip_linear_sigma = 0.0;   ///< relative error of the achieved linear velocity.
   double slip_angular_sigma = 0.0;  ///< relative error of the achieved angular velocity.
   // drift
   double drift = 0.0;  ///< multiplier.
   double drift_rad_per_m = 0.0;
   // localisation
-  double localisation = 0.0;  ///< multiplier.
+  double localisation = 0.0;                   ///< multiplier.
   double localisation_position_sigma_m = 0.0;  ///< per axis (x, y).
   double localisation_yaw_sigma_rad = 0.0;
   // start pose

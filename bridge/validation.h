@@ -34,6 +34,7 @@
 
 #include "bridge/nav_graph.h"
 #include "bridge/planner.h"
+#include "bridge/progress.h"
 #include "bridge/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
@@ -66,6 +67,8 @@ struct ValidationConfig {
   /// Worker threads for validateGraph (0: all cores). Edges are independent and seeded by the
   /// edge, so the result does not depend on the number of threads.
   unsigned threads = 1;
+  /// Ticked once per validated edge by validateGraph, from its worker threads; may be null.
+  ProgressBar* progress = nullptr;
 };
 
 /// The verdict of one edge for one body.
@@ -200,7 +203,7 @@ std::string validationTable(const std::vector<RobotValidation>& robots);
 /// blocked red, headroom orange, step purple, slope brown, no-floor grey.
 std::array<std::uint8_t, 3> verdictColour(EdgeVerdict verdict);
 
-/// Writes a top-down PNG of one scan's graph for one body: every validated edge as a line
+/// Writes a top-down PNG (OpenCV) of one scan's graph for one body: every validated edge as a line
 /// between its nodes' floor points in verdictColour(), nodes as black squares, on white; x to
 /// the right, y up, at most 50 pixels a metre and 1600 pixels a side, 1 m margin around the
 /// nodes. Throws InputError naming `path` when it cannot be written.

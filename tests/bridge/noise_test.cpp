@@ -95,8 +95,7 @@ TEST(Noise, SweepsParseStrictly) {
               HasSubstr("--sweep: expected MODEL=L0,L1,..."));
   EXPECT_THAT(fx::inputErrorOf([] { parseNoiseSweep("actuation=1,-1"); }),
               HasSubstr("level '-1' of actuation is not a multiplier >= 0"));
-  EXPECT_THAT(fx::inputErrorOf([] { parseNoiseSweep("actuation=1,1"); }),
-              HasSubstr("given twice"));
+  EXPECT_THAT(fx::inputErrorOf([] { parseNoiseSweep("actuation=1,1"); }), HasSubstr("given twice"));
   NoiseConfig c;
   EXPECT_THAT(fx::inputErrorOf([&] { c.multiplier("wind", "--sweep"); }),
               HasSubstr("unknown noise model 'wind'"));

@@ -87,6 +87,9 @@ EvalSetup loadEvalSetup(const EvalSetupOptions& o) {
     throw InputError("--robot", "", "required in " + o.mode + " mode");
   if (!o.robot.empty()) s.body = sim::loadBodySpec(o.robot);
   eo.robot_name = s.body.name;
+  // What `navbridge report` needs to draw maps of the run.
+  for (const auto& w : o.worlds) eo.worlds.push_back(fs::absolute(w).lexically_normal().string());
+  if (!o.robot.empty()) eo.robot_file = fs::absolute(o.robot).lexically_normal().string();
   checkWorldSource(o);
   for (const auto& f : o.episodes) {
     auto more = bridge::loadEpisodes(f);

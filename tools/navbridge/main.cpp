@@ -41,6 +41,10 @@ int main(int argc, char** argv) {
       "intervals and plots");
   add(navbridge::tools::addMerge, "merge",
       "Join the shards of an eval run (--shard i/K or job arrays) into one run folder");
+  add(navbridge::tools::addMap, "map",
+      "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)");
+  add(navbridge::tools::addReport, "report",
+      "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)");
 
   try {
     app.parse(argc, argv);
