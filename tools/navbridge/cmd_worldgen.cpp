@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "bridge/worldgen/scene_world.h"
 #include "bridge/worldgen/worldgen.h"
 #include "sim/error.h"
 #include "tools/navbridge/commands.h"
@@ -42,9 +43,13 @@ Command addWorldgen(CLI::App& app) {
     std::string out;
     std::string rooms = "5-14";
     std::string split = "seen";
+    std::string from_scene;  // a real scene with a built graph instead of a generated house
+    std::string up = "z";
+    std::string graph;
   };
   auto opt = std::make_shared<Options>();
-  app.add_option("--seed", opt->gen.seed, "Seed of every random draw (0..9999999999)")->required();
+  CLI::Option* seed =
+      app.add_option("--seed", opt->gen.seed, "Seed of every random draw (0..9999999999)");
   app.add_option("--out", opt->out, "Folder to write the world into (created when missing)")
       ->required();
   app.add_option("--floors", opt->gen.floors, "Storeys: 1, or 2 joined by a straight staircase")
@@ -62,14 +67,43 @@ Command addWorldgen(CLI::App& app) {
                  "seen: episodes split into train (4 in 5) and val_seen; unseen: all val_unseen")
       ->check(CLI::IsMember({"seen", "unseen"}))
       ->default_val("seen");
+  app.add_option(
+         "--from-scene", opt->from_scene,
+         "Wrap a real scene mesh and its --graph (navbridge build-graph) as a world instead")
+      ->needs(app.add_option("--graph", opt->graph, "Connectivity JSON of --from-scene"));
+  app.add_option("--up", opt->up, "--from-scene: the mesh file's up axis, z or y")
+      ->default_val("z");
   app.footer(
-      "Writes world.yaml, house.glb (z-up metres; meshes object:<id> and structure:<kind>),\n"
+      "With --from-scene FILE --graph JSON: copies the mesh (and its textures), the graph, and\n"
+      "samples --r2r/--rxr val_unseen episodes with generic instructions (the scene has no\n"
+      "objects to name); see docs/build-graph.md. Otherwise --seed is required and it\n"
+      "writes world.yaml, house.glb (z-up metres; meshes object:<id> and structure:<kind>),\n"
       "connectivity.json (Matterport3D format, nodes 1.5 m above the floor), objects.json and\n"
       "episodes/<split>_r2r.json, <split>_rxr.json. The same options give the same bytes.\n"
       "R2R-style paths are shortest paths of 4-7 edges and 5-20 m; RxR-style paths visit 3\n"
       "random nodes in the shortest order (at most 40 m and 16 steps), as MARVAL samples Gibson.\n"
       "See docs/worldgen.md.");
-  return [opt] {
+  return [opt, seed] {
+    if (!opt->from_scene.empty()) {
+      bridge::worldgen::SceneWorldOptions so;
+      so.scene = opt->from_scene;
+      so.up_axis = sim::parseUpAxis(opt->up, "--up", "");
+      so.graph = opt->graph;
+      so.name = opt->gen.name;
+      so.seed = opt->gen.seed;
+      so.r2r_paths = opt->gen.r2r_paths;
+      so.rxr_paths = opt->gen.rxr_paths;
+      const auto s = bridge::worldgen::writeSceneWorld(so, opt->out);
+      std::printf(
+          "wrote %s to %s: %d nodes, %d edges, %d textures, %d R2R paths, %d RxR paths "
+          "(generic instructions: the scene has no objects)\n",
+          s.name.c_str(), opt->out.c_str(), s.nodes, s.edges, s.textures, s.r2r, s.rxr);
+      return 0;
+    }
+    if (seed->count() == 0) throw InputError("--seed", "", "required (unless --from-scene)");
+    if (opt->graph.size() || opt->up != "z") {
+      throw InputError("--graph", "", "--graph and --up go with --from-scene");
+    }
     parseRooms(opt->rooms, opt->gen);
     opt->gen.unseen = opt->split == "unseen";
     const bridge::worldgen::GeneratedWorld w = bridge::worldgen::generateWorld(opt->gen);

@@ -34,5 +34,7 @@ Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
+Command addBuildGraph(CLI::App& app);
+Command addGraphFit(CLI::App& app);
 
 }  // namespace navbridge::tools

@@ -1,0 +1,133 @@
+// navbridge build-graph: a navigation graph for any mesh and body by the MARVAL paper's Gibson
+// rule (docs/build-graph.md).
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "bridge/graph_build.h"
+#include "bridge/nav_graph.h"
+#include "sim/body_spec.h"
+#include "sim/collision.h"
+#include "sim/error.h"
+#include "sim/scene.h"
+#include "tools/navbridge/build_graph_options.h"
+#include "tools/navbridge/commands.h"
+
+namespace navbridge::tools {
+
+// A minimal stderr progress bar, local to the graph commands (the lead swaps in the shared one):
+// one line redrawn in place, only when stderr is a terminal and not --quiet.
+class GraphProgressBar {
+ public:
+  explicit GraphProgressBar(bool quiet) : enabled_(!quiet && isatty(fileno(stderr)) != 0) {}
+  ~GraphProgressBar() { finish(); }
+  void update(const char* stage, std::size_t done, std::size_t total) {
+    if (!enabled_ || total == 0) return;
+    const int width = 30;
+    const int filled = static_cast<int>(width * done / total);
+    std::fprintf(stderr, "\r%-16s [%s%s] %3d%%", stage, std::string(filled, '#').c_str(),
+                 std::string(width - filled, ' ').c_str(), static_cast<int>(100 * done / total));
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+  void finish() {
+    if (drawn_) std::fprintf(stderr, "\r%60s\r", "");
+    drawn_ = false;
+  }
+  bridge::GraphBuildProgress callback() {
+    return [this](const char* stage, std::size_t done, std::size_t total) {
+      update(stage, done, total);
+    };
+  }
+
+ private:
+  bool enabled_;
+  bool drawn_ = false;
+};
+
+void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
+  app.add_option("--robot", o.robot, "Robot body (configs/robots/*.yaml)")->required();
+  app.add_option("--spacing", o.config.spacing_m,
+                 "Least horizontal distance between panoramas, m (Poisson-disk radius)")
+      ->default_val(o.config.spacing_m);
+  app.add_option("--lambda-d", o.config.lambda_d, "Weight of g/s in the edge rule")
+      ->default_val(o.config.lambda_d);
+  app.add_option("--lambda-p", o.config.lambda_p, "Weight of p in the edge rule")
+      ->default_val(o.config.lambda_p);
+  app.add_option("--seed", o.config.seed, "Seed of the panorama sampling and the ids")
+      ->default_val(o.config.seed);
+  app.add_option("--cell", o.config.cell_m, "Walkable-grid cell size, m")
+      ->default_val(o.config.cell_m);
+  app.add_option("--threads", o.config.threads,
+                 "Worker threads (0: all cores; results do not depend on it)")
+      ->default_val(1);
+  app.add_flag("--quiet", o.quiet, "No progress bar");
+}
+
+BuiltSceneGraph buildSceneGraph(const std::string& scene_path, const std::string& up,
+                                const GraphBuildCliOptions& o) {
+  sim::SceneLoadOptions load;
+  load.up_axis = sim::parseUpAxis(up, "--up", "");
+  const sim::BodySpec body = sim::loadBodySpec(o.robot);
+  bridge::validateGraphBuildConfig(o.config, "build-graph");
+  BuiltSceneGraph out;
+  out.body = body;
+  out.scene = std::make_unique<sim::Scene>(sim::loadScene(scene_path, load));
+  out.world = std::make_unique<sim::CollisionWorld>(*out.scene);
+  GraphProgressBar bar(o.quiet);
+  out.graph = bridge::buildGraph(*out.scene, *out.world, body, o.config, nullptr, bar.callback());
+  bar.finish();
+  return out;
+}
+
+std::string graphSummary(const bridge::BuiltGraph& g) {
+  const bridge::GraphStats& s = g.stats;
+  return fmt::format(
+      "{} nodes, {} edges, {} component(s); edge length mean {:.2f} m, median {:.2f} m; degree "
+      "mean {:.2f}, median {:.1f}, min {}, max {}\n"
+      "walkable floor {:.1f} m2 ({:.1f} m2 in smaller regions dropped); rule edges {}, spanning "
+      "tree added {}, joining links {}; {} sampled node(s) outside the largest component dropped",
+      s.nodes, s.edges, s.components, s.mean_edge_m, s.median_edge_m, s.mean_degree,
+      s.median_degree, s.min_degree, s.max_degree, g.walkable_area_m2, g.dropped_area_m2,
+      g.selection.rule_edges, g.selection.mst_added, g.selection.bridge_added,
+      g.sampled_nodes - s.nodes);
+}
+
+Command addBuildGraph(CLI::App& app) {
+  struct Options {
+    GraphBuildCliOptions build;
+    std::string scene;
+    std::string up = "z";
+    std::string out;
+  };
+  auto o = std::make_shared<Options>();
+  app.add_option("--scene", o->scene, "Scene mesh (GLB/glTF, OBJ, PLY: anything assimp reads)")
+      ->required();
+  app.add_option("--up", o->up, "The mesh file's up axis: z or y (glTF)")->default_val("z");
+  addGraphBuildOptions(app, o->build);
+  app.add_option("--out", o->out, "Connectivity JSON to write (Matterport3D format)")->required();
+  app.footer(
+      "Walkable floor from downward rays and the body's clearance, panoramas by seeded\n"
+      "Poisson-disk sampling at the body's camera height, and an edge (i, j) iff\n"
+      "  lambda_d * g/s - lambda_p * p <= 1  and  s <= 3.5 m  and  |z_i - z_j| <= 3 m\n"
+      "(g geodesic, s straight distance, p line of sight and clearance), OR the minimum\n"
+      "spanning tree of the first term, as MARVAL built its Gibson graphs. The same inputs and\n"
+      "seed give the same bytes. See docs/build-graph.md.");
+  return [o] {
+    const BuiltSceneGraph built = buildSceneGraph(o->scene, o->up, o->build);
+    const std::string text = bridge::writeConnectivity(built.graph.records);
+    std::ofstream out(o->out, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(o->out, "", "cannot open the file for writing");
+    out << text;
+    if (!out) throw InputError(o->out, "", "cannot write the file");
+    std::printf("wrote %s: %s\n", o->out.c_str(), graphSummary(built.graph).c_str());
+    return 0;
+  };
+}
+
+}  // namespace navbridge::tools
