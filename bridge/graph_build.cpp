@@ -57,7 +57,8 @@ void parallelFor(std::size_t n, unsigned threads, const char* stage,
       }
     }
   };
-  const unsigned t = std::min<unsigned>(threadCount(threads), static_cast<unsigned>(std::max<std::size_t>(n, 1)));
+  const unsigned t =
+      std::min<unsigned>(threadCount(threads), static_cast<unsigned>(std::max<std::size_t>(n, 1)));
   std::vector<std::thread> pool;
   for (unsigned k = 1; k < t; ++k) pool.emplace_back(work);
   work();
@@ -83,10 +84,12 @@ void validateGraphBuildConfig(const GraphBuildConfig& c, const std::string& sour
   positive(c.max_dz_m, "--max-dz");
   positive(c.clearance_ref_m, "--clearance-ref");
   if (!(std::isfinite(c.lambda_d) && c.lambda_d >= 0.0)) {
-    throw InputError(source, "--lambda-d", fmt::format("expected a number >= 0, got {}", c.lambda_d));
+    throw InputError(source, "--lambda-d",
+                     fmt::format("expected a number >= 0, got {}", c.lambda_d));
   }
   if (!(std::isfinite(c.lambda_p) && c.lambda_p >= 0.0)) {
-    throw InputError(source, "--lambda-p", fmt::format("expected a number >= 0, got {}", c.lambda_p));
+    throw InputError(source, "--lambda-p",
+                     fmt::format("expected a number >= 0, got {}", c.lambda_p));
   }
   if (c.cell_m > 0.5) {
     throw InputError(source, "--cell", fmt::format("expected at most 0.5 m, got {}", c.cell_m));
@@ -112,30 +115,41 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
 
   // 1. Every surface of every column, top down; the floor candidates among them.
   std::vector<std::vector<Surface>> columns(static_cast<std::size_t>(nx_) * ny_);
-  parallelFor(static_cast<std::size_t>(ny_), config.threads, "floor rays", progress,
-              [&](std::size_t iy) {
-                for (int ix = 0; ix < nx_; ++ix) {
-                  const Eigen::Vector2d c = columnCentre(ix, static_cast<int>(iy));
-                  std::vector<Surface> hits;
-                  double from = top;
-                  for (int k = 0; k < config.max_layers; ++k) {
-                    const sim::RayHit h = world.castRay({c.x(), c.y(), from}, {c.x(), c.y(), bottom});
-                    if (!h.hit) break;
-                    hits.push_back({static_cast<float>(h.p_W.z()), static_cast<float>(std::abs(h.n_W.z()))});
-                    from = h.p_W.z() - 1e-4;
-                  }
-                  std::vector<Surface> floors;
-                  for (std::size_t k = 0; k < hits.size(); ++k) {
-                    const double z = hits[k].z;
-                    const double above = k == 0 ? kInf : static_cast<double>(hits[k - 1].z);
-                    if (hits[k].nz >= min_nz && z <= highest_floor && above - z >= body.height_m) {
-                      floors.push_back(hits[k]);
-                    }
-                  }
-                  columns[static_cast<std::size_t>(columnIndex(ix, static_cast<int>(iy)))] =
-                      std::move(floors);
-                }
-              });
+  parallelFor(
+      static_cast<std::size_t>(ny_), config.threads, "floor rays", progress, [&](std::size_t iy) {
+        for (int ix = 0; ix < nx_; ++ix) {
+          const Eigen::Vector2d c = columnCentre(ix, static_cast<int>(iy));
+          std::vector<Surface> hits;
+          double from = top;
+          for (int k = 0; k < config.max_layers; ++k) {
+            const sim::RayHit h = world.castRay({c.x(), c.y(), from}, {c.x(), c.y(), bottom});
+            if (!h.hit) break;
+            hits.push_back(
+                {static_cast<float>(h.p_W.z()), static_cast<float>(std::abs(h.n_W.z()))});
+            from = h.p_W.z() - 1e-4;
+          }
+          columns[static_cast<std::size_t>(columnIndex(ix, static_cast<int>(iy)))] =
+              std::move(hits);
+        }
+      });
+  const auto floorsOf = [&](const std::vector<Surface>& hits, bool roofs) {
+    std::vector<Surface> floors;
+    for (std::size_t k = 0; k < hits.size(); ++k) {
+      const double z = hits[k].z;
+      const double above = k == 0 ? kInf : static_cast<double>(hits[k - 1].z);
+      if (hits[k].nz >= min_nz && (!roofs || z <= highest_floor) && above - z >= body.height_m) {
+        floors.push_back(hits[k]);
+      }
+    }
+    return floors;
+  };
+  bool roofs = config.exclude_roofs;
+  if (roofs) {
+    roofs = std::any_of(columns.begin(), columns.end(), [&](const std::vector<Surface>& hits) {
+      return !floorsOf(hits, true).empty();
+    });
+  }
+  for (std::vector<Surface>& hits : columns) hits = floorsOf(hits, roofs);
   column_offsets_.assign(columns.size() + 1, 0);
   for (std::size_t k = 0; k < columns.size(); ++k) {
     column_offsets_[k + 1] = column_offsets_[k] + static_cast<int>(columns[k].size());
@@ -208,7 +222,8 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
                           cell.next[static_cast<std::size_t>((d + 1) % 8)] < 0)) {
           continue;
         }
-        cell.next[static_cast<std::size_t>(d)] = walkableIn(cell.ix + kDx[d], cell.iy + kDy[d], cell.z);
+        cell.next[static_cast<std::size_t>(d)] =
+            walkableIn(cell.ix + kDx[d], cell.iy + kDy[d], cell.z);
       }
     }
   }
@@ -216,8 +231,9 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
   for (std::size_t c = 0; c < cells_.size(); ++c) {
     for (int d = 0; d < 8; ++d) {
       const int o = cells_[c].next[static_cast<std::size_t>(d)];
-      if (o >= 0 && cells_[static_cast<std::size_t>(o)].next[static_cast<std::size_t>((d + 4) % 8)] !=
-                        static_cast<int>(c)) {
+      if (o >= 0 &&
+          cells_[static_cast<std::size_t>(o)].next[static_cast<std::size_t>((d + 4) % 8)] !=
+              static_cast<int>(c)) {
         cells_[c].next[static_cast<std::size_t>(d)] = -1;
       }
     }
@@ -422,7 +438,8 @@ std::vector<PairScore> scorePairs(const WalkableGrid& grid, const sim::Collision
     if (src >= 0 && !targets.empty()) {
       std::unordered_set<int> pending;
       for (int j : targets) {
-        if (cells[static_cast<std::size_t>(j)] >= 0) pending.insert(cells[static_cast<std::size_t>(j)]);
+        if (cells[static_cast<std::size_t>(j)] >= 0)
+          pending.insert(cells[static_cast<std::size_t>(j)]);
       }
       using Item = std::pair<float, int>;
       std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
@@ -543,7 +560,8 @@ EdgeSelection selectEdges(int n, const std::vector<PairScore>& pairs, double lam
   }
   const auto weight = [&](std::size_t k) { return ruleWeight(pairs[k], lambda_d, lambda_p); };
   std::sort(tree.begin(), tree.end(), [&](std::size_t a, std::size_t b) {
-    return std::make_tuple(weight(a), pairs[a].s_m, a) < std::make_tuple(weight(b), pairs[b].s_m, b);
+    return std::make_tuple(weight(a), pairs[a].s_m, a) <
+           std::make_tuple(weight(b), pairs[b].s_m, b);
   });
   std::sort(far.begin(), far.end(), [&](std::size_t a, std::size_t b) {
     return std::make_tuple(pairs[a].g_m, a) < std::make_tuple(pairs[b].g_m, b);
@@ -681,7 +699,8 @@ GraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
   std::vector<int> degree(cameras.size(), 0);
   UnionFind uf(s.nodes);
   for (const auto& [a, b] : edges) {
-    lengths.push_back((cameras[static_cast<std::size_t>(a)] - cameras[static_cast<std::size_t>(b)]).norm());
+    lengths.push_back(
+        (cameras[static_cast<std::size_t>(a)] - cameras[static_cast<std::size_t>(b)]).norm());
     ++degree[static_cast<std::size_t>(a)];
     ++degree[static_cast<std::size_t>(b)];
     uf.unite(a, b);
@@ -695,7 +714,8 @@ GraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
     return v.size() % 2 ? static_cast<double>(v[m]) : 0.5 * (v[m - 1] + v[m]);
   };
   if (!lengths.empty()) {
-    s.mean_edge_m = std::accumulate(lengths.begin(), lengths.end(), 0.0) / static_cast<double>(lengths.size());
+    s.mean_edge_m =
+        std::accumulate(lengths.begin(), lengths.end(), 0.0) / static_cast<double>(lengths.size());
     s.median_edge_m = median(lengths);
   }
   s.mean_degree = 2.0 * s.edges / s.nodes;
@@ -756,7 +776,8 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
   }
   out.sampled_nodes = static_cast<int>(floors.size());
   std::vector<Eigen::Vector3d> cameras;
-  for (const Eigen::Vector3d& f : floors) cameras.push_back(f + Eigen::Vector3d(0, 0, body.camera_height_m));
+  for (const Eigen::Vector3d& f : floors)
+    cameras.push_back(f + Eigen::Vector3d(0, 0, body.camera_height_m));
 
   const SightClearanceProbability fallback(config.clearance_ref_m);
   const EdgeProbability& p_source = source ? *source : fallback;

@@ -7,11 +7,12 @@
 //    column is probed by repeated downward rays, which give every surface in it. A surface is
 //    a floor cell when it is no steeper than the body's max slope, has the body's height of
 //    free space above it in the column, lies at least the body's height below the top of the
-//    scene (so roofs and wall tops are not floor), has floor under the whole footprint (holes:
-//    every column within the body radius has a surface within the step height), and the body
-//    standing on it is free (sim::CollisionWorld::isFree, the planner's test). Cells are joined
-//    to their 8 neighbours when the height changes by at most max_step_height_m (diagonals only
-//    when both side cells are walkable). The largest connected region is kept by default.
+//    scene (so roofs and wall tops are not floor; see exclude_roofs), has floor under the whole
+//    footprint (holes: every column within the body radius has a surface within the step height),
+//    and the body standing on it is free (sim::CollisionWorld::isFree, the planner's test). Cells
+//    are joined to their 8 neighbours when the height changes by at most max_step_height_m
+//    (diagonals only when both side cells are walkable). The largest connected region is kept by
+//    default.
 // 2. Panoramas: seeded Poisson-disk (dart-throwing) sampling of walkable cells, at least
 //    `spacing_m` apart horizontally on one storey (nodes more than 1 m apart in height do not
 //    exclude each other), at the body's camera height.
@@ -61,9 +62,13 @@ struct GraphBuildConfig {
   /// SightClearanceProbability: clearance beyond the body radius at which p saturates.
   double clearance_ref_m = 0.3;
   bool largest_region_only = true;  ///< false: keep every walkable region (graph-fit).
-  std::uint64_t seed = 0;           ///< the Poisson sampling and the viewpoint ids.
-  unsigned threads = 1;             ///< 0: all cores.
-  int max_layers = 24;              ///< surfaces recorded per column.
+  /// Surfaces less than the body's height below the top of the scene's bounds are roofs (or
+  /// wall tops), not floor. When that leaves no floor at all (a scene that is only a floor),
+  /// the rule is dropped.
+  bool exclude_roofs = true;
+  std::uint64_t seed = 0;  ///< the Poisson sampling and the viewpoint ids.
+  unsigned threads = 1;    ///< 0: all cores.
+  int max_layers = 24;     ///< surfaces recorded per column.
 };
 
 /// Throws InputError(source, field) for a value out of range (fields as the CLI options:
@@ -72,8 +77,8 @@ void validateGraphBuildConfig(const GraphBuildConfig& config, const std::string&
 
 /// Progress of a long build: stage name, work done, work total. Called from the calling thread
 /// or a worker (serialised by the builder).
-using GraphBuildProgress = std::function<void(const char* stage, std::size_t done,
-                                              std::size_t total)>;
+using GraphBuildProgress =
+    std::function<void(const char* stage, std::size_t done, std::size_t total)>;
 
 /// The walkable floor of a scene for a body.
 class WalkableGrid {
@@ -81,17 +86,16 @@ class WalkableGrid {
   struct Cell {
     int ix = 0;
     int iy = 0;
-    float z = 0.0f;               ///< floor height, m.
-    bool walkable = false;        ///< the body stands here (and it is in a kept region).
-    int region = -1;              ///< connected region id (walkable cells only).
-    float clearance_m = 0.0f;     ///< grid distance to the nearest non-walkable cell, m.
-    std::array<int, 8> next{};    ///< walkable neighbour per direction, -1 for none.
+    float z = 0.0f;             ///< floor height, m.
+    bool walkable = false;      ///< the body stands here (and it is in a kept region).
+    int region = -1;            ///< connected region id (walkable cells only).
+    float clearance_m = 0.0f;   ///< grid distance to the nearest non-walkable cell, m.
+    std::array<int, 8> next{};  ///< walkable neighbour per direction, -1 for none.
   };
 
   /// Builds the grid (see the file comment). `progress` may be empty.
-  WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& world,
-               const sim::BodySpec& body, const GraphBuildConfig& config,
-               const GraphBuildProgress& progress = {});
+  WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& world, const sim::BodySpec& body,
+               const GraphBuildConfig& config, const GraphBuildProgress& progress = {});
 
   double cellSize() const { return cell_m_; }
   int columnsX() const { return nx_; }
@@ -142,9 +146,9 @@ struct EdgePairContext {
   int j = -1;
   Eigen::Vector3d camera_i = Eigen::Vector3d::Zero();  ///< camera centres in W.
   Eigen::Vector3d camera_j = Eigen::Vector3d::Zero();
-  double s_m = 0.0;                ///< straight camera-to-camera distance.
-  double g_m = 0.0;                ///< geodesic distance (+inf when none within the cap).
-  bool straight_walkable = false;  ///< the body walks the straight floor segment on the grid.
+  double s_m = 0.0;                   ///< straight camera-to-camera distance.
+  double g_m = 0.0;                   ///< geodesic distance (+inf when none within the cap).
+  bool straight_walkable = false;     ///< the body walks the straight floor segment on the grid.
   double straight_clearance_m = 0.0;  ///< least grid clearance along it (0 when not walkable).
 };
 
@@ -153,7 +157,8 @@ struct EdgePairContext {
 class EdgeProbability {
  public:
   virtual ~EdgeProbability() = default;
-  virtual double probability(const EdgePairContext& pair, const sim::CollisionWorld& world) const = 0;
+  virtual double probability(const EdgePairContext& pair,
+                             const sim::CollisionWorld& world) const = 0;
 };
 
 /// The default source, with no learned model: p = LOS * min(1, straight_clearance_m /
