@@ -49,7 +49,8 @@ std::string turnPhrase(double turn_rad, int wording) {
   const bool right = turn_rad > 0.0;
   if (deg < 30.0) return "";
   if (deg >= 135.0) return wording == 1 ? "turn back" : "turn around";
-  if (deg < 60.0) return std::string(wording == 2 ? "bear " : "turn slightly ") + (right ? "right" : "left");
+  if (deg < 60.0)
+    return std::string(wording == 2 ? "bear " : "turn slightly ") + (right ? "right" : "left");
   return std::string(wording == 1 ? "go " : "turn ") + (right ? "right" : "left");
 }
 
@@ -100,7 +101,8 @@ std::vector<Instruction> genericInstructions(const NavGraph& graph, const std::v
       text += clauses[k];
     }
     text += wording == 1 ? " and wait there." : wording == 2 ? " and stop." : ". Stop there.";
-    if (!text.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
+    if (!text.empty())
+      text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
     out.push_back({text, {}});
   }
   return out;
@@ -157,7 +159,8 @@ SceneWorldSummary writeSceneWorld(const SceneWorldOptions& o, const std::string&
     config.first_path_id = rxr ? kRxrIdOffset : 0;
     if (config.count <= 0) continue;
     const Rng root(o.seed);
-    std::vector<SampledEpisode> eps = sampleEpisodes(nav, {}, {}, config, root.fork(rxr ? 2 : 1).next());
+    std::vector<SampledEpisode> eps =
+        sampleEpisodes(nav, {}, {}, config, root.fork(rxr ? 2 : 1).next());
     for (SampledEpisode& e : eps) {
       e.split = "val_unseen";
       e.instructions = genericInstructions(nav, e.nodes, e.heading_rad, rxr ? 1 : 3,
