@@ -50,8 +50,9 @@ void run(benchmark::State& state, const Loaded& l) {
   for (auto _ : state) {
     last.clear();
     start = Clock::now();
-    g = buildGraph(l.scene, *l.world, vlnce(), config, nullptr,
-                   [&](const char* stage, std::size_t, std::size_t) { last[stage] = Clock::now(); });
+    g = buildGraph(
+        l.scene, *l.world, vlnce(), config, nullptr,
+        [&](const char* stage, std::size_t, std::size_t) { last[stage] = Clock::now(); });
     end = Clock::now();
     benchmark::DoNotOptimize(g.records.data());
   }

@@ -111,14 +111,14 @@ TEST(EdgeRule, HandMadeCases) {
   // lambda_d * g / s - lambda_p * p <= 1, s <= 3.5, |dz| <= 3.
   EXPECT_TRUE(ruleEdge(pair(0, 1, 2.0, 2.0, 1.0), 1.0, 0.2, c));
   EXPECT_DOUBLE_EQ(ruleWeight(pair(0, 1, 2.0, 2.0, 1.0), 1.0, 0.2), 0.8);
-  EXPECT_TRUE(ruleEdge(pair(0, 1, 2.0, 2.3, 0.8), 1.0, 0.2, c));    // 1.15 - 0.16 = 0.99
-  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, 2.6, 1.0), 1.0, 0.2, c));   // 1.3 - 0.2 = 1.1
-  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, 2.0, 0.0), 1.5, 0.4, c));   // 1.5 > 1
-  EXPECT_TRUE(ruleEdge(pair(0, 1, 2.0, 2.0, 1.0), 1.3, 0.4, c));    // 1.3 - 0.4 = 0.9
-  EXPECT_FALSE(ruleEdge(pair(0, 1, 3.6, 3.6, 1.0), 1.0, 0.2, c));   // s > 3.5
-  EXPECT_TRUE(ruleEdge(pair(0, 1, 3.5, 3.5, 1.0), 1.0, 0.2, c));    // s = 3.5
+  EXPECT_TRUE(ruleEdge(pair(0, 1, 2.0, 2.3, 0.8), 1.0, 0.2, c));        // 1.15 - 0.16 = 0.99
+  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, 2.6, 1.0), 1.0, 0.2, c));       // 1.3 - 0.2 = 1.1
+  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, 2.0, 0.0), 1.5, 0.4, c));       // 1.5 > 1
+  EXPECT_TRUE(ruleEdge(pair(0, 1, 2.0, 2.0, 1.0), 1.3, 0.4, c));        // 1.3 - 0.4 = 0.9
+  EXPECT_FALSE(ruleEdge(pair(0, 1, 3.6, 3.6, 1.0), 1.0, 0.2, c));       // s > 3.5
+  EXPECT_TRUE(ruleEdge(pair(0, 1, 3.5, 3.5, 1.0), 1.0, 0.2, c));        // s = 3.5
   EXPECT_FALSE(ruleEdge(pair(0, 1, 3.4, 3.4, 1.0, 3.1), 1.0, 0.2, c));  // |dz| > 3
-  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, inf, 1.0), 1.0, 0.2, c));   // no geodesic
+  EXPECT_FALSE(ruleEdge(pair(0, 1, 2.0, inf, 1.0), 1.0, 0.2, c));       // no geodesic
 }
 
 TEST(EdgeSelection, SpanningTreeConnectsWhatTheRuleLeavesApart) {
@@ -174,8 +174,9 @@ TEST(BuildGraph, HouseFixtureGivesOneConnectedGraphDeterministically) {
     EXPECT_NEAR(p.z(), vlnce().camera_height_m, 1e-6);  // camera height above the z = 0 floor
   }
   for (const auto& [i, j] : a.edges) {
-    EXPECT_LE((a.cameras[static_cast<std::size_t>(i)] - a.cameras[static_cast<std::size_t>(j)]).norm(),
-              kGeodesicRatioCap * c.max_edge_m);
+    EXPECT_LE(
+        (a.cameras[static_cast<std::size_t>(i)] - a.cameras[static_cast<std::size_t>(j)]).norm(),
+        kGeodesicRatioCap * c.max_edge_m);
     EXPECT_TRUE(a.records[static_cast<std::size_t>(i)].unobstructed[static_cast<std::size_t>(j)]);
   }
   // The same seed gives the same bytes, with any number of threads; another seed differs.

@@ -96,8 +96,8 @@ TEST_F(BuildGraphCli, InputErrorsNameTheFileOrOption) {
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--seed"));
 
-  r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") +
-                 " --robot " + shellQuote(kVlnce) + " --grid-lambda-d 2:1:0.1");
+  r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") + " --robot " +
+                 shellQuote(kVlnce) + " --grid-lambda-d 2:1:0.1");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--grid-lambda-d: expected LO:HI:STEP"));
 }
@@ -135,11 +135,11 @@ TEST_F(BuildGraphCli, WorldgenFromSceneWritesAWorldThatLoadsAndEvaluates) {
 }
 
 TEST_F(BuildGraphCli, GraphFitReportsPrecisionRecallAndF1) {
-  const auto r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") +
-                            " --world " + shellQuote(kWorlds + "/house_0004") + " --robot " +
-                            shellQuote(kVlnce) +
-                            " --grid-lambda-d 0.9:1.2:0.1 --grid-lambda-p 0:0.4:0.2 --out " +
-                            shellQuote(path("fit.jsonl")));
+  const auto r =
+      runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") + " --world " +
+                 shellQuote(kWorlds + "/house_0004") + " --robot " + shellQuote(kVlnce) +
+                 " --grid-lambda-d 0.9:1.2:0.1 --grid-lambda-p 0:0.4:0.2 --out " +
+                 shellQuote(path("fit.jsonl")));
   ASSERT_EQ(r.status, 0) << r.output;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(
@@ -168,11 +168,11 @@ TEST_F(BuildGraphCli, RealSceneGraphIsConnectedExecutableAndEvaluates) {
   EXPECT_GE(std::stod(m[2]), 3.5);
   EXPECT_LE(std::stod(m[2]), 5.0);
 
-  ASSERT_EQ(runCommand(nb() + " worldgen --from-scene " + shellQuote(scene) + " --up y --graph " +
-                       shellQuote(path("g.json")) + " --r2r 20 --rxr 10 --out " +
-                       shellQuote(path("w")))
-                .status,
-            0);
+  ASSERT_EQ(
+      runCommand(nb() + " worldgen --from-scene " + shellQuote(scene) + " --up y --graph " +
+                 shellQuote(path("g.json")) + " --r2r 20 --rxr 10 --out " + shellQuote(path("w")))
+          .status,
+      0);
   const auto v = runCommand(nb() + " validate --world " + shellQuote(path("w")) + " --robot " +
                             shellQuote(kVlnce) + " --threads 2 --out " + shellQuote(path("v")));
   ASSERT_EQ(v.status, 0) << v.output;

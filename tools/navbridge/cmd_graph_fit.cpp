@@ -23,8 +23,9 @@ namespace {
 // "LO:HI:STEP" -> LO, LO + STEP, ... <= HI (+ a hair), or "V" -> {V}.
 std::vector<double> parseGrid(const std::string& text, const std::string& option) {
   const auto fail = [&] {
-    throw InputError(option, "", "expected LO:HI:STEP (for example 0.8:2.0:0.1) or a number, got '" +
-                                     text + "'");
+    throw InputError(
+        option, "",
+        "expected LO:HI:STEP (for example 0.8:2.0:0.1) or a number, got '" + text + "'");
   };
   std::vector<double> parts;
   std::size_t start = 0;
@@ -120,10 +121,11 @@ Command addGraphFit(CLI::App& app) {
       }
       const bridge::SightClearanceProbability source(o->config.clearance_ref_m);
       w.pairs = bridge::scorePairs(grid, cw, cameras, cells, source, o->config);
-      std::printf("%s: %d nodes (%d on no walkable cell of %s), %zu reference edges, %zu scored "
-                  "pairs\n",
-                  w.name.c_str(), w.nodes, w.unplaced, body.name.c_str(), w.reference.size(),
-                  w.pairs.size());
+      std::printf(
+          "%s: %d nodes (%d on no walkable cell of %s), %zu reference edges, %zu scored "
+          "pairs\n",
+          w.name.c_str(), w.nodes, w.unplaced, body.name.c_str(), w.reference.size(),
+          w.pairs.size());
       data.push_back(std::move(w));
     }
     struct Point {
@@ -135,7 +137,8 @@ Command addGraphFit(CLI::App& app) {
       for (double lp : grid_p) {
         Point pt{ld, lp, {}};
         for (const WorldPairs& w : data) {
-          const bridge::EdgeSelection sel = bridge::selectEdges(w.nodes, w.pairs, ld, lp, o->config);
+          const bridge::EdgeSelection sel =
+              bridge::selectEdges(w.nodes, w.pairs, ld, lp, o->config);
           pt.fit += bridge::compareEdges(sel.edges, w.reference);
         }
         points.push_back(pt);
@@ -151,7 +154,8 @@ Command addGraphFit(CLI::App& app) {
       if (!out) throw InputError(o->out, "", "cannot open the file for writing");
       for (const Point& p : points) {
         out << fmt::format(
-            "{{\"lambda_d\":{},\"lambda_p\":{},\"precision\":{:.6f},\"recall\":{:.6f},\"f1\":{:.6f},"
+            "{{\"lambda_d\":{},\"lambda_p\":{},\"precision\":{:.6f},\"recall\":{:.6f},\"f1\":{:.6f}"
+            ","
             "\"tp\":{},\"fp\":{},\"fn\":{}}}\n",
             p.ld, p.lp, p.fit.precision(), p.fit.recall(), p.fit.f1(), p.fit.true_positive,
             p.fit.false_positive, p.fit.false_negative);
@@ -159,12 +163,14 @@ Command addGraphFit(CLI::App& app) {
       if (!out) throw InputError(o->out, "", "cannot write the file");
     }
     const Point& b = points[best];
-    std::printf("%zu grid points over %zu world(s); best lambda_d %g, lambda_p %g: precision "
-                "%.3f, recall %.3f, F1 %.3f (tp %lld, fp %lld, fn %lld)\n",
-                points.size(), data.size(), b.ld, b.lp, b.fit.precision(), b.fit.recall(),
-                b.fit.f1(), b.fit.true_positive, b.fit.false_positive, b.fit.false_negative);
+    std::printf(
+        "%zu grid points over %zu world(s); best lambda_d %g, lambda_p %g: precision "
+        "%.3f, recall %.3f, F1 %.3f (tp %lld, fp %lld, fn %lld)\n",
+        points.size(), data.size(), b.ld, b.lp, b.fit.precision(), b.fit.recall(), b.fit.f1(),
+        b.fit.true_positive, b.fit.false_positive, b.fit.false_negative);
     for (const WorldPairs& w : data) {
-      const bridge::EdgeSelection sel = bridge::selectEdges(w.nodes, w.pairs, b.ld, b.lp, o->config);
+      const bridge::EdgeSelection sel =
+          bridge::selectEdges(w.nodes, w.pairs, b.ld, b.lp, o->config);
       const bridge::EdgeFit f = bridge::compareEdges(sel.edges, w.reference);
       std::printf("  %-20s precision %.3f, recall %.3f, F1 %.3f\n", w.name.c_str(), f.precision(),
                   f.recall(), f.f1());
