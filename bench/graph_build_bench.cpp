@@ -57,7 +57,7 @@ void run(benchmark::State& state, const Loaded& l) {
     benchmark::DoNotOptimize(g.records.data());
   }
   Clock::time_point prev = start;
-  for (const char* stage : {"floor rays", "body clearance", "geodesics"}) {
+  for (const char* stage : {"floor rays", "body clearance", "geodesics", "edge plans"}) {
     const auto it = last.find(stage);
     if (it == last.end()) continue;
     std::string name = std::string(stage) + "_s";

@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "bridge/planner.h"
 #include "bridge/worldgen/rng.h"
 #include "sim/error.h"
 
@@ -83,6 +84,14 @@ void validateGraphBuildConfig(const GraphBuildConfig& c, const std::string& sour
   positive(c.max_edge_m, "--max-edge");
   positive(c.max_dz_m, "--max-dz");
   positive(c.clearance_ref_m, "--clearance-ref");
+  if (!(std::isfinite(c.node_clearance_m) && c.node_clearance_m >= 0.0)) {
+    throw InputError(source, "--node-clearance",
+                     fmt::format("expected a number >= 0, got {}", c.node_clearance_m));
+  }
+  if (!(std::isfinite(c.body_margin_m) && c.body_margin_m >= 0.0)) {
+    throw InputError(source, "--body-margin",
+                     fmt::format("expected a number >= 0, got {}", c.body_margin_m));
+  }
   if (!(std::isfinite(c.lambda_d) && c.lambda_d >= 0.0)) {
     throw InputError(source, "--lambda-d",
                      fmt::format("expected a number >= 0, got {}", c.lambda_d));
@@ -187,6 +196,8 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
     }
     return false;
   };
+  sim::BodySpec grown = body;
+  grown.radius_m += config.body_margin_m;
   parallelFor(cells_.size(), config.threads, "body clearance", progress, [&](std::size_t c) {
     Cell& cell = cells_[c];
     for (const auto& [dx, dy] : footprint) {
@@ -195,7 +206,7 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
     const Eigen::Vector2d p = columnCentre(cell.ix, cell.iy);
     Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
     X_WB.translation() = Eigen::Vector3d(p.x(), p.y(), cell.z);
-    cell.walkable = world.isFree(body, X_WB);
+    cell.walkable = world.isFree(grown, X_WB);
   });
 
   // 3. Neighbours within the step height: orthogonal first, then diagonals between them.
@@ -740,9 +751,15 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
   out.dropped_area_m2 = grid.droppedAreaM2();
 
   // Poisson-disk dart throwing over the walkable cells in a seeded random order.
+  // Panoramas stand where the body has node_clearance_m to spare (not in the slot behind a
+  // sofa), unless no cell has.
   std::vector<int> order;
-  for (std::size_t c = 0; c < grid.cells().size(); ++c) {
-    if (grid.cells()[c].walkable) order.push_back(static_cast<int>(c));
+  for (const double min_clearance : {config.node_clearance_m, 0.0}) {
+    for (std::size_t c = 0; c < grid.cells().size(); ++c) {
+      const WalkableGrid::Cell& cell = grid.cells()[c];
+      if (cell.walkable && cell.clearance_m >= min_clearance) order.push_back(static_cast<int>(c));
+    }
+    if (!order.empty()) break;
   }
   worldgen::Rng rng = worldgen::Rng(config.seed).fork(kSampleStream);
   rng.shuffle(order);
@@ -781,25 +798,70 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
 
   const SightClearanceProbability fallback(config.clearance_ref_m);
   const EdgeProbability& p_source = source ? *source : fallback;
-  const std::vector<PairScore> pairs =
+  std::vector<PairScore> pairs =
       scorePairs(grid, world, cameras, node_cells, p_source, config, progress);
-  EdgeSelection sel = selectEdges(static_cast<int>(cameras.size()), pairs, config.lambda_d,
-                                  config.lambda_p, config);
+  const auto pairIndex = [&](int a, int b) {
+    const auto it = std::lower_bound(pairs.begin(), pairs.end(), std::make_pair(a, b),
+                                     [](const PairScore& p, const std::pair<int, int>& ab) {
+                                       return std::make_pair(p.i, p.j) < ab;
+                                     });
+    NAVBRIDGE_CHECK(it != pairs.end() && it->i == a && it->j == b, "buildGraph: unknown pair");
+    return static_cast<std::size_t>(it - pairs.begin());
+  };
 
-  // Keep the largest component.
-  std::vector<int> remap(cameras.size(), -1);
-  for (std::size_t k = 0; k < cameras.size(); ++k) {
-    if (sel.component[k] == 0) {
-      remap[k] = static_cast<int>(out.cameras.size());
-      out.cameras.push_back(cameras[k]);
+  // Select, keep the largest component, and check every edge with the planner the embodied
+  // bridge and `navbridge validate` use (the straight walk along the surface, else a plan seeded
+  // as validate seeds it, in both directions). A pair that fails is excluded (g = +inf) and the
+  // selection redone, until every edge passes.
+  const Planner planner(world, body, PlannerConfig{});
+  std::vector<signed char> straight_ok(pairs.size(), -1);  // cache of the straight walk
+  EdgeSelection sel;
+  for (int round = 0;; ++round) {
+    sel = selectEdges(static_cast<int>(cameras.size()), pairs, config.lambda_d, config.lambda_p,
+                      config);
+    std::vector<int> remap(cameras.size(), -1);
+    out.cameras.clear();
+    out.edges.clear();
+    for (std::size_t k = 0; k < cameras.size(); ++k) {
+      if (sel.component[k] == 0) {
+        remap[k] = static_cast<int>(out.cameras.size());
+        out.cameras.push_back(cameras[k]);
+      }
     }
+    std::vector<std::pair<int, int>> original;
+    for (const auto& [a, b] : sel.edges) {
+      const int ra = remap[static_cast<std::size_t>(a)];
+      const int rb = remap[static_cast<std::size_t>(b)];
+      if (ra >= 0 && rb >= 0) {
+        out.edges.emplace_back(ra, rb);
+        original.emplace_back(a, b);
+      }
+    }
+    if (!config.verify_edges) break;
+    std::vector<char> bad(out.edges.size(), 0);
+    parallelFor(out.edges.size(), config.threads, "edge plans", progress, [&](std::size_t e) {
+      const std::size_t k = pairIndex(original[e].first, original[e].second);
+      const Eigen::Vector3d fa = floors[static_cast<std::size_t>(original[e].first)];
+      const Eigen::Vector3d fb = floors[static_cast<std::size_t>(original[e].second)];
+      if (straight_ok[k] < 0) {
+        straight_ok[k] = planner.walkStraight(fa, fb, planner.surfaceTop(fa.z(), fb.z())).ok;
+      }
+      if (straight_ok[k]) return;
+      const auto from = static_cast<std::uint64_t>(out.edges[e].first);
+      const auto to = static_cast<std::uint64_t>(out.edges[e].second);
+      const bool ok = planner.plan(fa, fb, (from << 32) ^ to).status == PlanStatus::kPlanned &&
+                      planner.plan(fb, fa, (to << 32) ^ from).status == PlanStatus::kPlanned;
+      bad[e] = ok ? 0 : 1;
+    });
+    int dropped = 0;
+    for (std::size_t e = 0; e < bad.size(); ++e) {
+      if (!bad[e]) continue;
+      pairs[pairIndex(original[e].first, original[e].second)].g_m = kInf;
+      ++dropped;
+    }
+    out.unexecutable_dropped += dropped;
+    if (dropped == 0 || round >= 10) break;
   }
-  for (const auto& [a, b] : sel.edges) {
-    const int ra = remap[static_cast<std::size_t>(a)];
-    const int rb = remap[static_cast<std::size_t>(b)];
-    if (ra >= 0 && rb >= 0) out.edges.emplace_back(ra, rb);
-  }
-  std::sort(out.edges.begin(), out.edges.end());
   out.selection = std::move(sel);
   out.records = graphRecords(world, out.cameras, out.edges, body.camera_height_m, config.seed,
                              config.threads);

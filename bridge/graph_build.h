@@ -13,7 +13,8 @@
 //    are joined to their 8 neighbours when the height changes by at most max_step_height_m
 //    (diagonals only when both side cells are walkable). The largest connected region is kept by
 //    default.
-// 2. Panoramas: seeded Poisson-disk (dart-throwing) sampling of walkable cells, at least
+// 2. Panoramas: seeded Poisson-disk (dart-throwing) sampling of walkable cells with
+//    node_clearance_m to spare, at least
 //    `spacing_m` apart horizontally on one storey (nodes more than 1 m apart in height do not
 //    exclude each other), at the body's camera height.
 // 3. Scores of each node pair: s = straight 3-D distance between camera centres; g = the
@@ -53,8 +54,16 @@ namespace navbridge::bridge {
 constexpr double kGeodesicRatioCap = 2.0;
 
 struct GraphBuildConfig {
-  double cell_m = 0.1;      ///< walkable-grid resolution, > 0.
-  double spacing_m = 1.6;   ///< Poisson-disk radius: least horizontal node spacing, > 0.
+  double cell_m = 0.1;  ///< walkable-grid resolution, > 0.
+  /// The body's radius grows by this much for the walkable test, m (>= 0). Half a cell's
+  /// diagonal (0.0707 for 0.1 m cells) makes every move between two walkable cells free for the
+  /// body itself all along, not only at the cell centres; the default 0 keeps narrow passages
+  /// (edges are checked with the planner anyway, verify_edges).
+  double body_margin_m = 0.0;
+  double spacing_m = 1.6;  ///< Poisson-disk radius: least horizontal node spacing, > 0.
+  /// Panoramas only on cells with at least this clearance (WalkableGrid::Cell::clearance_m),
+  /// m, >= 0; every walkable cell when none has it.
+  double node_clearance_m = 0.1;
   double lambda_d = 1.0;    ///< weight of g / s in the rule.
   double lambda_p = 0.2;    ///< weight of p in the rule.
   double max_edge_m = 3.5;  ///< s limit of the rule (Anderson et al.'s 3.5 m).
@@ -67,8 +76,11 @@ struct GraphBuildConfig {
   /// the rule is dropped.
   bool exclude_roofs = true;
   std::uint64_t seed = 0;  ///< the Poisson sampling and the viewpoint ids.
-  unsigned threads = 1;    ///< 0: all cores.
-  int max_layers = 24;     ///< surfaces recorded per column.
+  /// Check every chosen edge with the planner (bridge/planner.h, default PlannerConfig) and
+  /// exclude pairs it cannot execute (see buildGraph).
+  bool verify_edges = true;
+  unsigned threads = 1;  ///< 0: all cores.
+  int max_layers = 24;   ///< surfaces recorded per column.
 };
 
 /// Throws InputError(source, field) for a value out of range (fields as the CLI options:
@@ -247,9 +259,16 @@ struct BuiltGraph {
   double walkable_area_m2 = 0.0;
   double dropped_area_m2 = 0.0;
   int sampled_nodes = 0;  ///< before dropping nodes outside the largest component.
+  /// Pairs the planner could not execute, excluded (verify_edges).
+  int unexecutable_dropped = 0;
 };
 
-/// Builds a graph for `scene` and `body` (steps 1-4 and the records). `source` null: the default
+/// Builds a graph for `scene` and `body` (steps 1-4 and the records). With verify_edges, every
+/// chosen edge is then checked as `navbridge validate` checks it: the straight walk along the
+/// surface (Planner::walkStraight), else Planner::plan in both directions, seeded as validate
+/// and the embodied bridge seed node-to-node plans ((from << 32) ^ to, final node indices); a
+/// pair that fails gets g = +inf and the selection (rule OR spanning tree) is redone, up to 10
+/// rounds, so the edges are executable for the body. `source` null: the default
 /// SightClearanceProbability(config.clearance_ref_m). Throws InputError("scene", ...) when the
 /// scene has no walkable floor for the body.
 BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,

@@ -55,6 +55,9 @@ void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
   app.add_option("--spacing", o.config.spacing_m,
                  "Least horizontal distance between panoramas, m (Poisson-disk radius)")
       ->default_val(o.config.spacing_m);
+  app.add_option("--node-clearance", o.config.node_clearance_m,
+                 "Panoramas only where the body has this much clearance to spare, m")
+      ->default_val(o.config.node_clearance_m);
   app.add_option("--lambda-d", o.config.lambda_d, "Weight of g/s in the edge rule")
       ->default_val(o.config.lambda_d);
   app.add_option("--lambda-p", o.config.lambda_p, "Weight of p in the edge rule")
@@ -63,6 +66,9 @@ void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
       ->default_val(o.config.seed);
   app.add_option("--cell", o.config.cell_m, "Walkable-grid cell size, m")
       ->default_val(o.config.cell_m);
+  app.add_option("--body-margin", o.config.body_margin_m,
+                 "Grow the body's radius by this much for the walkable floor, m")
+      ->default_val(o.config.body_margin_m);
   app.add_option("--threads", o.config.threads,
                  "Worker threads (0: all cores; results do not depend on it)")
       ->default_val(1);
@@ -91,11 +97,12 @@ std::string graphSummary(const bridge::BuiltGraph& g) {
       "{} nodes, {} edges, {} component(s); edge length mean {:.2f} m, median {:.2f} m; degree "
       "mean {:.2f}, median {:.1f}, min {}, max {}\n"
       "walkable floor {:.1f} m2 ({:.1f} m2 in smaller regions dropped); rule edges {}, spanning "
-      "tree added {}, joining links {}; {} sampled node(s) outside the largest component dropped",
+      "tree added {}, joining links {}; {} pair(s) the planner cannot execute excluded; {} sampled "
+      "node(s) outside the largest component dropped",
       s.nodes, s.edges, s.components, s.mean_edge_m, s.median_edge_m, s.mean_degree,
       s.median_degree, s.min_degree, s.max_degree, g.walkable_area_m2, g.dropped_area_m2,
       g.selection.rule_edges, g.selection.mst_added, g.selection.bridge_added,
-      g.sampled_nodes - s.nodes);
+      g.unexecutable_dropped, g.sampled_nodes - s.nodes);
 }
 
 Command addBuildGraph(CLI::App& app) {
