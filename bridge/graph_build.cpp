@@ -497,6 +497,7 @@ std::vector<PairScore> scorePairs(const WalkableGrid& grid, const sim::Collision
         if (grid.walkStraight(src, dst, &clearance)) {
           ctx.straight_walkable = true;
           ctx.straight_clearance_m = clearance;
+          ps.straight_clearance_m = clearance;
           ps.g_m = (grid.floorPoint(dst) - grid.floorPoint(src)).norm();
         } else {
           const float d = scratch->dist[static_cast<std::size_t>(dst)];
@@ -841,6 +842,7 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
     std::vector<char> bad(out.edges.size(), 0);
     parallelFor(out.edges.size(), config.threads, "edge plans", progress, [&](std::size_t e) {
       const std::size_t k = pairIndex(original[e].first, original[e].second);
+      if (pairs[k].straight_clearance_m >= kTrustedClearanceM) return;
       const Eigen::Vector3d fa = floors[static_cast<std::size_t>(original[e].first)];
       const Eigen::Vector3d fb = floors[static_cast<std::size_t>(original[e].second)];
       if (straight_ok[k] < 0) {

@@ -194,7 +194,15 @@ struct PairScore {
   double g_m = 0.0;  ///< +inf when no geodesic within the cap.
   double p = 0.0;
   double dz_m = 0.0;  ///< |z_i - z_j|
+  /// Least grid clearance along the straight floor segment; -1 when the body cannot walk it on
+  /// the grid.
+  double straight_clearance_m = -1.0;
 };
+
+/// An edge whose straight floor segment the grid walks with at least this clearance is not
+/// re-checked with the planner (verify_edges): a body that much thinner than the free width,
+/// over continuous floor, walks it.
+constexpr double kTrustedClearanceM = 0.15;
 
 /// Scores every pair of `cameras` (camera centres) whose straight distance is within
 /// kGeodesicRatioCap * max_edge_m. `cells[k]` is node k's walkable cell (-1: none; its g is

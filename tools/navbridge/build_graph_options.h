@@ -19,9 +19,11 @@ struct GraphBuildCliOptions {
   bridge::GraphBuildConfig config;
   std::string robot;
   bool quiet = false;
+  bool no_verify = false;
 };
 
-/// Registers --robot, --spacing, --lambda-d, --lambda-p, --seed, --cell, --threads, --quiet.
+/// Registers --robot, --spacing, --lambda-d, --lambda-p, --seed, --cell, --threads, --no-verify,
+/// --quiet and the rest of GraphBuildConfig's options.
 void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& options);
 
 struct BuiltSceneGraph {

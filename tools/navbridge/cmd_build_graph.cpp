@@ -72,6 +72,9 @@ void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
   app.add_option("--threads", o.config.threads,
                  "Worker threads (0: all cores; results do not depend on it)")
       ->default_val(1);
+  app.add_flag(
+      "--no-verify", o.no_verify,
+      "Do not check the chosen edges with the planner (faster; edges may be unexecutable)");
   app.add_flag("--quiet", o.quiet, "No progress bar");
 }
 
@@ -81,12 +84,14 @@ BuiltSceneGraph buildSceneGraph(const std::string& scene_path, const std::string
   load.up_axis = sim::parseUpAxis(up, "--up", "");
   const sim::BodySpec body = sim::loadBodySpec(o.robot);
   bridge::validateGraphBuildConfig(o.config, "build-graph");
+  bridge::GraphBuildConfig config = o.config;
+  config.verify_edges = !o.no_verify;
   BuiltSceneGraph out;
   out.body = body;
   out.scene = std::make_unique<sim::Scene>(sim::loadScene(scene_path, load));
   out.world = std::make_unique<sim::CollisionWorld>(*out.scene);
   GraphProgressBar bar(o.quiet);
-  out.graph = bridge::buildGraph(*out.scene, *out.world, body, o.config, nullptr, bar.callback());
+  out.graph = bridge::buildGraph(*out.scene, *out.world, body, config, nullptr, bar.callback());
   bar.finish();
   return out;
 }
