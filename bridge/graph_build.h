@@ -9,14 +9,14 @@
 //    free space above it in the column, lies at least the body's height below the top of the
 //    scene (so roofs and wall tops are not floor; see exclude_roofs), has floor under the whole
 //    footprint (holes: every column within the body radius has a surface within the step height),
-//    and the body standing on it is free (sim::CollisionWorld::isFree, the planner's test). Cells
+//    and the body (radius grown by body_margin_m) standing on it is free
+//    (sim::CollisionWorld::isFree, the planner's test). Cells
 //    are joined to their 8 neighbours when the height changes by at most max_step_height_m
 //    (diagonals only when both side cells are walkable). The largest connected region is kept by
 //    default.
 // 2. Panoramas: seeded Poisson-disk (dart-throwing) sampling of walkable cells with
-//    node_clearance_m to spare, at least
-//    `spacing_m` apart horizontally on one storey (nodes more than 1 m apart in height do not
-//    exclude each other), at the body's camera height.
+//    node_clearance_m to spare, at least `spacing_m` apart horizontally on one storey (nodes
+//    more than 1 m apart in height do not exclude each other), at the body's camera height.
 // 3. Scores of each node pair: s = straight 3-D distance between camera centres; g = the
 //    body's geodesic distance between the floor points over the walkable grid (Dijkstra,
 //    8-connected, 3-D step lengths; the straight floor segment when the body can walk it on the
@@ -28,6 +28,9 @@
 //    weights over the pairs within max_edge_m and max_dz_m with finite g; pairs within
 //    kGeodesicRatioCap * max_edge_m (finite g) join what is still apart, shortest g first, and
 //    nodes left in components apart from the largest are dropped (reported).
+// 5. Executable edges (verify_edges): every chosen edge is checked with the planner that
+//    `navbridge validate` and the embodied bridge use; pairs it cannot execute are excluded and
+//    step 4 is redone (see buildGraph).
 //
 // Determinism: every random draw comes from `seed`; threads change only the speed. Thread
 // safety: the functions only read their arguments; EdgeProbability::probability must be
