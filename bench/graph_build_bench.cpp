@@ -38,8 +38,9 @@ struct Loaded {
 };
 
 // Wall-clock seconds of each stage (from the progress reports of the last run): floor rays,
-// body clearance (isFree per floor cell), geodesics and scores; the rest (sampling, edge
-// selection, visibility) is "rest_s".
+// body clearance (isFree per floor cell), geodesics and scores, edge plans (the planner checks,
+// with the edge selection before them), visibility (line of sight between all camera pairs);
+// what follows is "rest_s".
 void run(benchmark::State& state, const Loaded& l) {
   GraphBuildConfig config;  // one thread
   BuiltGraph g;
@@ -57,7 +58,8 @@ void run(benchmark::State& state, const Loaded& l) {
     benchmark::DoNotOptimize(g.records.data());
   }
   Clock::time_point prev = start;
-  for (const char* stage : {"floor rays", "body clearance", "geodesics", "edge plans"}) {
+  for (const char* stage :
+       {"floor rays", "body clearance", "geodesics", "edge plans", "visibility"}) {
     const auto it = last.find(stage);
     if (it == last.end()) continue;
     std::string name = std::string(stage) + "_s";

@@ -664,7 +664,7 @@ std::vector<ViewpointRecord> graphRecords(const sim::CollisionWorld& world,
                                           const std::vector<Eigen::Vector3d>& cameras,
                                           const std::vector<std::pair<int, int>>& edges,
                                           double camera_height_m, std::uint64_t seed,
-                                          unsigned threads) {
+                                          unsigned threads, const GraphBuildProgress& progress) {
   const std::size_t n = cameras.size();
   std::vector<ViewpointRecord> records(n);
   worldgen::Rng ids = worldgen::Rng(seed).fork(kIdStream);
@@ -682,7 +682,7 @@ std::vector<ViewpointRecord> graphRecords(const sim::CollisionWorld& world,
     r.unobstructed.assign(n, false);
   }
   std::vector<std::vector<char>> sight(n);
-  parallelFor(n, threads, "visibility", {}, [&](std::size_t i) {
+  parallelFor(n, threads, "visibility", progress, [&](std::size_t i) {
     sight[i].assign(n, 0);
     for (std::size_t j = i + 1; j < n; ++j) sight[i][j] = world.lineOfSight(cameras[i], cameras[j]);
   });
@@ -866,7 +866,7 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
   }
   out.selection = std::move(sel);
   out.records = graphRecords(world, out.cameras, out.edges, body.camera_height_m, config.seed,
-                             config.threads);
+                             config.threads, progress);
   out.stats = graphStats(out.cameras, out.edges);
   return out;
 }

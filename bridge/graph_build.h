@@ -294,7 +294,8 @@ std::vector<ViewpointRecord> graphRecords(const sim::CollisionWorld& world,
                                           const std::vector<Eigen::Vector3d>& cameras,
                                           const std::vector<std::pair<int, int>>& edges,
                                           double camera_height_m, std::uint64_t seed,
-                                          unsigned threads);
+                                          unsigned threads,
+                                          const GraphBuildProgress& progress = {});
 
 /// Statistics of a graph given by camera centres and edges.
 GraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,

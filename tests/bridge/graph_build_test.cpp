@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -189,6 +190,37 @@ TEST(BuildGraph, HouseFixtureGivesOneConnectedGraphDeterministically) {
   // The records load as a graph.
   const NavGraph g("house", a.records, "test");
   EXPECT_EQ(g.edgeCount(), a.stats.edges);
+}
+
+TEST(BuildGraph, StairsJoinStoreysForABodyThatClimbsThem) {
+  const navbridge::testing::StaircaseFixture f = navbridge::testing::staircaseScene();
+  const sim::CollisionWorld world(f.scene);
+  const BuiltGraph g = buildGraph(f.scene, world, vlnce(), GraphBuildConfig{});
+  EXPECT_EQ(g.stats.components, 1);
+  double lowest = 1e9;
+  double highest = -1e9;
+  for (const Eigen::Vector3d& p : g.cameras) {
+    lowest = std::min(lowest, p.z());
+    highest = std::max(highest, p.z());
+  }
+  EXPECT_NEAR(lowest, vlnce().camera_height_m, 1e-3);
+  EXPECT_NEAR(highest, f.upper_floor_z_m + vlnce().camera_height_m, 1e-3);
+  for (const auto& [i, j] : g.edges) {
+    EXPECT_LE(std::abs(g.cameras[static_cast<std::size_t>(i)].z() -
+                       g.cameras[static_cast<std::size_t>(j)].z()),
+              3.0);
+  }
+  // A body that climbs 0.1 m cannot take 0.17 m steps: the storeys are apart, and the graph
+  // keeps the larger one.
+  sim::BodySpec low = vlnce();
+  low.max_step_height_m = 0.1;
+  const GraphBuildConfig all = allRegions();
+  const WalkableGrid grid(f.scene, world, low, all);
+  const int down = grid.findWalkable(0.05, -2.05, 0.0, 0.05);
+  const int up = grid.findWalkable(0.05, f.upper_floor_y_m + 2.05, f.upper_floor_z_m, 0.05);
+  ASSERT_GE(down, 0);
+  ASSERT_GE(up, 0);
+  EXPECT_NE(grid.cell(down).region, grid.cell(up).region);
 }
 
 TEST(BuildGraph, NoFloorIsAnInputError) {
