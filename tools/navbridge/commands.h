@@ -29,12 +29,12 @@ void addWorldSourceOptions(CLI::App& app, WorldSourceOptions& options);
 void checkWorldSource(const WorldSourceOptions& options);
 
 Command addGraphStats(CLI::App& app);
+Command addBuildGraph(CLI::App& app);
+Command addGraphFit(CLI::App& app);
 Command addScore(CLI::App& app);
 Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
-Command addBuildGraph(CLI::App& app);
-Command addGraphFit(CLI::App& app);
 
 }  // namespace navbridge::tools

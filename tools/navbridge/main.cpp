@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   };
   add(navbridge::tools::addGraphStats, "graph-stats",
       "Print node, edge, edge-length and degree statistics of navigation graphs");
+  add(navbridge::tools::addBuildGraph, "build-graph",
+      "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)");
+  add(navbridge::tools::addGraphFit, "graph-fit",
+      "Grid-search the edge rule's weights against worlds' own graphs (precision, recall, F1)");
   add(navbridge::tools::addScore, "score",
       "Score an R2R/RxR submission on the navigation graphs with the official metrics");
   add(navbridge::tools::addWorldgen, "worldgen",
@@ -36,10 +40,6 @@ int main(int argc, char** argv) {
       "continuous metrics");
   add(navbridge::tools::addValidate, "validate",
       "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
-  add(navbridge::tools::addBuildGraph, "build-graph",
-      "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)");
-  add(navbridge::tools::addGraphFit, "graph-fit",
-      "Grid-search the edge rule's weights against worlds' own graphs (precision, recall, F1)");
 
   try {
     app.parse(argc, argv);
