@@ -1,6 +1,7 @@
 #include "bridge/worldgen/scene_world.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include "bridge/world.h"
 #include "sim/angles.h"
 #include "sim/error.h"
+#include "sim/json_input.h"
 
 namespace navbridge::bridge::worldgen {
 namespace {
@@ -57,6 +59,44 @@ std::string turnPhrase(double turn_rad, int wording) {
 std::string distancePhrase(double m) {
   const long n = std::max(1L, std::lround(m));
   return n == 1 ? "about 1 metre" : fmt::format("about {} metres", n);
+}
+
+// Files a mesh names beside itself, relative to its folder: an OBJ's `mtllib` files, a .gltf's
+// buffer and image URIs (not data: URIs). Only paths inside the mesh's folder that exist.
+std::vector<std::string> companionFiles(const std::string& mesh) {
+  std::vector<std::string> names;
+  std::string ext = fs::path(mesh).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".obj") {
+    std::istringstream in(readFile(mesh, "mesh"));
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("mtllib", 0) != 0) continue;
+      std::istringstream words(line.substr(6));
+      std::string name;
+      while (words >> name) names.push_back(name);
+    }
+  } else if (ext == ".gltf") {
+    const Json doc = parseJson(readFile(mesh, "mesh"), mesh);
+    for (const char* key : {"buffers", "images"}) {
+      if (!doc.contains(key) || !doc[key].is_array()) continue;
+      for (const Json& item : doc[key]) {
+        if (item.contains("uri") && item["uri"].is_string()) {
+          names.push_back(item["uri"].get<std::string>());
+        }
+      }
+    }
+  }
+  std::vector<std::string> out;
+  const fs::path dir = fs::path(mesh).parent_path();
+  for (const std::string& name : names) {
+    if (name.rfind("data:", 0) == 0) continue;
+    const fs::path rel = fs::path(name).lexically_normal();
+    if (rel.empty() || rel.is_absolute() || *rel.begin() == "..") continue;
+    if (fs::is_regular_file(dir / rel)) out.push_back(rel.generic_string());
+  }
+  return out;
 }
 
 }  // namespace
@@ -128,7 +168,7 @@ SceneWorldSummary writeSceneWorld(const SceneWorldOptions& o, const std::string&
   const fs::path mesh_dir = fs::absolute(o.scene).parent_path().lexically_normal();
   const std::string mesh_name = fs::path(o.scene).filename().string();
   writeFile((fs::path(dir) / mesh_name).string(), readFile(o.scene, "mesh"));
-  std::vector<std::string> textures;
+  std::vector<std::string> textures = companionFiles(o.scene);
   for (const sim::Material& m : scene.materials) {
     if (m.base_color_texture.empty()) continue;
     const fs::path rel = fs::path(m.base_color_texture).lexically_relative(mesh_dir);

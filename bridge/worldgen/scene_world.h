@@ -3,8 +3,9 @@
 // A world folder around a real scene mesh and a built navigation graph
 // (`navbridge worldgen --from-scene`, docs/build-graph.md).
 //
-// The folder gets: the mesh file, copied byte for byte under its own name, with the texture
-// files its materials name (those inside the mesh's folder, at the same relative paths);
+// The folder gets: the mesh file, copied byte for byte under its own name, with the files it
+// needs beside it — the texture files its materials name, an OBJ's mtllib files, a .gltf's
+// buffers and images — where they lie inside the mesh's folder (same relative paths);
 // connectivity.json (the graph's records, unchanged); world.yaml (the mesh's up axis, no
 // objects.json, provenance naming the scene and the graph); and R2R-style and RxR-style
 // episodes sampled on the graph (episode_sampler.h, all val_unseen). A scene has no objects or
@@ -41,7 +42,7 @@ struct SceneWorldSummary {
   int edges = 0;
   int r2r = 0;  ///< R2R-style paths sampled (may be fewer than asked on a small graph).
   int rxr = 0;
-  int textures = 0;  ///< texture files copied.
+  int textures = 0;  ///< files copied beside the mesh (textures, mtllib files, glTF buffers).
 };
 
 /// Generic instructions for a path from its geometry (turns relative to the start heading,

@@ -134,6 +134,29 @@ TEST_F(BuildGraphCli, WorldgenFromSceneWritesAWorldThatLoadsAndEvaluates) {
   EXPECT_GE(summary.at("continuous").at("success").get<double>(), 0.95);
 }
 
+TEST_F(BuildGraphCli, WorldgenFromSceneCopiesTheFilesAnObjNames) {
+  fs::create_directories(path("scene/mat"));
+  {
+    std::ofstream obj(path("scene/room.obj"));
+    obj << "mtllib mat/room.mtl\n"
+           "v 0 0 0\nv 8 0 0\nv 8 6 0\nv 0 6 0\nusemtl floor\nf 1 2 3\nf 1 3 4\n";
+    std::ofstream mtl(path("scene/mat/room.mtl"));
+    mtl << "newmtl floor\nKd 0.5 0.5 0.5\n";
+  }
+  ASSERT_EQ(runCommand(buildGraph(path("scene/room.obj"), path("g.json"))).status, 0);
+  const auto r = runCommand(nb() + " worldgen --from-scene " + shellQuote(path("scene/room.obj")) +
+                            " --graph " + shellQuote(path("g.json")) + " --r2r 0 --rxr 0 --out " +
+                            shellQuote(path("w")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("1 files beside the mesh"));
+  EXPECT_EQ(readFileText(path("w/mat/room.mtl")), readFileText(path("scene/mat/room.mtl")));
+  const bridge::World w = bridge::loadWorld(path("w"));
+  bool floor_material = false;  // read from the copied .mtl
+  for (const auto& m : w.scene->materials) floor_material = floor_material || m.name == "floor";
+  EXPECT_TRUE(floor_material);
+  EXPECT_TRUE(w.spec.episodes.empty());
+}
+
 TEST_F(BuildGraphCli, GraphFitReportsPrecisionRecallAndF1) {
   const auto r =
       runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") + " --world " +

@@ -95,7 +95,8 @@ Command addWorldgen(CLI::App& app) {
       so.rxr_paths = opt->gen.rxr_paths;
       const auto s = bridge::worldgen::writeSceneWorld(so, opt->out);
       std::printf(
-          "wrote %s to %s: %d nodes, %d edges, %d textures, %d R2R paths, %d RxR paths "
+          "wrote %s to %s: %d nodes, %d edges, %d files beside the mesh, %d R2R paths, %d RxR "
+          "paths "
           "(generic instructions: the scene has no objects)\n",
           s.name.c_str(), opt->out.c_str(), s.nodes, s.edges, s.textures, s.r2r, s.rxr);
       return 0;
