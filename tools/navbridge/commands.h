@@ -36,6 +36,8 @@ void recordRunInputs(const std::string& summary_path, const std::vector<std::str
                      const std::map<std::string, std::string>& robot_files);
 
 Command addGraphStats(CLI::App& app);
+Command addBuildGraph(CLI::App& app);
+Command addGraphFit(CLI::App& app);
 Command addScore(CLI::App& app);
 Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
