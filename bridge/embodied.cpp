@@ -595,7 +595,10 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
     // Teleport without a scene: the body stands on a node; the graph distance is the geodesic.
     c.navigation_error = g.distance(s.node, goal);
   }
-  c.success = c.navigation_error < config_.success_distance_m ? 1.0 : 0.0;
+  // Without a path for the body the geodesic distance is infinite: no success, whatever the
+  // straight-line distance (a body stuck on the storey above its goal is not "within 3 m").
+  c.success =
+      !c.navigation_error_euclidean && c.navigation_error < config_.success_distance_m ? 1.0 : 0.0;
   const double l_star = g.distance(start, goal);
   const double denom = std::max(c.trajectory_length, l_star);
   c.spl = c.success * (denom > 0.0 ? l_star / denom : 1.0);

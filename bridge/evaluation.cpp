@@ -17,6 +17,7 @@
 
 #include "bridge/agent_factory.h"
 #include "bridge/nav_graph_view.h"
+#include "bridge/progress.h"
 #include "bridge/world.h"
 #include "sim/collision.h"
 #include "sim/error.h"
@@ -28,18 +29,6 @@ namespace navbridge::bridge {
 namespace {
 
 namespace fs = std::filesystem;
-
-void progressBar(std::size_t done, std::size_t total, double elapsed_s) {
-  const double rate = elapsed_s > 0.0 ? static_cast<double>(done) / elapsed_s : 0.0;
-  const double eta = rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0;
-  const int width = 30;
-  const int fill = total ? static_cast<int>(width * done / total) : width;
-  std::fprintf(stderr, "\r[%s%s] %zu/%zu episodes  %.1f ep/s  ETA %.0f s ",
-               std::string(static_cast<std::size_t>(fill), '=').c_str(),
-               std::string(static_cast<std::size_t>(width - fill), ' ').c_str(), done, total, rate,
-               eta);
-  std::fflush(stderr);
-}
 
 }  // namespace
 
@@ -251,7 +240,8 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   std::atomic<std::size_t> next{0};
   std::mutex out_mutex;
   std::size_t finished = total - todo.size();
-  const auto t0 = std::chrono::steady_clock::now();
+  ProgressBar progress(total, "episodes", !options.progress);
+  progress.update(finished);
   // A worker owns its runners (one dynamics world per scan) and takes episodes in turn. Every
   // record depends only on the episode and the run seed, never on the worker that ran it.
   auto work = [&] {
@@ -283,10 +273,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
       out << line;
       out.flush();
       ++finished;
-      if (options.progress) {
-        progressBar(finished, total,
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      }
+      progress.update(finished);
     }
   };
   const int threads = std::min<int>(resolveThreads(options.threads),
@@ -298,7 +285,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
     for (int t = 0; t < threads; ++t) pool.emplace_back(work);
     for (auto& t : pool) t.join();
   }
-  if (options.progress) std::fprintf(stderr, "\n");
+  progress.finish();
   out.close();
   std::map<std::string, std::string> lines;
   readRecordLines(jsonl, lines);

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "bridge/yaml_config.h"
@@ -275,13 +276,16 @@ PlanResult Planner::plan(const Eigen::Vector3d& p_W_start, const Eigen::Vector3d
   };
   // The nearest free surface point within `radius` of p (rings of 16 directions), or nullopt.
   auto snap = [&](const Eigen::Vector3d& p, double radius, double ring_step) {
-    std::optional<Eigen::Vector3d> out = surfacePoint(p.x(), p.y(), top);
+    // The floor of p itself, not a floor above it (a goal under an upper storey's floor is on
+    // its own storey; the global top would find the upper one).
+    const double p_top = std::min(top, surfaceTop(p.z(), p.z()));
+    std::optional<Eigen::Vector3d> out = surfacePoint(p.x(), p.y(), p_top);
     if (out && free_at(*out)) return out;
     out.reset();
     for (double r = ring_step; r <= radius + 1e-9 && !out; r += ring_step) {
       for (int k = 0; k < 16 && !out; ++k) {
         const double a = kTwoPi * k / 16.0;
-        const auto q = surfacePoint(p.x() + r * std::cos(a), p.y() + r * std::sin(a), top);
+        const auto q = surfacePoint(p.x() + r * std::cos(a), p.y() + r * std::sin(a), p_top);
         if (q && free_at(*q) && std::abs(q->z() - p.z()) < 0.5) out = q;
       }
     }
@@ -310,6 +314,17 @@ PlanResult Planner::plan(const Eigen::Vector3d& p_W_start, const Eigen::Vector3d
     return result;
   }
   const bool start_moved = (*start - *start_surface).head<2>().norm() > 0.0;
+  // The walking surface of this query (the highest floor below `top`) must be the goal's own
+  // floor there: a goal under another storey's floor cannot be walked to on it.
+  if (const auto g = surfacePoint(goal->x(), goal->y(), top);
+      !g || std::abs(g->z() - goal->z()) > body_.max_step_height_m) {
+    result.status = PlanStatus::kNoPlan;
+    result.reason = fmt::format(
+        "the goal's floor (z {:.2f} m) lies under another floor (z {:.2f} m) of the walking "
+        "surface",
+        goal->z(), g ? g->z() : std::numeric_limits<double>::quiet_NaN());
+    return result;
+  }
 
   const SurfaceWalk straight = walkStraight(*start, *goal, top);
   if (straight.ok) {

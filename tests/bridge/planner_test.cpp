@@ -45,6 +45,24 @@ TEST(Planner, StraightOnAFlatFloor) {
   EXPECT_NEAR(plan.length_m, 2.5, 1e-9);
 }
 
+TEST(Planner, AGoalUnderAnUpperFloorIsNotReachedOnThatFloor) {
+  // A ground floor and, 2.8 m above part of it, an upper floor with no way down: a goal on the
+  // ground floor right under the upper floor's edge must not be "reached" up there (the
+  // regression: a body stuck upstairs scored as within 0.65 m of its goal downstairs).
+  const sim::CollisionWorld world(
+      fx::SceneBuilder().floorRect(-2, -2, 8, 8, 0.0).floorRect(-2, -2, 3, 8, 2.8).build());
+  const sim::BodySpec b = body();
+  PlannerConfig cfg;
+  cfg.max_iterations = 200;
+  const Planner planner(world, b, cfg);
+  const PlanResult plan = planner.plan({1.5, 1.0, 2.8}, {1.5, 1.6, 0.0}, 1);
+  EXPECT_EQ(plan.status, PlanStatus::kNoPlan) << plan.length_m;
+  EXPECT_NE(plan.reason.find("lies under another floor"), std::string::npos) << plan.reason;
+  // The same goal from the ground floor is an ordinary straight walk.
+  const PlanResult below = planner.plan({5.0, 1.0, 0.0}, {1.5, 1.6, 0.0}, 1);
+  EXPECT_EQ(below.status, PlanStatus::kPlanned) << below.reason;
+}
+
 TEST(Planner, WallWithoutOpeningHasNoPlanAndNamesTheWall) {
   const sim::CollisionWorld world(fx::wallScene(3.0));
   const sim::BodySpec b = body();

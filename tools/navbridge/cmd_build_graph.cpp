@@ -11,6 +11,7 @@
 
 #include "bridge/graph_build.h"
 #include "bridge/nav_graph.h"
+#include "bridge/progress.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 #include "sim/error.h"
@@ -20,24 +21,21 @@
 
 namespace navbridge::tools {
 
-// A minimal stderr progress bar, local to the graph commands (the lead swaps in the shared one):
-// one line redrawn in place, only when stderr is a terminal and not --quiet.
+// The shared progress bar (bridge/progress.h), one bar per stage of the build.
 class GraphProgressBar {
  public:
-  explicit GraphProgressBar(bool quiet) : enabled_(!quiet && isatty(fileno(stderr)) != 0) {}
-  ~GraphProgressBar() { finish(); }
+  explicit GraphProgressBar(bool quiet) : quiet_(quiet) {}
   void update(const char* stage, std::size_t done, std::size_t total) {
-    if (!enabled_ || total == 0) return;
-    const int width = 30;
-    const int filled = static_cast<int>(width * done / total);
-    std::fprintf(stderr, "\r%-16s [%s%s] %3d%%", stage, std::string(filled, '#').c_str(),
-                 std::string(width - filled, ' ').c_str(), static_cast<int>(100 * done / total));
-    std::fflush(stderr);
-    drawn_ = true;
+    if (!bar_ || stage_ != stage) {
+      if (bar_) bar_->finish();
+      stage_ = stage;
+      bar_ = std::make_unique<bridge::ProgressBar>(total, stage_, quiet_);
+    }
+    bar_->setTotal(total);
+    bar_->update(done);
   }
   void finish() {
-    if (drawn_) std::fprintf(stderr, "\r%60s\r", "");
-    drawn_ = false;
+    if (bar_) bar_->finish();
   }
   bridge::GraphBuildProgress callback() {
     return [this](const char* stage, std::size_t done, std::size_t total) {
@@ -46,8 +44,9 @@ class GraphProgressBar {
   }
 
  private:
-  bool enabled_;
-  bool drawn_ = false;
+  bool quiet_;
+  std::string stage_;
+  std::unique_ptr<bridge::ProgressBar> bar_;
 };
 
 void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
