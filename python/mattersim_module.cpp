@@ -246,12 +246,18 @@ class Simulator {
     const BridgeMode m = bridge::parseBridgeMode(mode, "setEmbodiment: mode");
     if (m != BridgeMode::kTeleport && robot.empty())
       throw InputError("setEmbodiment", "robot", "required in " + mode + " mode");
-    if (!noise.is_none())
-      throw InputError("setEmbodiment", "noise", "noise models are not available yet; pass None");
     if (max_actions < 1) throw InputError("setEmbodiment", "max_actions", "must be >= 1");
+    bridge::NoiseConfig noise_config;
+    if (!noise.is_none()) {
+      // A noise profile (configs/noise/*.yaml, docs/robustness.md).
+      if (m == BridgeMode::kTeleport)
+        throw InputError("setEmbodiment", "noise", "teleport mode has no body to be noisy");
+      noise_config = bridge::loadNoiseConfig(py::str(noise).cast<std::string>());
+    }
     impl_->mode = m;
     impl_->robot_yaml = robot;
     impl_->bridge_config = bridge::BridgeConfig{};
+    impl_->bridge_config.noise = noise_config;
     impl_->bridge_config.mode = m;
     impl_->bridge_config.max_actions = max_actions;
     impl_->sessions.clear();

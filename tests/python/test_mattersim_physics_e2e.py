@@ -56,6 +56,18 @@ def main(mode):
         short.makeAction([1 if len(locs) > 1 else 0], [1.0], [0.0])
     s = short.getState()[0]
     assert s.episodeEnded, s.actionOutcome
+    # Noise profiles (docs/robustness.md): the same loop runs with LoCoBot noise; teleport
+    # refuses one.
+    noisy = L.make_sim(world)
+    noisy.setEmbodiment(mode, robot, noise=os.path.join(L.SOURCE, "configs", "noise",
+                                                        "locobot.yaml"))
+    L.drive(noisy, [graph] * L.BATCH, starts, goals, 20, random.Random(5), explore=0.0)
+    try:
+        L.make_sim(world).setEmbodiment("teleport", "", noise=os.path.join(
+            L.SOURCE, "configs", "noise", "locobot.yaml"))
+        sys.exit("teleport with noise did not raise")
+    except ValueError as e:
+        assert "no body" in str(e), str(e)
     print("OK: %s: %d episodes, SR %.3f, nDTW %.3f, last outcomes %s" %
           (mode, len(scores), sr, ndtw, sorted(outcomes)))
     return 0
