@@ -13,6 +13,7 @@ NAVBRIDGE_PACKAGES=(
   zlib1g-dev libassimp-dev libbullet-dev libfcl-dev libccd-dev liboctomap-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   clang clang-format libclang-rt-14-dev
+  libosmesa6-dev libopencv-dev
 )
 
 log() { printf '\033[1m[navbridge]\033[0m %s\n' "$*" >&2; }

@@ -10,6 +10,7 @@
 #include "bridge/planner.h"
 #include "sim/body_spec.h"
 #include "sim/error.h"
+#include "sim/render.h"
 #include "tests/common/input_error.h"
 #include "tests/common/test_data.h"
 
@@ -35,12 +36,23 @@ TEST(Configs, EveryFileLoads) {
       EXPECT_NO_THROW(loadPlannerConfig(path));
     } else if (folder == "controller") {
       EXPECT_NO_THROW(loadControllerConfig(path));
+    } else if (folder == "render") {
+      EXPECT_NO_THROW(sim::loadRenderConfig(path));
     } else {
       ADD_FAILURE() << "no loader for configs/" << folder;
     }
     ++loaded;
   }
-  EXPECT_GE(loaded, 8);
+  EXPECT_GE(loaded, 9);
+  // The shipped render default is the in-code default.
+  const sim::RenderConfig r =
+      sim::loadRenderConfig(navbridge::testing::sourceDir() + "/configs/render/default.yaml");
+  const sim::RenderConfig rd;
+  EXPECT_EQ(r.width, rd.width);
+  EXPECT_EQ(r.height, rd.height);
+  EXPECT_EQ(r.vfov_deg, rd.vfov_deg);
+  EXPECT_EQ(r.panorama, rd.panorama);
+  EXPECT_EQ(r.cube_face_px, rd.cube_face_px);
   // The shipped defaults are the in-code defaults.
   const PlannerConfig p =
       loadPlannerConfig(navbridge::testing::sourceDir() + "/configs/planner/rrtconnect.yaml");
@@ -76,6 +88,14 @@ TEST(Configs, StrictLoadingNamesFileAndKey) {
       HasSubstr("nb_c2.yaml: physics.gravity: unknown key"));
   EXPECT_THAT(inputErrorOf([&] { loadControllerConfig(dir + "/nb_absent.yaml"); }),
               HasSubstr("nb_absent.yaml: cannot open file"));
+  EXPECT_THAT(inputErrorOf([] { sim::parseRenderConfig("width: 224\nfov: 60\n", "r.yaml"); }),
+              HasSubstr("r.yaml: fov: unknown key"));
+  EXPECT_THAT(inputErrorOf([] { sim::parseRenderConfig("panorama: sphere\n", "r.yaml"); }),
+              HasSubstr("r.yaml: panorama: expected cube_map or per_view, got 'sphere'"));
+  EXPECT_THAT(inputErrorOf([] { sim::parseRenderConfig("vfov_deg: 200\n", "r.yaml"); }),
+              HasSubstr("r.yaml: vfov_deg: expected degrees in (0, 150)"));
+  EXPECT_THAT(inputErrorOf([] { sim::parseRenderConfig("width: 22.5\n", "r.yaml"); }),
+              HasSubstr("r.yaml: width: expected an integer"));
   for (const char* f : {"nb_p1.yaml", "nb_p2.yaml", "nb_p3.yaml", "nb_c1.yaml", "nb_c2.yaml"}) {
     fs::remove(dir + "/" + f);
   }

@@ -34,5 +34,6 @@ Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
+Command addRender(CLI::App& app);
 
 }  // namespace navbridge::tools

@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
       "continuous metrics");
   add(navbridge::tools::addValidate, "validate",
       "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
+  add(navbridge::tools::addRender, "render",
+      "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)");
 
   try {
     app.parse(argc, argv);
