@@ -101,25 +101,27 @@ void main() {
 )";
 
 // Lambert shading under a fixed light, two-sided (scene normals may face away from the camera on
-// surfaces meant to be seen from both sides).
-const char* kFragmentShader = R"(#version 330
+// surfaces meant to be seen from both sides). Three variants: flat colour, textured, and textured
+// with an alpha mask. Only the masked one discards, so the others keep llvmpipe's early depth test.
+const char* kFragmentShaderBody = R"(
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_rel;
 flat in int v_object;
 uniform vec4 u_color;
 uniform sampler2D u_texture;
-uniform int u_textured;
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out float o_range;
 layout(location = 2) out int o_object;
 void main() {
   vec4 c = u_color;
-  if (u_textured != 0) {
-    vec4 t = texture(u_texture, v_uv);
-    if (t.a < 0.5) discard;
-    c.rgb *= t.rgb;
-  }
+#if TEXTURED
+  vec4 t = texture(u_texture, v_uv);
+#if MASKED
+  if (t.a < 0.5) discard;
+#endif
+  c.rgb *= t.rgb;
+#endif
   float d = abs(dot(normalize(v_normal), vec3(0.267261, 0.534522, 0.801784)));
   o_color = vec4(c.rgb * (0.45 + 0.55 * d), 1.0);
   o_range = length(v_rel);
@@ -178,8 +180,8 @@ int cubeFaceOf(const Eigen::Vector3d& d) {
 
 // Resampling maps from the cube atlas to one image.
 struct CubeMaps {
-  cv::Mat fixed_xy;  // CV_16SC2, for cv::remap's fast bilinear path
-  cv::Mat fixed_a;   // CV_16UC1
+  cv::Mat fixed_xy;                   // CV_16SC2, for cv::remap's fast bilinear path
+  cv::Mat fixed_a;                    // CV_16UC1
   std::vector<std::int32_t> nearest;  // atlas pixel index per output pixel
 };
 
@@ -208,8 +210,13 @@ struct Renderer::Impl {
   RenderStats stats;
   OSMesaContext context = nullptr;
   std::vector<std::uint8_t> dummy_buffer;  // OSMesa's default framebuffer (unused, 1x1)
-  GLuint program = 0, vao = 0, vbo = 0, ibo = 0;
-  GLint u_mvp = -1, u_eye = -1, u_color = -1, u_texture = -1, u_textured = -1;
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  // Shader programs by material kind: 0 flat colour, 1 textured, 2 textured with alpha mask.
+  struct Program {
+    GLuint id = 0;
+    GLint mvp = -1, eye = -1, color = -1, texture = -1;
+  };
+  std::array<Program, 3> programs;
 
   // Framebuffers: one for pinhole views, one for the cube atlas.
   struct Target {
@@ -230,6 +237,8 @@ struct Renderer::Impl {
   std::vector<Eigen::AlignedBox3d> chunk_bounds;
   std::vector<Eigen::Vector4f> material_color;  // sRGB-encoded base colour
   std::vector<GLuint> material_texture;         // 0: none
+  std::vector<int> material_kind;               // index into programs
+  std::map<GLuint, bool> texture_has_alpha;
   std::vector<GLuint> textures;
   // Per-pass scratch (no allocation once sized).
   std::vector<char> chunk_visible;
@@ -301,8 +310,9 @@ struct Renderer::Impl {
       auto make = [&] {
         GpuVertex g{};
         const Eigen::Vector3f& p = scene.vertices[static_cast<std::size_t>(v)];
-        const Eigen::Vector3f n = scene.normals.empty() ? Eigen::Vector3f::UnitZ()
-                                                        : scene.normals[static_cast<std::size_t>(v)];
+        const Eigen::Vector3f n = scene.normals.empty()
+                                      ? Eigen::Vector3f::UnitZ()
+                                      : scene.normals[static_cast<std::size_t>(v)];
         g.p[0] = p.x(), g.p[1] = p.y(), g.p[2] = p.z();
         g.n[0] = n.x(), g.n[1] = n.y(), g.n[2] = n.z();
         if (!scene.uvs.empty()) {
@@ -318,8 +328,8 @@ struct Renderer::Impl {
         return first;
       }
       if (verts[static_cast<std::size_t>(first)].object == object) return first;
-      const std::uint64_t key = (static_cast<std::uint64_t>(v) << 32) ^
-                                static_cast<std::uint32_t>(object);
+      const std::uint64_t key =
+          (static_cast<std::uint64_t>(v) << 32) ^ static_cast<std::uint32_t>(object);
       auto it = extra.find(key);
       if (it != extra.end()) return it->second;
       const int id = make();
@@ -342,10 +352,10 @@ struct Renderer::Impl {
     std::vector<int> tri_chunk(n_tri);
     for (std::size_t t = 0; t < n_tri; ++t) {
       const Eigen::Vector3i& tri = scene.triangles[t];
-      const Eigen::Vector3d c = (scene.vertices[tri[0]] + scene.vertices[tri[1]] +
-                                 scene.vertices[tri[2]])
-                                    .cast<double>() /
-                                3.0;
+      const Eigen::Vector3d c =
+          (scene.vertices[tri[0]] + scene.vertices[tri[1]] + scene.vertices[tri[2]])
+              .cast<double>() /
+          3.0;
       Eigen::Vector3i ix;
       for (int a = 0; a < 3; ++a) {
         ix[a] = std::clamp(static_cast<int>((c[a] - bounds.min()[a]) / extent[a] * dims[a]), 0,
@@ -420,6 +430,7 @@ struct Renderer::Impl {
     // Materials and textures (one GL texture per distinct file).
     material_color.assign(static_cast<std::size_t>(n_materials), Eigen::Vector4f::Ones());
     material_texture.assign(static_cast<std::size_t>(n_materials), 0);
+    material_kind.assign(static_cast<std::size_t>(n_materials), 0);
     std::map<std::string, GLuint> by_path;
     for (int m = 0; m < static_cast<int>(scene.materials.size()); ++m) {
       const Material& mat = scene.materials[static_cast<std::size_t>(m)];
@@ -432,6 +443,9 @@ struct Renderer::Impl {
         it = by_path.emplace(mat.base_color_texture, loadTexture(mat.base_color_texture)).first;
       }
       material_texture[static_cast<std::size_t>(m)] = it->second;
+      if (it->second != 0) {
+        material_kind[static_cast<std::size_t>(m)] = texture_has_alpha[it->second] ? 2 : 1;
+      }
     }
     (void)source;
   }
@@ -458,6 +472,14 @@ struct Renderer::Impl {
     // Texture coordinate v = 0 is the image's bottom row (Scene::uvs); GL's t = 0 is the first
     // row uploaded.
     cv::flip(texels, texels, 0);
+    bool has_alpha = false;
+    if (img.channels() == 4) {
+      double lo = 255.0;
+      cv::Mat alpha;
+      cv::extractChannel(texels, alpha, 3);
+      cv::minMaxLoc(alpha, &lo);
+      has_alpha = lo < 128.0;
+    }
     GLuint tex = 0;
     glGenTextures(1, &tex);
     glBindTexture(GL_TEXTURE_2D, tex);
@@ -470,6 +492,7 @@ struct Renderer::Impl {
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
     textures.push_back(tex);
+    texture_has_alpha[tex] = has_alpha;
     ++stats.textures_loaded;
     return tex;
   }
@@ -503,9 +526,13 @@ struct Renderer::Impl {
   void drawScene(const PassCamera& cam) {
     cullChunks(cam);
     const std::array<float, 16> mvp = mvpMatrix(cam, config.near_m, config.far_m);
-    glUniformMatrix4fv(u_mvp, 1, GL_FALSE, mvp.data());
-    glUniform3f(u_eye, static_cast<float>(cam.p_WC.x()), static_cast<float>(cam.p_WC.y()),
-                static_cast<float>(cam.p_WC.z()));
+    for (const Program& p : programs) {
+      glUseProgram(p.id);
+      glUniformMatrix4fv(p.mvp, 1, GL_FALSE, mvp.data());
+      glUniform3f(p.eye, static_cast<float>(cam.p_WC.x()), static_cast<float>(cam.p_WC.y()),
+                  static_cast<float>(cam.p_WC.z()));
+    }
+    int current = -1;
     std::size_t i = 0;
     while (i < ranges.size()) {
       const int m = ranges[i].material;
@@ -525,10 +552,14 @@ struct Renderer::Impl {
         }
       }
       if (draw_counts.empty()) continue;
+      const int kind = material_kind[static_cast<std::size_t>(m)];
+      if (kind != current) {
+        glUseProgram(programs[static_cast<std::size_t>(kind)].id);
+        current = kind;
+      }
       const Eigen::Vector4f& c = material_color[static_cast<std::size_t>(m)];
-      glUniform4f(u_color, c[0], c[1], c[2], c[3]);
+      glUniform4f(programs[static_cast<std::size_t>(kind)].color, c[0], c[1], c[2], c[3]);
       const GLuint tex = material_texture[static_cast<std::size_t>(m)];
-      glUniform1i(u_textured, tex != 0);
       if (tex != 0) glBindTexture(GL_TEXTURE_2D, tex);
       glMultiDrawElements(GL_TRIANGLES, draw_counts.data(), GL_UNSIGNED_INT, draw_offsets.data(),
                           static_cast<GLsizei>(draw_counts.size()));
@@ -615,7 +646,8 @@ struct Renderer::Impl {
     if (channels & kDepth) {
       for (std::size_t i = 0; i < n; ++i) out.depth_m[i] = range_buf[i] * zfactor[i];
     }
-    if (channels & kObjectId) std::copy(object_buf.begin(), object_buf.end(), out.object_id.begin());
+    if (channels & kObjectId)
+      std::copy(object_buf.begin(), object_buf.end(), out.object_id.begin());
   }
 
   void renderCube(const Eigen::Vector3d& p_WC, unsigned channels) {
@@ -691,7 +723,9 @@ struct Renderer::Impl {
     const double cx = 0.5 * config.width, cy = 0.5 * config.height;
     buildMaps(
         config.width, config.height,
-        [&](double u, double v) { return Eigen::Vector3d(R * Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0)); },
+        [&](double u, double v) {
+          return Eigen::Vector3d(R * Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0));
+        },
         maps);
   }
 
@@ -742,24 +776,29 @@ Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::st
   m.makeCurrent();
   m.stats.gl_renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
 
-  const GLuint vs = compileShader(GL_VERTEX_SHADER, kVertexShader);
-  const GLuint fs = compileShader(GL_FRAGMENT_SHADER, kFragmentShader);
-  m.program = glCreateProgram();
-  glAttachShader(m.program, vs);
-  glAttachShader(m.program, fs);
-  glLinkProgram(m.program);
-  GLint ok = 0;
-  glGetProgramiv(m.program, GL_LINK_STATUS, &ok);
-  if (!ok) throwGl("shader program link failed");
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  glUseProgram(m.program);
-  m.u_mvp = glGetUniformLocation(m.program, "u_mvp");
-  m.u_eye = glGetUniformLocation(m.program, "u_eye");
-  m.u_color = glGetUniformLocation(m.program, "u_color");
-  m.u_texture = glGetUniformLocation(m.program, "u_texture");
-  m.u_textured = glGetUniformLocation(m.program, "u_textured");
-  glUniform1i(m.u_texture, 0);
+  for (int kind = 0; kind < 3; ++kind) {
+    const std::string fs_source = std::string("#version 330\n#define TEXTURED ") +
+                                  (kind > 0 ? "1" : "0") + "\n#define MASKED " +
+                                  (kind == 2 ? "1" : "0") + "\n" + kFragmentShaderBody;
+    const GLuint vs = compileShader(GL_VERTEX_SHADER, kVertexShader);
+    const GLuint fs = compileShader(GL_FRAGMENT_SHADER, fs_source.c_str());
+    Impl::Program& p = m.programs[static_cast<std::size_t>(kind)];
+    p.id = glCreateProgram();
+    glAttachShader(p.id, vs);
+    glAttachShader(p.id, fs);
+    glLinkProgram(p.id);
+    GLint ok = 0;
+    glGetProgramiv(p.id, GL_LINK_STATUS, &ok);
+    if (!ok) throwGl("shader program link failed");
+    glDeleteShader(vs);
+    glDeleteShader(fs);
+    glUseProgram(p.id);
+    p.mvp = glGetUniformLocation(p.id, "u_mvp");
+    p.eye = glGetUniformLocation(p.id, "u_eye");
+    p.color = glGetUniformLocation(p.id, "u_color");
+    p.texture = glGetUniformLocation(p.id, "u_texture");
+    if (p.texture >= 0) glUniform1i(p.texture, 0);
+  }
   glActiveTexture(GL_TEXTURE0);
 
   m.upload(scene, source);
@@ -896,8 +935,8 @@ void writeDepthPng(const ViewImage& view, const std::string& path) {
                   "writeDepthPng: no depth image");
   cv::Mat out(view.height, view.width, CV_16UC1);
   for (int i = 0; i < view.width * view.height; ++i) {
-    const double q = std::round(static_cast<double>(view.depth_m[static_cast<std::size_t>(i)]) *
-                                4000.0);
+    const double q =
+        std::round(static_cast<double>(view.depth_m[static_cast<std::size_t>(i)]) * 4000.0);
     out.ptr<std::uint16_t>()[i] = static_cast<std::uint16_t>(std::clamp(q, 0.0, 65535.0));
   }
   writePng(out, path);
@@ -908,7 +947,8 @@ void writeObjectIdPng(const ViewImage& view, const std::string& path) {
                   "writeObjectIdPng: no object-id image");
   cv::Mat out(view.height, view.width, CV_16UC1);
   for (int i = 0; i < view.width * view.height; ++i) {
-    const std::int64_t q = static_cast<std::int64_t>(view.object_id[static_cast<std::size_t>(i)]) + 2;
+    const std::int64_t q =
+        static_cast<std::int64_t>(view.object_id[static_cast<std::size_t>(i)]) + 2;
     out.ptr<std::uint16_t>()[i] = static_cast<std::uint16_t>(std::clamp<std::int64_t>(q, 0, 65535));
   }
   writePng(out, path);
