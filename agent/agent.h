@@ -22,6 +22,24 @@ struct Candidate {
   double rel_heading_rad = 0.0;    ///< horizontal angle from the agent's heading, right positive.
   double rel_elevation_rad = 0.0;  ///< elevation of the target minus the camera elevation.
   double distance_m = 0.0;         ///< 3-D distance from the camera to the target's camera.
+  double heading_rad = 0.0;        ///< absolute heading of the target, [0, 2*pi).
+  double elevation_rad = 0.0;      ///< absolute elevation of the target.
+  int direction_bin = 0;           ///< heading_rad, elevation_rad snapped (agent/directions.h).
+  int rel_direction_bin = 0;       ///< rel_heading_rad, rel_elevation_rad snapped.
+  /// Features of the rendered view towards the target; empty when rendering is off.
+  std::vector<float> feature;
+};
+
+/// One of the 36 discretised views of the panorama at the agent's true pose (rendering on).
+struct View {
+  int view_index = 0;              ///< 12 * elevation level + heading step (docs/rendering.md).
+  double heading_rad = 0.0;        ///< absolute, [0, 2*pi): view_index % 12 * 30 degrees.
+  double elevation_rad = 0.0;      ///< -30, 0 or +30 degrees.
+  double rel_heading_rad = 0.0;    ///< from the agent's heading, (-pi, pi], right positive.
+  double rel_elevation_rad = 0.0;  ///< elevation minus the agent's camera elevation.
+  int direction_bin = 0;
+  int rel_direction_bin = 0;
+  std::vector<float> feature;  ///< the feature extractor's output.
 };
 
 /// What the agent is told when an episode starts.
@@ -41,6 +59,8 @@ struct Observation {
   double heading_rad = 0.0;  ///< true heading, [0, 2*pi).
   double elevation_rad = 0.0;
   std::vector<Candidate> candidates;  ///< adjacent viewpoints (the current node is not listed).
+  /// The 36 views, views[view_index]; empty when rendering is off.
+  std::vector<View> views;
 };
 
 /// The agent's answer: move to candidates[candidate], or stop.

@@ -6,7 +6,10 @@ add_library(navbridge_bridge ${NAVBRIDGE_BRIDGE_SOURCES})
 target_include_directories(navbridge_bridge PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(ompl REQUIRED CONFIG PATHS /usr/share/ompl/cmake)
 find_package(yaml-cpp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc dnn)
+target_include_directories(navbridge_bridge SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_include_directories(navbridge_bridge SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent
-                                       PRIVATE fmt::fmt Threads::Threads yaml-cpp ${OMPL_LIBRARIES})
+                                       PRIVATE fmt::fmt Threads::Threads yaml-cpp ${OMPL_LIBRARIES}
+                                               opencv_core opencv_imgproc opencv_dnn)
 navbridge_warnings(navbridge_bridge)

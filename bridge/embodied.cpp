@@ -7,7 +7,9 @@
 #include <limits>
 #include <optional>
 
+#include "agent/directions.h"
 #include "bridge/localiser.h"
+#include "bridge/observations.h"
 #include "sim/angles.h"
 #include "sim/error.h"
 #include "sim/json_input.h"
@@ -77,6 +79,7 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
     physics_ = std::make_unique<sim::PhysicsWorld>(*world_.physics, world_.body,
                                                    config_.controller.physics);
   }
+  if (config_.rendering) observer_ = config_.rendering->makeObserver(world_.name);
 }
 
 EpisodeRunner::~EpisodeRunner() = default;
@@ -108,6 +111,10 @@ void observe(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera, dou
     c.rel_elevation_rad =
         (d.head<2>().norm() == 0.0 && d.z() == 0.0) ? 0.0 : elevationOf(d.x(), d.y(), d.z());
     c.distance_m = d.norm();
+    c.heading_rad = wrapTwoPi(heading_rad + c.rel_heading_rad);
+    c.elevation_rad = c.rel_elevation_rad + obs.elevation_rad;
+    c.direction_bin = agent::directionBin(c.heading_rad, c.elevation_rad);
+    c.rel_direction_bin = agent::directionBin(c.rel_heading_rad, c.rel_elevation_rad);
   }
 }
 
@@ -305,6 +312,7 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
   for (int step = 0; step < config_.max_actions; ++step) {
     const Eigen::Vector3d camera = s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
     observe(g, s.node, camera, s.heading_rad, step, obs);
+    if (observer_) observer_->observe(camera, obs);
     const agent::Action action = agent.act(obs);
     if (action.stop) {
       out.end = "stop";

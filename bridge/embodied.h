@@ -35,6 +35,9 @@
 
 namespace navbridge::bridge {
 
+class ObservationRendering;  // bridge/observations.h
+class ViewObserver;
+
 enum class BridgeMode { kTeleport, kKinematic, kPhysics };
 
 /// "teleport", "kinematic" or "physics"; throws InputError naming `source` otherwise.
@@ -50,6 +53,8 @@ struct BridgeConfig {
   double ndtw_resample_m = 0.25;  ///< continuous nDTW: both paths resampled this densely.
   PlannerConfig planner;
   ControllerConfig controller;
+  /// Rendered views in the observations (bridge/observations.h); null: rendering off.
+  std::shared_ptr<const ObservationRendering> rendering;
 };
 
 /// The read-only world an episode runs in. `collision` and `physics` may be null in teleport
@@ -144,6 +149,7 @@ class EpisodeRunner {
   BridgeConfig config_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<sim::PhysicsWorld> physics_;
+  std::unique_ptr<ViewObserver> observer_;  // null when config_.rendering is
 };
 
 /// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).

@@ -8,9 +8,12 @@
 
 #include "bridge/episodes.h"
 #include "bridge/evaluation.h"
+#include "bridge/observations.h"
 #include "bridge/world.h"
 #include "sim/body_spec.h"
 #include "sim/error.h"
+#include "sim/render.h"
+#include "sim/scene.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {
@@ -41,6 +44,44 @@ void printSummary(const bridge::EvalSummary& s) {
   std::printf("\n");
 }
 
+// The scenes to render, loaded here (EvalWorlds keeps only collision and physics structures).
+std::shared_ptr<const bridge::ObservationRendering> makeRendering(
+    const WorldSourceOptions& src, const std::vector<bridge::Episode>& episodes,
+    const std::string& render_config, const std::string& features) {
+  bridge::ObservationConfig config;
+  if (!render_config.empty()) config.render = sim::loadRenderConfig(render_config);
+  config.features = features;
+  auto rendering = std::make_shared<bridge::ObservationRendering>(config);
+  std::set<std::string> scans;
+  for (const auto& e : episodes) scans.insert(e.scan);
+  if (!src.worlds.empty()) {
+    for (const auto& dir : src.worlds) {
+      bridge::World w = bridge::loadWorld(dir);
+      if (!scans.count(w.name())) continue;
+      rendering->addScene(w.name(), std::make_shared<const sim::Scene>(std::move(*w.scene)));
+    }
+    return rendering;
+  }
+  if (src.scenes.empty()) throw InputError("--scenes", "", "--render needs scene meshes");
+  sim::SceneLoadOptions so;
+  so.up_axis = sim::parseUpAxis(src.scene_up, "--scene-up", "");
+  for (const auto& scan : scans) {
+    std::string mesh;
+    for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
+      const std::filesystem::path p = std::filesystem::path(src.scenes) / scan / (scan + ext);
+      if (std::filesystem::exists(p)) {
+        mesh = p.string();
+        break;
+      }
+    }
+    if (mesh.empty()) {
+      throw InputError(src.scenes, "", "no mesh " + scan + "/" + scan + ".glb (or .obj, .ply)");
+    }
+    rendering->addScene(scan, std::make_shared<const sim::Scene>(sim::loadScene(mesh, so)));
+  }
+  return rendering;
+}
+
 }  // namespace
 
 Command addEval(CLI::App& app) {
@@ -58,6 +99,9 @@ Command addEval(CLI::App& app) {
     int max_episodes = -1;
     int max_actions = 30;
     bool quiet = false;
+    bool render = false;
+    std::string render_config;
+    std::string features = "builtin";
   };
   auto o = std::make_shared<Options>();
   addWorldSourceOptions(app, *o);
@@ -82,6 +126,14 @@ Command addEval(CLI::App& app) {
   app.add_option("--max-actions", o->max_actions, "Agent actions per episode before it is stopped")
       ->default_val(30);
   app.add_flag("--quiet", o->quiet, "No progress bar");
+  app.add_flag("--render", o->render,
+               "Render the 36 views and the candidates' views at the true pose into each "
+               "observation (off by default; docs/rendering.md)");
+  app.add_option("--render-config", o->render_config,
+                 "Renderer settings with --render (configs/render/*.yaml)");
+  app.add_option("--features", o->features,
+                 "View features with --render: builtin or onnx:PATH (an ONNX image encoder)")
+      ->default_val("builtin");
   app.footer(
       "Modes: teleport jumps to the chosen node (Matterport3D); kinematic follows the planned,\n"
       "collision-checked path exactly; physics drives the Bullet body along it. Discrete metrics\n"
@@ -133,6 +185,11 @@ Command addEval(CLI::App& app) {
       worlds = bridge::EvalWorlds::fromConnectivity(o->connectivity, o->scenes, o->scene_up, scans,
                                                     body, embodied,
                                                     eo.bridge.mode == bridge::BridgeMode::kPhysics);
+    }
+    if (o->render) {
+      eo.bridge.rendering = makeRendering(*o, episodes, o->render_config, o->features);
+    } else if (!o->render_config.empty()) {
+      throw InputError("--render-config", "", "needs --render");
     }
     const auto summary = bridge::runEvaluation(worlds, episodes, eo, o->out);
     printSummary(summary);
