@@ -27,7 +27,7 @@ struct Candidate {
   int direction_bin = 0;           ///< heading_rad, elevation_rad snapped (agent/directions.h).
   int rel_direction_bin = 0;       ///< rel_heading_rad, rel_elevation_rad snapped.
   /// Features of the rendered view towards the target; empty when rendering is off.
-  std::vector<float> feature;
+  std::vector<float> feature = {};
 };
 
 /// One of the 36 discretised views of the panorama at the agent's true pose (rendering on).

@@ -1,15 +1,16 @@
 // Rendering (issue 8 budget: 36 views at 224 x 224 of the 146 k-triangle aws_small_house in
 // <= 60 ms median on one core).
 //
-//   BM_Panorama/<method>/<channels>/face:<F>  the 36 discretised views at one pose, by the cube
+//   BM_Panorama/<method>_<channels>/face:<F>  the 36 discretised views at one pose, by the cube
 //                                             map (F = cube face size, 0 = automatic) or per
 //                                             view; channels rgb or all (rgb, depth, ids).
 //   BM_CubeMapOnly/face:<F>                   rendering the six faces and reading them back.
 //   BM_View                                   one 224 x 224 view.
 //
 // Scene: ../shared/data/scenes/aws_small_house/small_house.glb (y-up), skipped when absent. The
-// camera is 1.25 m above a free floor point near the scene's centre, looking along +y. llvmpipe
-// runs on one thread (LP_NUM_THREADS=1 unless set); run under `taskset -c 0` for one core.
+// camera is 1.25 m above a free floor point near the scene's centre. llvmpipe rasterises in the
+// calling thread (LP_NUM_THREADS=0 unless set), so the CPU column is the whole work on one core,
+// and it is the figure to read on a loaded machine; run under `taskset -c 0` for one core.
 
 #include <benchmark/benchmark.h>
 
@@ -65,7 +66,7 @@ const BenchScene* smallHouse() {
   return cached.get();
 }
 
-void oneThread() { setenv("LP_NUM_THREADS", "1", 0); }
+void oneThread() { setenv("LP_NUM_THREADS", "0", 0); }
 
 void BM_Panorama(benchmark::State& state, PanoramaMethod method, unsigned channels) {
   oneThread();
@@ -98,6 +99,7 @@ void BM_CubeMapOnly(benchmark::State& state) {
   }
   RenderConfig config;
   config.cube_face_px = static_cast<int>(state.range(0));
+  config.cull_back_faces = true;
   Renderer renderer(b->scene, config);
   renderer.renderCubeMap(b->p_WC, kRgb);
   for (auto _ : state) renderer.renderCubeMap(b->p_WC, kRgb);
@@ -121,25 +123,25 @@ void BM_View(benchmark::State& state) {
   }
 }
 
-BENCHMARK_CAPTURE(BM_Panorama, cube_map/rgb, PanoramaMethod::kCubeMap, kRgb)
+BENCHMARK_CAPTURE(BM_Panorama, cube_map_rgb, PanoramaMethod::kCubeMap, kRgb)
     ->ArgNames({"face", "cull"})
-    ->Args({0, 0})
     ->Args({0, 1})
-    ->Args({256, 0})
-    ->Args({192, 0})
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Panorama, cube_map/all, PanoramaMethod::kCubeMap, kAllChannels)
-    ->ArgNames({"face", "cull"})
     ->Args({0, 0})
+    ->Args({320, 1})
+    ->Args({256, 1})
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Panorama, per_view/rgb, PanoramaMethod::kPerView, kRgb)
+BENCHMARK_CAPTURE(BM_Panorama, cube_map_all, PanoramaMethod::kCubeMap, kAllChannels)
     ->ArgNames({"face", "cull"})
-    ->Args({0, 0})
     ->Args({0, 1})
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Panorama, per_view/all, PanoramaMethod::kPerView, kAllChannels)
+BENCHMARK_CAPTURE(BM_Panorama, per_view_rgb, PanoramaMethod::kPerView, kRgb)
     ->ArgNames({"face", "cull"})
+    ->Args({0, 1})
     ->Args({0, 0})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Panorama, per_view_all, PanoramaMethod::kPerView, kAllChannels)
+    ->ArgNames({"face", "cull"})
+    ->Args({0, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CubeMapOnly)->ArgName("face")->Arg(0)->Arg(256)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_View)->Unit(benchmark::kMillisecond);

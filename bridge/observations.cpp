@@ -102,9 +102,9 @@ class OnnxFeatures : public FeatureExtractor {
 
 void builtinDescriptor(const sim::ViewImage& view, float* out) {
   const std::size_t n = static_cast<std::size_t>(view.width) * view.height;
-  NAVBRIDGE_CHECK(view.rgb.size() == 3 * n && view.depth_m.size() == n &&
-                      view.object_id.size() == n,
-                  "builtinDescriptor needs RGB, depth and object ids");
+  NAVBRIDGE_CHECK(
+      view.rgb.size() == 3 * n && view.depth_m.size() == n && view.object_id.size() == n,
+      "builtinDescriptor needs RGB, depth and object ids");
   std::fill(out, out + kBuiltinFeatureSize, 0.0f);
   const float w = 1.0f / static_cast<float>(n);
   // Colour and object-id histograms.
@@ -138,14 +138,16 @@ void builtinDescriptor(const sim::ViewImage& view, float* out) {
   if (hits > 0) {
     const double mean = sum / static_cast<double>(hits);
     out[96] = static_cast<float>(mean);
-    out[97] = static_cast<float>(std::sqrt(std::max(0.0, sum2 / static_cast<double>(hits) - mean * mean)));
+    out[97] = static_cast<float>(
+        std::sqrt(std::max(0.0, sum2 / static_cast<double>(hits) - mean * mean)));
     out[98] = static_cast<float>(lo);
     out[99] = static_cast<float>(hi);
   }
   out[100] = static_cast<float>(hits) * w;
   for (int t = 0; t < 3; ++t) {
-    out[101 + t] = third_hits[t] ? static_cast<float>(third_sum[t] / static_cast<double>(third_hits[t]))
-                                 : 0.0f;
+    out[101 + t] = third_hits[t]
+                       ? static_cast<float>(third_sum[t] / static_cast<double>(third_hits[t]))
+                       : 0.0f;
   }
 }
 

@@ -246,7 +246,6 @@ struct Renderer::Impl {
   std::vector<const void*> draw_offsets;
 
   // Read-back buffers.
-  std::vector<std::uint8_t> rgba;
   std::vector<float> range_buf;
   std::vector<std::int32_t> object_buf;
 
@@ -583,14 +582,14 @@ struct Renderer::Impl {
     glClear(GL_DEPTH_BUFFER_BIT);
   }
 
-  // Reads the target's requested channels into rgba / range_buf / object_buf (top row first).
-  void readBack(const Target& t, unsigned channels) {
+  // Reads the target's requested channels (top row first): colour into `rgb_out` (RGB, tightly
+  // packed), distance into range_buf, ids into object_buf.
+  void readBack(const Target& t, unsigned channels, std::uint8_t* rgb_out) {
     const std::size_t n = static_cast<std::size_t>(t.width) * t.height;
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     if (channels & kRgb) {
-      rgba.resize(4 * n);
       glReadBuffer(GL_COLOR_ATTACHMENT0);
-      glReadPixels(0, 0, t.width, t.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+      glReadPixels(0, 0, t.width, t.height, GL_RGB, GL_UNSIGNED_BYTE, rgb_out);
     }
     if (channels & kDepth) {
       range_buf.resize(n);
@@ -633,16 +632,9 @@ struct Renderer::Impl {
     cam.tan_half_x = cam.tan_half_y * config.width / config.height;
     beginPass(view_target, channels);
     drawScene(cam);
-    readBack(view_target, channels);
-    const std::size_t n = static_cast<std::size_t>(config.width) * config.height;
     sizeView(out, config.width, config.height, channels);
-    if (channels & kRgb) {
-      for (std::size_t i = 0; i < n; ++i) {
-        out.rgb[3 * i] = rgba[4 * i];
-        out.rgb[3 * i + 1] = rgba[4 * i + 1];
-        out.rgb[3 * i + 2] = rgba[4 * i + 2];
-      }
-    }
+    readBack(view_target, channels, out.rgb.data());
+    const std::size_t n = static_cast<std::size_t>(config.width) * config.height;
     if (channels & kDepth) {
       for (std::size_t i = 0; i < n; ++i) out.depth_m[i] = range_buf[i] * zfactor[i];
     }
@@ -668,19 +660,8 @@ struct Renderer::Impl {
       drawScene(cam);
     }
     glDisable(GL_SCISSOR_TEST);
-    readBack(cube_target, channels);
-    const int s = face_stride;
-    const std::size_t band = static_cast<std::size_t>(s) * s;
-    if (channels & kRgb) {
-      atlas_rgb.create(6 * s, s, CV_8UC3);
-      const std::uint8_t* src = rgba.data();
-      std::uint8_t* dst = atlas_rgb.ptr<std::uint8_t>(0);
-      for (std::size_t i = 0; i < 6 * band; ++i) {
-        dst[3 * i] = src[4 * i];
-        dst[3 * i + 1] = src[4 * i + 1];
-        dst[3 * i + 2] = src[4 * i + 2];
-      }
-    }
+    if (channels & kRgb) atlas_rgb.create(6 * face_stride, face_stride, CV_8UC3);
+    readBack(cube_target, channels, atlas_rgb.data);
     if (channels & kDepth) atlas_range.swap(range_buf);
     if (channels & kObjectId) atlas_object.swap(object_buf);
     atlas_channels = channels;

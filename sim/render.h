@@ -45,8 +45,9 @@ const char* panoramaMethodName(PanoramaMethod method);
 ///   panorama: cube_map       # or per_view
 ///   cube_face_px: 0          # cube face size; 0 = match the views' central resolution
 ///   equirect_width: 1024     # equirectangular width (height = width / 2), >= 16
-///   cull_back_faces: false   # skip triangles seen from behind (faster; thin one-sided
-///                            # surfaces vanish from behind)
+///   cull_back_faces: true    # skip triangles seen from behind, as glTF specifies for
+///                            # materials that are not double-sided (faster); false draws
+///                            # both sides of every triangle
 ///   textures: true           # load the materials' base-colour textures
 struct RenderConfig {
   int width = 224;
@@ -57,7 +58,7 @@ struct RenderConfig {
   PanoramaMethod panorama = PanoramaMethod::kCubeMap;
   int cube_face_px = 0;
   int equirect_width = 1024;
-  bool cull_back_faces = false;
+  bool cull_back_faces = true;
   bool textures = true;
 
   /// The cube face size actually used: cube_face_px, or (when 0) the size whose central pixel
@@ -123,7 +124,7 @@ constexpr std::int32_t kNoHit = -2;
 struct ViewImage {
   int width = 0;
   int height = 0;
-  std::vector<std::uint8_t> rgb;      ///< width * height * 3, RGB, 0 where nothing was hit.
+  std::vector<std::uint8_t> rgb;  ///< width * height * 3, RGB, 0 where nothing was hit.
   /// Metres, 0 where nothing was hit. Pinhole views: z-depth along the optical axis
   /// (Matterport3D's convention); equirectangular images: distance from the optical centre.
   std::vector<float> depth_m;
@@ -138,7 +139,7 @@ struct Panorama {
 
 /// Counters of a renderer, for diagnostics.
 struct RenderStats {
-  std::string gl_renderer;     ///< GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+  std::string gl_renderer;  ///< GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
   int textures_loaded = 0;
   std::vector<std::string> textures_missing;  ///< texture files that could not be read.
   std::size_t draw_chunks = 0;                ///< culling chunks the scene was split into.
@@ -172,8 +173,7 @@ class Renderer {
   /// Views at the given headings and elevations from the cube map last rendered by
   /// renderCubeMap (fast: a resampling each). Only for PanoramaMethod::kCubeMap users.
   void renderCubeMap(const Eigen::Vector3d& p_WC, unsigned channels);
-  void viewFromCubeMap(double heading_rad, double elevation_rad, unsigned channels,
-                       ViewImage& out);
+  void viewFromCubeMap(double heading_rad, double elevation_rad, unsigned channels, ViewImage& out);
 
   /// An equirectangular image (config().equirect_width x width / 2) at `p_WC`: column c faces
   /// heading base_heading_rad - pi + (c + 0.5) * 2 pi / width, row r elevation

@@ -75,8 +75,7 @@ RenderConfig parseRenderConfig(const std::string& yaml_text, const std::string& 
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::ParserException& e) {
-    throw InputError(source, "line " + std::to_string(e.mark.line + 1),
-                     "malformed YAML: " + e.msg);
+    throw InputError(source, "line " + std::to_string(e.mark.line + 1), "malformed YAML: " + e.msg);
   }
   RenderConfig c;
   if (root.IsNull()) return c;

@@ -8,5 +8,5 @@ far_m: 100
 panorama: cube_map
 cube_face_px: 0
 equirect_width: 1024
-cull_back_faces: false
+cull_back_faces: true
 textures: true

@@ -53,6 +53,7 @@ TEST(Configs, EveryFileLoads) {
   EXPECT_EQ(r.vfov_deg, rd.vfov_deg);
   EXPECT_EQ(r.panorama, rd.panorama);
   EXPECT_EQ(r.cube_face_px, rd.cube_face_px);
+  EXPECT_EQ(r.cull_back_faces, rd.cull_back_faces);
   // The shipped defaults are the in-code defaults.
   const PlannerConfig p =
       loadPlannerConfig(navbridge::testing::sourceDir() + "/configs/planner/rrtconnect.yaml");

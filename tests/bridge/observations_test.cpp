@@ -23,8 +23,8 @@
 namespace navbridge::bridge {
 namespace {
 
-using ::testing::HasSubstr;
 using navbridge::testing::inputErrorOf;
+using ::testing::HasSubstr;
 
 // --- A minimal ONNX model, protobuf-encoded by hand: y = GlobalAveragePool(x), x 1x3xSxS. ---
 
@@ -117,10 +117,10 @@ TEST(BuiltinDescriptor, HistogramsAndDepthStatistics) {
   builtinDescriptor(v, f.data());
   EXPECT_FLOAT_EQ(f[3 * 16 + 0 * 4 + 1], 1.0f);  // (255, 0, 100) -> levels (3, 0, 1)
   EXPECT_FLOAT_EQ(std::accumulate(f.begin(), f.begin() + 64, 0.0f), 1.0f);
-  EXPECT_FLOAT_EQ(f[64], 1.0f / 8);          // nothing hit
-  EXPECT_FLOAT_EQ(f[65], 4.0f / 8);          // structure
+  EXPECT_FLOAT_EQ(f[64], 1.0f / 8);            // nothing hit
+  EXPECT_FLOAT_EQ(f[65], 4.0f / 8);            // structure
   EXPECT_FLOAT_EQ(f[66 + 31 % 30], 3.0f / 8);  // object 31
-  EXPECT_FLOAT_EQ(f[96], 13.0f / 7);         // mean over hits
+  EXPECT_FLOAT_EQ(f[96], 13.0f / 7);           // mean over hits
   EXPECT_FLOAT_EQ(f[98], 1.0f);
   EXPECT_FLOAT_EQ(f[99], 3.0f);
   EXPECT_FLOAT_EQ(f[100], 7.0f / 8);
@@ -222,8 +222,9 @@ TEST_F(HouseObservations, PerViewAndCubeMapObserversGiveCloseFeatures) {
   for (int k = 0; k < 36; ++k) {
     double colour = 0;
     for (int i = 0; i < 64; ++i) {
-      colour += std::abs(oa.views[static_cast<std::size_t>(k)].feature[static_cast<std::size_t>(i)] -
-                         ob.views[static_cast<std::size_t>(k)].feature[static_cast<std::size_t>(i)]);
+      colour +=
+          std::abs(oa.views[static_cast<std::size_t>(k)].feature[static_cast<std::size_t>(i)] -
+                   ob.views[static_cast<std::size_t>(k)].feature[static_cast<std::size_t>(i)]);
     }
     EXPECT_LT(colour, 0.15) << k;  // L1 distance of two histograms summing to 1
   }

@@ -68,8 +68,8 @@ TEST_F(RenderCli, OneViewAtAPosePerViewMethod) {
 }
 
 TEST_F(RenderCli, InputErrorsAreClear) {
-  const std::string base = nb() + " render --world " + shellQuote(kWorld) + " --out " +
-                           shellQuote(path("bad"));
+  const std::string base =
+      nb() + " render --world " + shellQuote(kWorld) + " --out " + shellQuote(path("bad"));
   auto r = runCommand(base + " --viewpoint nowhere");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("connectivity.json: --viewpoint: no viewpoint nowhere in the "

@@ -87,8 +87,8 @@ class RenderTest : public ::testing::Test {
 TEST_F(RenderTest, RunsHeadlessOnLlvmpipeOrSoftpipe) {
   const Scene scene = markerScene({0.0, 4.0, 1.25});
   Renderer r(scene, RenderConfig{});
-  EXPECT_THAT(r.stats().gl_renderer, ::testing::AnyOf(::testing::HasSubstr("llvmpipe"),
-                                                      ::testing::HasSubstr("softpipe")));
+  EXPECT_THAT(r.stats().gl_renderer,
+              ::testing::AnyOf(::testing::HasSubstr("llvmpipe"), ::testing::HasSubstr("softpipe")));
 }
 
 TEST_F(RenderTest, CameraModelMatchesProjection) {
@@ -135,9 +135,10 @@ TEST_F(RenderTest, MarkerProjectsWhereTheCameraModelPutsItWithRayCastDepth) {
     double heading, elevation;
     bool cube;
   };
-  for (const Case k : {Case{toward, elevationOf(d.x(), d.y(), d.z()), false},
-                       Case{toward, 0.0, true}, Case{toward - degToRad(12.0), degToRad(-8.0), false},
-                       Case{toward + degToRad(15.0), degToRad(5.0), true}}) {
+  for (const Case k :
+       {Case{toward, elevationOf(d.x(), d.y(), d.z()), false}, Case{toward, 0.0, true},
+        Case{toward - degToRad(12.0), degToRad(-8.0), false},
+        Case{toward + degToRad(15.0), degToRad(5.0), true}}) {
     SCOPED_TRACE(::testing::Message() << "heading " << radToDeg(k.heading) << " elevation "
                                       << radToDeg(k.elevation) << (k.cube ? " cube" : " view"));
     const CameraPose pose{p_WC, k.heading, k.elevation};
