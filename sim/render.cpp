@@ -265,6 +265,14 @@ struct Renderer::Impl {
   std::vector<float> zfactor;  // z-depth / range, per pixel of a pinhole view
   cv::Mat map_x, map_y;        // float scratch for building maps
 
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  // Also runs when the constructor throws after creating the context.
+  ~Impl() {
+    if (context) OSMesaDestroyContext(context);
+  }
+
   void makeCurrent() {
     if (!OSMesaMakeCurrent(context, dummy_buffer.data(), GL_UNSIGNED_BYTE, 1, 1)) {
       throwGl("OSMesaMakeCurrent failed");
@@ -810,9 +818,7 @@ Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::st
   }
 }
 
-Renderer::~Renderer() {
-  if (impl_ && impl_->context) OSMesaDestroyContext(impl_->context);
-}
+Renderer::~Renderer() = default;
 
 const RenderConfig& Renderer::config() const { return impl_->config; }
 const RenderStats& Renderer::stats() const { return impl_->stats; }
