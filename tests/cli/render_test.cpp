@@ -67,6 +67,18 @@ TEST_F(RenderCli, OneViewAtAPosePerViewMethod) {
   EXPECT_EQ(sim::readRgbPng(path("one/rgb_view.png")).height, 24);
 }
 
+TEST_F(RenderCli, BareSceneAtAPose) {
+  const auto r = runCommand(nb() + " render --scene " + shellQuote(kWorld + "/house.glb") +
+                            " --pose 3.25,2.37,0,0 --views 1 --semantic --render-config " +
+                            shellQuote(smallConfig()) + " --out " + shellQuote(path("bare")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(path("bare/semantic_view.png")));
+  const auto e = runCommand(nb() + " render --scene " + shellQuote(kWorld + "/house.glb") +
+                            " --viewpoint " + kNode + " --out " + shellQuote(path("bad")));
+  EXPECT_EQ(e.status, 2);
+  EXPECT_THAT(e.output, HasSubstr("--viewpoint: needs --world"));
+}
+
 TEST_F(RenderCli, InputErrorsAreClear) {
   const std::string base =
       nb() + " render --world " + shellQuote(kWorld) + " --out " + shellQuote(path("bad"));

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@
 #include "sim/body_spec.h"
 #include "sim/error.h"
 #include "sim/render.h"
+#include "sim/scene.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {
@@ -55,6 +57,8 @@ void writeView(const sim::ViewImage& view, const fs::path& dir, const std::strin
 Command addRender(CLI::App& app) {
   struct Options {
     std::string world;
+    std::string scene;
+    std::string scene_up = "z";
     std::string viewpoint;
     std::string pose;
     std::string robot;
@@ -68,7 +72,9 @@ Command addRender(CLI::App& app) {
     std::string out;
   };
   auto o = std::make_shared<Options>();
-  app.add_option("--world", o->world, "World folder (docs/worlds.md)")->required();
+  app.add_option("--world", o->world, "World folder (docs/worlds.md)");
+  app.add_option("--scene", o->scene, "A bare mesh file instead of a world (with --pose)");
+  app.add_option("--scene-up", o->scene_up, "Up axis of --scene: z or y")->default_val("z");
   app.add_option("--viewpoint", o->viewpoint, "Render at this graph node's floor point");
   app.add_option("--pose", o->pose, "Render at floor point x,y,z (metres) with heading (degrees)");
   app.add_option("--robot", o->robot,
@@ -89,6 +95,12 @@ Command addRender(CLI::App& app) {
       "-30, 0, +30 deg), equirect_*.png and views.json (docs/rendering.md). --viewpoint uses\n"
       "the node's heading 0 for --views 1.");
   return [o] {
+    if (o->world.empty() == o->scene.empty()) {
+      throw InputError("--world/--scene", "", "give exactly one of --world and --scene");
+    }
+    if (!o->scene.empty() && !o->viewpoint.empty()) {
+      throw InputError("--viewpoint", "", "needs --world (a bare --scene has no graph)");
+    }
     if (o->viewpoint.empty() == o->pose.empty()) {
       throw InputError("--viewpoint/--pose", "", "give exactly one of --viewpoint and --pose");
     }
@@ -107,16 +119,24 @@ Command addRender(CLI::App& app) {
     sim::BodySpec body;
     if (!o->robot.empty()) body = sim::loadBodySpec(o->robot);
 
-    const bridge::World world = bridge::loadWorld(o->world);
+    std::optional<bridge::World> world;
+    sim::Scene bare;
+    if (!o->world.empty()) {
+      world = bridge::loadWorld(o->world);
+    } else {
+      bare = sim::loadScene(o->scene, {sim::parseUpAxis(o->scene_up, "--scene-up", ""), 1.0});
+    }
+    const sim::Scene& scene = world ? *world->scene : bare;
+    const std::string name = world ? world->name() : fs::path(o->scene).stem().string();
     Eigen::Vector3d p_W_floor;
     double heading_rad = 0.0;
     if (!o->viewpoint.empty()) {
-      const auto ix = world.graph->find(o->viewpoint);
+      const auto ix = world->graph->find(o->viewpoint);
       if (!ix) {
-        throw InputError(world.spec.connectivity, "--viewpoint",
-                         "no viewpoint " + o->viewpoint + " in the graph of " + world.name());
+        throw InputError(world->spec.connectivity, "--viewpoint",
+                         "no viewpoint " + o->viewpoint + " in the graph of " + name);
       }
-      p_W_floor = world.graph->floorPoint(*ix);
+      p_W_floor = world->graph->floorPoint(*ix);
     } else {
       parsePose(o->pose, p_W_floor, heading_rad);
     }
@@ -127,12 +147,12 @@ Command addRender(CLI::App& app) {
     if (o->semantic) channels |= sim::kObjectId;
 
     fs::create_directories(o->out);
-    sim::Renderer renderer(*world.scene, config, o->config.empty() ? "render" : o->config);
+    sim::Renderer renderer(scene, config, o->config.empty() ? "render" : o->config);
     for (const auto& missing : renderer.stats().textures_missing) {
       std::fprintf(stderr, "warning: texture %s not found; base colour used\n", missing.c_str());
     }
     nlohmann::json meta;
-    meta["world"] = world.name();
+    meta["world"] = name;
     meta["camera_W"] = {camera.p_WC.x(), camera.p_WC.y(), camera.p_WC.z()};
     meta["width"] = config.width;
     meta["height"] = config.height;
@@ -165,7 +185,7 @@ Command addRender(CLI::App& app) {
       meta["equirect"] = "rgb_equirect.png";
     }
     std::ofstream(fs::path(o->out) / "views.json") << meta.dump(1) << '\n';
-    std::printf("%s: %d view(s) at camera (%.3f, %.3f, %.3f) written to %s\n", world.name().c_str(),
+    std::printf("%s: %d view(s) at camera (%.3f, %.3f, %.3f) written to %s\n", name.c_str(),
                 o->views, camera.p_WC.x(), camera.p_WC.y(), camera.p_WC.z(), o->out.c_str());
     return 0;
   };
