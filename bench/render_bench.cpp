@@ -6,6 +6,8 @@
 //                                             view; channels rgb or all (rgb, depth, ids).
 //   BM_CubeMapOnly/face:<F>                   rendering the six faces and reading them back.
 //   BM_View                                   one 224 x 224 view.
+//   BM_Observe/<features>                     one step's observation: the 36 views and four
+//                                             candidate views, encoded (builtin descriptor).
 //
 // Scene: ../shared/data/scenes/aws_small_house/small_house.glb (y-up), skipped when absent. The
 // camera is 1.25 m above a free floor point near the scene's centre. llvmpipe rasterises in the
@@ -18,6 +20,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "bridge/observations.h"
 #include "sim/collision.h"
 #include "sim/render.h"
 #include "sim/scene.h"
@@ -123,6 +126,26 @@ void BM_View(benchmark::State& state) {
   }
 }
 
+void BM_Observe(benchmark::State& state) {
+  oneThread();
+  const BenchScene* b = smallHouse();
+  if (!b) {
+    state.SkipWithError("../shared/data/scenes/aws_small_house is absent");
+    return;
+  }
+  bridge::ObservationConfig config;
+  bridge::ViewObserver observer(b->scene, config);
+  agent::Observation obs;
+  obs.heading_rad = 0.3;
+  obs.candidates.resize(4);
+  for (int k = 0; k < 4; ++k) obs.candidates[static_cast<std::size_t>(k)].heading_rad = 1.1 * k;
+  observer.observe(b->p_WC, obs);
+  for (auto _ : state) {
+    observer.observe(b->p_WC, obs);
+    benchmark::DoNotOptimize(obs.views[35].feature.data());
+  }
+}
+
 BENCHMARK_CAPTURE(BM_Panorama, cube_map_rgb, PanoramaMethod::kCubeMap, kRgb)
     ->ArgNames({"face", "cull"})
     ->Args({0, 1})
@@ -145,6 +168,7 @@ BENCHMARK_CAPTURE(BM_Panorama, per_view_all, PanoramaMethod::kPerView, kAllChann
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CubeMapOnly)->ArgName("face")->Arg(0)->Arg(256)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_View)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Observe)->Name("BM_Observe/builtin")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace navbridge::sim
