@@ -16,6 +16,7 @@
 // internally synchronised); each thread uses its own EpisodeRunner.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,6 +29,7 @@
 #include "bridge/episodes.h"
 #include "bridge/metrics.h"
 #include "bridge/nav_graph.h"
+#include "bridge/noise.h"
 #include "bridge/planner.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
@@ -53,6 +55,7 @@ struct BridgeConfig {
   double ndtw_resample_m = 0.25;  ///< continuous nDTW: both paths resampled this densely.
   PlannerConfig planner;
   ControllerConfig controller;
+  NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/noise.h).
   /// Rendered views in the observations (bridge/observations.h); null: rendering off.
   std::shared_ptr<const ObservationRendering> rendering;
 };
@@ -92,6 +95,12 @@ struct ActionRecord {
   int contacts = 0;
   double path_length_m = 0.0;  ///< true distance travelled during the action.
   double sim_time_s = 0.0;
+  // With noise on (recorded only then):
+  MotionError motion_error;             ///< actuation + drift error applied to the motion.
+  double slip_linear = 1.0;             ///< physics: achieved / commanded linear velocity.
+  double slip_angular = 1.0;            ///< physics: achieved / commanded angular velocity.
+  double localisation_error_m = 0.0;    ///< believed minus true position, after the action.
+  double localisation_error_rad = 0.0;  ///< believed minus true heading, after the action.
 };
 
 struct ContinuousMetrics {
@@ -120,6 +129,7 @@ struct EpisodeRecord {
   ContinuousMetrics continuous;
   /// The first action outcome other than "reached" (or "off-graph"), empty when none.
   std::string first_failure;
+  bool noisy = false;  ///< noise was on: actions carry their noise draws.
 };
 
 class EpisodeRunner {
@@ -134,6 +144,11 @@ class EpisodeRunner {
 
   const BridgeConfig& config() const { return config_; }
 
+  /// Called before every agent decision with the body's true pose and the record of the last
+  /// action (null before the first); for step-wise drivers (bridge/session.h).
+  using StepObserver = std::function<void(const PoseSample& pose, const ActionRecord* last)>;
+  void setStepObserver(StepObserver observer) { observer_ = std::move(observer); }
+
  private:
   struct State;
   void executeTeleport(State& s, int target, ActionRecord& rec);
@@ -143,13 +158,26 @@ class EpisodeRunner {
   /// Plans an action and records the plan in `rec`; nullopt (outcome recorded) without a plan.
   std::optional<PlanResult> planAction(State& s, int target, ActionRecord& rec, std::uint64_t seed);
   void record(State& s, bool force);
+  bool noisy() const;
+  /// The believed pose from the true one (a fresh localisation error when that noise is on).
+  void relocalise(State& s, ActionRecord* rec);
+  /// Moves the body from its pose straight towards `to` on the walking surface (top `top`),
+  /// stopping at the last free sample; returns whether it got there.
+  bool walkClamped(State& s, const Eigen::Vector3d& to, double top, int* object);
+  /// The planned path (believed frame) as the body really executes it: moved rigidly to the
+  /// true pose and bent by the motion error.
+  std::vector<Eigen::Vector3d> executedPath(const State& s,
+                                            const std::vector<Eigen::Vector3d>& path,
+                                            const MotionError& e) const;
+  MotionError drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path);
   void computeContinuous(const Episode& episode, State& s, EpisodeRecord& out, std::uint64_t seed);
 
   const EmbodiedWorld& world_;
   BridgeConfig config_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<sim::PhysicsWorld> physics_;
-  std::unique_ptr<ViewObserver> observer_;  // null when config_.rendering is
+  StepObserver observer_;
+  std::unique_ptr<ViewObserver> view_observer_;  // null when config_.rendering is
 };
 
 /// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).

@@ -34,6 +34,8 @@ Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
+Command addMerge(CLI::App& app);
+Command addRobustness(CLI::App& app);
 Command addRender(CLI::App& app);
 
 }  // namespace navbridge::tools
