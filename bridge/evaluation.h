@@ -66,6 +66,9 @@ struct EvalOptions {
   Shard shard;            ///< this process runs only its shard of the episodes.
   bool progress = false;  ///< draw a progress bar on stderr.
   std::string robot_name;
+  /// Recorded in summary.json for `navbridge report` (absolute paths; empty: not written).
+  std::vector<std::string> worlds;
+  std::string robot_file;
 };
 
 /// Means of a run, as written to summary.json.

@@ -19,8 +19,8 @@ double& NoiseConfig::multiplier(const std::string& model, const std::string& sou
   if (model == "drift") return drift;
   if (model == "localisation" || model == "localization") return localisation;
   if (model == "start") return start;
-  throw InputError(source, "", "unknown noise model '" + model + "' (accepted: " +
-                                   kNoiseModels + ")");
+  throw InputError(source, "",
+                   "unknown noise model '" + model + "' (accepted: " + kNoiseModels + ")");
 }
 
 namespace {
@@ -91,13 +91,20 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       c.actuation = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
-        if (k == "multiplier") c.actuation = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "step_m") c.step_m = internal::yamlNumber(x, path, f, 0.01);
-        else if (k == "turn_step_deg") c.turn_step_rad = internal::yamlNumber(x, path, f, 0.1) * kDegToRad;
-        else if (k == "along_m") c.along_m = gaussian(x, path, f, false);
-        else if (k == "across_m") c.across_m = gaussian(x, path, f, false);
-        else if (k == "yaw_deg") c.yaw_rad = gaussian(x, path, f, true);
-        else if (k == "turn_yaw_deg") c.turn_yaw_rad = gaussian(x, path, f, true);
+        if (k == "multiplier")
+          c.actuation = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "step_m")
+          c.step_m = internal::yamlNumber(x, path, f, 0.01);
+        else if (k == "turn_step_deg")
+          c.turn_step_rad = internal::yamlNumber(x, path, f, 0.1) * kDegToRad;
+        else if (k == "along_m")
+          c.along_m = gaussian(x, path, f, false);
+        else if (k == "across_m")
+          c.across_m = gaussian(x, path, f, false);
+        else if (k == "yaw_deg")
+          c.yaw_rad = gaussian(x, path, f, true);
+        else if (k == "turn_yaw_deg")
+          c.turn_yaw_rad = gaussian(x, path, f, true);
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, step_m, turn_step_deg, along_m, "
@@ -107,27 +114,37 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       c.slip = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
-        if (k == "multiplier") c.slip = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "linear_sigma") c.slip_linear_sigma = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "angular_sigma") c.slip_angular_sigma = internal::yamlNumber(x, path, f, 0.0);
+        if (k == "multiplier")
+          c.slip = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "linear_sigma")
+          c.slip_linear_sigma = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "angular_sigma")
+          c.slip_angular_sigma = internal::yamlNumber(x, path, f, 0.0);
         else
-          throw InputError(path, f, "unknown key (accepted: multiplier, linear_sigma, angular_sigma)");
+          throw InputError(path, f,
+                           "unknown key (accepted: multiplier, linear_sigma, angular_sigma)");
       });
     } else if (key == "drift") {
       c.drift = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
-        if (k == "multiplier") c.drift = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "deg_per_m") c.drift_rad_per_m = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
-        else throw InputError(path, f, "unknown key (accepted: multiplier, deg_per_m)");
+        if (k == "multiplier")
+          c.drift = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "deg_per_m")
+          c.drift_rad_per_m = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+        else
+          throw InputError(path, f, "unknown key (accepted: multiplier, deg_per_m)");
       });
     } else if (key == "localisation") {
       c.localisation = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
-        if (k == "multiplier") c.localisation = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "position_sigma_m") c.localisation_position_sigma_m = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "yaw_sigma_deg") c.localisation_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+        if (k == "multiplier")
+          c.localisation = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "position_sigma_m")
+          c.localisation_position_sigma_m = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "yaw_sigma_deg")
+          c.localisation_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, position_sigma_m, yaw_sigma_deg)");
@@ -136,10 +153,14 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       c.start = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
-        if (k == "multiplier") c.start = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "radius_m") c.start_radius_m = internal::yamlNumber(x, path, f, 0.0);
-        else if (k == "yaw_sigma_deg") c.start_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
-        else throw InputError(path, f, "unknown key (accepted: multiplier, radius_m, yaw_sigma_deg)");
+        if (k == "multiplier")
+          c.start = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "radius_m")
+          c.start_radius_m = internal::yamlNumber(x, path, f, 0.0);
+        else if (k == "yaw_sigma_deg")
+          c.start_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+        else
+          throw InputError(path, f, "unknown key (accepted: multiplier, radius_m, yaw_sigma_deg)");
       });
     } else {
       throw InputError(path, key,

@@ -24,8 +24,8 @@ namespace fs = std::filesystem;
 NoiseSweep parseNoiseSweep(const std::string& text, const std::string& source) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0 || eq + 1 >= text.size()) {
-    throw InputError(source, "", "expected MODEL=L0,L1,... (e.g. actuation=0,0.5,1,2), got '" +
-                                     text + "'");
+    throw InputError(source, "",
+                     "expected MODEL=L0,L1,... (e.g. actuation=0,0.5,1,2), got '" + text + "'");
   }
   NoiseSweep s;
   s.model = text.substr(0, eq);
@@ -38,8 +38,8 @@ NoiseSweep parseNoiseSweep(const std::string& text, const std::string& source) {
     char* stop = nullptr;
     const double v = std::strtod(item.c_str(), &stop);
     if (item.empty() || *stop != '\0' || !std::isfinite(v) || v < 0.0) {
-      throw InputError(source, "", "level '" + item + "' of " + s.model +
-                                       " is not a multiplier >= 0");
+      throw InputError(source, "",
+                       "level '" + item + "' of " + s.model + " is not a multiplier >= 0");
     }
     if (std::find(s.levels.begin(), s.levels.end(), v) != s.levels.end()) {
       throw InputError(source, "", fmt::format("level {} of {} is given twice", item, s.model));
@@ -58,9 +58,9 @@ std::string levelName(const std::string& model, double level) {
 }
 
 const std::vector<std::string>& robustnessMetrics() {
-  static const std::vector<std::string> m = {
-      "success",          "spl",          "ndtw",          "navigation_error",
-      "collisions",       "discrete_success", "discrete_spl", "discrete_ndtw"};
+  static const std::vector<std::string> m = {"success",          "spl",          "ndtw",
+                                             "navigation_error", "collisions",   "discrete_success",
+                                             "discrete_spl",     "discrete_ndtw"};
   return m;
 }
 
@@ -163,8 +163,11 @@ void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::str
   Json rows_json = Json::array();
   for (const auto& r : rows) {
     csv += fmt::format("{},{},{:g},{},{}", r.curve, r.model, r.level, r.seeds, r.episodes);
-    Json j = {{"curve", r.curve},   {"model", r.model},      {"level", r.level},
-              {"seeds", r.seeds},   {"episodes", r.episodes}};
+    Json j = {{"curve", r.curve},
+              {"model", r.model},
+              {"level", r.level},
+              {"seeds", r.seeds},
+              {"episodes", r.episodes}};
     Json mj = Json::object();
     for (const auto& m : metrics) {
       const MetricEstimate& e = r.metrics.at(m);
@@ -177,8 +180,9 @@ void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::str
   }
   std::ofstream(fs::path(out_dir) / "robustness.csv") << csv;
   Json o = {{"rows", rows_json},
-            {"interval", "95% percentile bootstrap over episodes (all seeds of an episode "
-                         "resampled together), 1000 resamples"}};
+            {"interval",
+             "95% percentile bootstrap over episodes (all seeds of an episode "
+             "resampled together), 1000 resamples"}};
   std::ofstream(fs::path(out_dir) / "robustness.json") << o.dump(2) << "\n";
 }
 
@@ -208,7 +212,8 @@ void plotChart(const std::string& path, const std::string& title, const std::str
       y_max = std::max(y_max, e.hi);
     }
   }
-  const bool unit = metric.find("success") != std::string::npos || metric.find("spl") != std::string::npos ||
+  const bool unit = metric.find("success") != std::string::npos ||
+                    metric.find("spl") != std::string::npos ||
                     metric.find("ndtw") != std::string::npos;
   if (unit) {
     y_min = 0.0;
@@ -242,7 +247,7 @@ void plotChart(const std::string& path, const std::string& title, const std::str
   cv::putText(img, title, {L, 26}, font, 0.65, black, 1, cv::LINE_AA);
   cv::putText(img, x_label, {W / 2 - 80, H - 16}, font, 0.5, black, 1, cv::LINE_AA);
   cv::putText(img, y_label, {8, T - 16}, font, 0.5, black, 1, cv::LINE_AA);
-  const cv::Scalar colours[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44},
+  const cv::Scalar colours[] = {{180, 119, 31}, {14, 127, 255},  {44, 160, 44},
                                 {40, 39, 214},  {189, 103, 148}, {75, 86, 140}};
   int k = 0;
   for (const auto& [name, rows] : series) {
@@ -300,8 +305,8 @@ std::vector<std::string> writeRobustnessPlots(const std::vector<RobustnessRow>& 
     }
     for (const auto& [metric, label] : labels) {
       const std::string path = (dir / (model + "_" + metric + ".png")).string();
-      plotChart(path, label + " vs " + model + " noise", model + " noise multiplier", label,
-                series, metric);
+      plotChart(path, label + " vs " + model + " noise", model + " noise multiplier", label, series,
+                metric);
       written.push_back(path);
     }
   }

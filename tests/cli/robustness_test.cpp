@@ -55,8 +55,7 @@ TEST_F(RobustnessCli, LevelZeroIsEvalAndTheOracleDegradesWithNoise) {
   Json none;
   for (const auto& row : table.at("rows")) {
     if (row.at("model") == "none") none = row.at("metrics");
-    by_model[row.at("model").get<std::string>()][row.at("level").get<double>()] =
-        row.at("metrics");
+    by_model[row.at("model").get<std::string>()][row.at("level").get<double>()] = row.at("metrics");
   }
   ASSERT_FALSE(none.is_null());
   for (const char* model : {"actuation", "localisation"}) {
@@ -75,8 +74,8 @@ TEST_F(RobustnessCli, LevelZeroIsEvalAndTheOracleDegradesWithNoise) {
   }
   EXPECT_LT(by_model.at("localisation").at(4.0)["success"]["mean"].get<double>(),
             none["success"]["mean"].get<double>());
-  for (const char* plot : {"actuation_success", "actuation_ndtw", "localisation_spl",
-                           "localisation_collisions"}) {
+  for (const char* plot :
+       {"actuation_success", "actuation_ndtw", "localisation_spl", "localisation_collisions"}) {
     const std::string png = path("rob/plots/") + plot + ".png";
     ASSERT_TRUE(fs::exists(png)) << png;
     EXPECT_EQ(readFileText(png).substr(1, 3), "PNG");

@@ -32,8 +32,7 @@ Command addRobustness(CLI::App& app) {
                      bridge::kNoiseModels + "); repeatable, one model varied at a time")
       ->required();
   app.add_option("--seeds", o->seeds, "Run seeds per level (1..N)")->default_val(5);
-  app.add_option("--out", o->out,
-                 "Output folder: runs/, robustness.csv, robustness.json, plots/")
+  app.add_option("--out", o->out, "Output folder: runs/, robustness.csv, robustness.json, plots/")
       ->required();
   app.add_flag("--resume", o->resume, "Continue in --out: finished runs are kept, others resumed");
   app.footer(
@@ -89,8 +88,7 @@ Command addRobustness(CLI::App& app) {
         std::map<std::string, std::vector<std::string>> level_runs;
         for (const Run& r : plan) {
           const std::string level = bridge::levelName(r.model, r.level);
-          const std::string dir =
-              (curve_dir / level / ("seed-" + std::to_string(r.seed))).string();
+          const std::string dir = (curve_dir / level / ("seed-" + std::to_string(r.seed))).string();
           level_runs[r.model + "\n" + fmt::format("{:.17g}", r.level)].push_back(dir);
           ++done;
           if (o->resume && fs::exists(fs::path(dir) / "summary.json")) continue;
@@ -133,8 +131,8 @@ Command addRobustness(CLI::App& app) {
         const auto& e = r.metrics.at(m);
         return fmt::format("{:.3f} [{:.3f}, {:.3f}]", e.mean, e.lo, e.hi);
       };
-      std::printf("%s\n", fmt::format("{:<22} {:<14} {:>6g} {:>22} {:>22} {:>22}", r.curve,
-                                      r.model, r.level, cell("success"), cell("spl"), cell("ndtw"))
+      std::printf("%s\n", fmt::format("{:<22} {:<14} {:>6g} {:>22} {:>22} {:>22}", r.curve, r.model,
+                                      r.level, cell("success"), cell("spl"), cell("ndtw"))
                               .c_str());
     }
     std::printf("table: %s/robustness.csv, %zu plots in %s/plots\n", o->out.c_str(), plots.size(),

@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
   };
   add(navbridge::tools::addGraphStats, "graph-stats",
       "Print node, edge, edge-length and degree statistics of navigation graphs");
+  add(navbridge::tools::addBuildGraph, "build-graph",
+      "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)");
+  add(navbridge::tools::addGraphFit, "graph-fit",
+      "Grid-search the edge rule's weights against worlds' own graphs (precision, recall, F1)");
   add(navbridge::tools::addScore, "score",
       "Score an R2R/RxR submission on the navigation graphs with the official metrics");
   add(navbridge::tools::addWorldgen, "worldgen",
@@ -41,6 +45,10 @@ int main(int argc, char** argv) {
       "intervals and plots");
   add(navbridge::tools::addMerge, "merge",
       "Join the shards of an eval run (--shard i/K or job arrays) into one run folder");
+  add(navbridge::tools::addMap, "map",
+      "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)");
+  add(navbridge::tools::addReport, "report",
+      "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)");
   add(navbridge::tools::addRender, "render",
       "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)");
 
