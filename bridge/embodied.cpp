@@ -8,7 +8,9 @@
 #include <optional>
 #include <random>
 
+#include "agent/directions.h"
 #include "bridge/localiser.h"
+#include "bridge/observations.h"
 #include "sim/angles.h"
 #include "sim/error.h"
 #include "sim/json_input.h"
@@ -84,6 +86,7 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
     physics_ = std::make_unique<sim::PhysicsWorld>(*world_.physics, world_.body,
                                                    config_.controller.physics);
   }
+  if (config_.rendering) view_observer_ = config_.rendering->makeObserver(world_.name);
 }
 
 EpisodeRunner::~EpisodeRunner() = default;
@@ -115,6 +118,10 @@ void observe(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera, dou
     c.rel_elevation_rad =
         (d.head<2>().norm() == 0.0 && d.z() == 0.0) ? 0.0 : elevationOf(d.x(), d.y(), d.z());
     c.distance_m = d.norm();
+    c.heading_rad = wrapTwoPi(heading_rad + c.rel_heading_rad);
+    c.elevation_rad = c.rel_elevation_rad + obs.elevation_rad;
+    c.direction_bin = agent::directionBin(c.heading_rad, c.elevation_rad);
+    c.rel_direction_bin = agent::directionBin(c.rel_heading_rad, c.rel_elevation_rad);
   }
 }
 
@@ -501,6 +508,11 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
     const Eigen::Vector3d camera =
         s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
     observe(g, s.node, camera, s.heading_believed_rad, step, obs);
+    // Views are rendered where the camera really is; their angles are relative to the
+    // believed heading, like the candidates'.
+    if (view_observer_) {
+      view_observer_->observe(s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m), obs);
+    }
     if (observer_)
       observer_({s.t_s, s.p_W, s.heading_rad}, out.actions.empty() ? nullptr : &out.actions.back());
     const agent::Action action = agent.act(obs);

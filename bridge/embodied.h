@@ -37,6 +37,9 @@
 
 namespace navbridge::bridge {
 
+class ObservationRendering;  // bridge/observations.h
+class ViewObserver;
+
 enum class BridgeMode { kTeleport, kKinematic, kPhysics };
 
 /// "teleport", "kinematic" or "physics"; throws InputError naming `source` otherwise.
@@ -53,6 +56,8 @@ struct BridgeConfig {
   PlannerConfig planner;
   ControllerConfig controller;
   NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/noise.h).
+  /// Rendered views in the observations (bridge/observations.h); null: rendering off.
+  std::shared_ptr<const ObservationRendering> rendering;
 };
 
 /// The read-only world an episode runs in. `collision` and `physics` may be null in teleport
@@ -182,6 +187,7 @@ class EpisodeRunner {
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<sim::PhysicsWorld> physics_;
   StepObserver observer_;
+  std::unique_ptr<ViewObserver> view_observer_;  // null when config_.rendering is
 };
 
 /// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).

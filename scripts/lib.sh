@@ -14,7 +14,7 @@ NAVBRIDGE_PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libopencv-dev
   clang clang-format libclang-rt-14-dev
-  libopenmpi-dev openmpi-bin libopencv-dev
+  libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev
   pybind11-dev python3-dev python3-numpy
 )
 

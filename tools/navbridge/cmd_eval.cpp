@@ -9,9 +9,12 @@
 #include "bridge/agent_factory.h"
 #include "bridge/episodes.h"
 #include "bridge/evaluation.h"
+#include "bridge/observations.h"
 #include "bridge/world.h"
 #include "sim/body_spec.h"
 #include "sim/error.h"
+#include "sim/render.h"
+#include "sim/scene.h"
 #include "tools/navbridge/commands.h"
 #include "tools/navbridge/eval_setup.h"
 #include "tools/navbridge/mpi_session.h"
@@ -44,17 +47,66 @@ void printSummary(const bridge::EvalSummary& s) {
   std::printf("\n");
 }
 
+// The scenes to render, loaded here (EvalWorlds keeps only collision and physics structures).
+std::shared_ptr<const bridge::ObservationRendering> makeRendering(
+    const WorldSourceOptions& src, const std::vector<bridge::Episode>& episodes,
+    const std::string& render_config, const std::string& features) {
+  bridge::ObservationConfig config;
+  if (!render_config.empty()) config.render = sim::loadRenderConfig(render_config);
+  config.features = features;
+  auto rendering = std::make_shared<bridge::ObservationRendering>(config);
+  std::set<std::string> scans;
+  for (const auto& e : episodes) scans.insert(e.scan);
+  if (!src.worlds.empty()) {
+    for (const auto& dir : src.worlds) {
+      bridge::World w = bridge::loadWorld(dir);
+      if (!scans.count(w.name())) continue;
+      rendering->addScene(w.name(), std::make_shared<const sim::Scene>(std::move(*w.scene)));
+    }
+    return rendering;
+  }
+  if (src.scenes.empty()) throw InputError("--scenes", "", "--render needs scene meshes");
+  sim::SceneLoadOptions so;
+  so.up_axis = sim::parseUpAxis(src.scene_up, "--scene-up", "");
+  for (const auto& scan : scans) {
+    std::string mesh;
+    for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
+      const std::filesystem::path p = std::filesystem::path(src.scenes) / scan / (scan + ext);
+      if (std::filesystem::exists(p)) {
+        mesh = p.string();
+        break;
+      }
+    }
+    if (mesh.empty()) {
+      throw InputError(src.scenes, "", "no mesh " + scan + "/" + scan + ".glb (or .obj, .ply)");
+    }
+    rendering->addScene(scan, std::make_shared<const sim::Scene>(sim::loadScene(mesh, so)));
+  }
+  return rendering;
+}
+
 }  // namespace
 
 Command addEval(CLI::App& app) {
   struct Options : EvalSetupOptions {
     std::string out;
     bool resume = false;
+    bool render = false;
+    std::string render_config;
+    std::string features = "builtin";
   };
   auto o = std::make_shared<Options>();
   addEvalSetupOptions(app, *o);
   app.add_option("--out", o->out, "Run folder: episodes.jsonl and summary.json")->required();
   app.add_flag("--resume", o->resume, "Continue the run in --out, skipping finished episodes");
+  app.add_flag("--render", o->render,
+               "Render the 36 views and the candidates' views at the true pose into each "
+               "observation (off by default; docs/rendering.md)");
+  app.add_option("--render-config", o->render_config,
+                 "Renderer settings with --render (configs/render/*.yaml)");
+  app.add_option("--features", o->features,
+                 "View features with --render: builtin or onnx:PATH (an ONNX image encoder)")
+      ->default_val("builtin");
   app.footer(
       "Modes: teleport jumps to the chosen node (Matterport3D); kinematic follows the planned,\n"
       "collision-checked path exactly; physics drives the Bullet body along it. Discrete metrics\n"
@@ -64,6 +116,12 @@ Command addEval(CLI::App& app) {
   return [o] {
     EvalSetup setup = loadEvalSetup(*o);
     setup.options.resume = o->resume;
+    if (o->render) {
+      setup.options.bridge.rendering =
+          makeRendering(*o, setup.episodes, o->render_config, o->features);
+    } else if (!o->render_config.empty()) {
+      throw InputError("--render-config", "", "needs --render");
+    }
     std::unique_ptr<MpiSession> mpi;
     if (o->mpi) mpi = std::make_unique<MpiSession>();
     const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());

@@ -47,5 +47,6 @@ Command addMerge(CLI::App& app);
 Command addRobustness(CLI::App& app);
 Command addMap(CLI::App& app);
 Command addReport(CLI::App& app);
+Command addRender(CLI::App& app);
 
 }  // namespace navbridge::tools
