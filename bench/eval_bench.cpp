@@ -77,7 +77,12 @@ void BM_EvalPhysicsOracle(benchmark::State& state) {
   static const std::vector<Episode> episodes = allEpisodes();
   runOnce(state, episodes, static_cast<int>(state.range(0)));
 }
-BENCHMARK(BM_EvalPhysicsOracle)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_EvalPhysicsOracle)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 // 2,349 episodes (R2R val unseen's size): the bundled episodes repeated under new ids.
 void BM_EvalR2RValUnseenSized(benchmark::State& state) {
