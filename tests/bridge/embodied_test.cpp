@@ -8,6 +8,7 @@
 #include "sim/collision.h"
 #include "sim/physics.h"
 #include "tests/common/graph_fixtures.h"
+#include "tests/common/house_world.h"
 #include "tests/common/scene_fixtures.h"
 
 namespace navbridge::bridge {
@@ -15,31 +16,7 @@ namespace {
 
 namespace fx = navbridge::testing;
 
-// The fixture house (tests/common/scene_fixtures.h) with a navigation graph: n0 in the left
-// room, n1 through the doorway at x = 4 in the right room, n2 further right, n3 in the top-right
-// room behind the wall at y = 3.5 (its doorway is at x 5.5-6.4, so n1 -> n3 needs a detour).
-struct HouseWorld {
-  sim::Scene scene = fx::houseScene();
-  sim::CollisionWorld collision{scene};
-  sim::PhysicsScene physics{scene};
-  std::unique_ptr<NavGraph> graph =
-      fx::makeGraph("house", {{3.0, 3.0, 1.5}, {5.0, 3.0, 1.5}, {7.0, 2.5, 1.5}, {6.0, 4.8, 1.5}},
-                    {{0, 1}, {1, 2}, {1, 3}, {2, 3}});
-
-  EmbodiedWorld world(double radius = 0.1, double height = 1.5) const {
-    EmbodiedWorld w;
-    w.name = "house";
-    w.graph = graph.get();
-    w.collision = &collision;
-    w.physics = &physics;
-    w.body.name = "test";
-    w.body.radius_m = radius;
-    w.body.height_m = height;
-    w.body.max_step_height_m = 0.1;
-    w.body.camera_height_m = std::min(1.25, height);
-    return w;
-  }
-};
+using HouseWorld = navbridge::testing::HouseWorld;
 
 Episode episode(std::vector<int> path, double heading = 0.0) {
   Episode e;

@@ -7,6 +7,7 @@
 #include "sim/collision.h"
 #include "sim/physics.h"
 #include "tests/common/graph_fixtures.h"
+#include "tests/common/house_world.h"
 #include "tests/common/scene_fixtures.h"
 
 namespace navbridge::bridge {
@@ -14,28 +15,7 @@ namespace {
 
 namespace fx = navbridge::testing;
 
-// The fixture house of embodied_test.cpp: n1 -> n3 needs a detour through a doorway.
-struct HouseWorld {
-  sim::Scene scene = fx::houseScene();
-  sim::CollisionWorld collision{scene};
-  sim::PhysicsScene physics{scene};
-  std::unique_ptr<NavGraph> graph =
-      fx::makeGraph("house", {{3.0, 3.0, 1.5}, {5.0, 3.0, 1.5}, {7.0, 2.5, 1.5}, {6.0, 4.8, 1.5}},
-                    {{0, 1}, {1, 2}, {1, 3}, {2, 3}});
-  EmbodiedWorld world() const {
-    EmbodiedWorld w;
-    w.name = "house";
-    w.graph = graph.get();
-    w.collision = &collision;
-    w.physics = &physics;
-    w.body.name = "test";
-    w.body.radius_m = 0.1;
-    w.body.height_m = 1.5;
-    w.body.max_step_height_m = 0.1;
-    w.body.camera_height_m = 1.25;
-    return w;
-  }
-};
+using HouseWorld = navbridge::testing::HouseWorld;
 
 Episode episode(std::vector<int> path, const std::string& id = "1_0") {
   Episode e;
