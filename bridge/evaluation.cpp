@@ -222,32 +222,32 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   if (!out) throw InputError(jsonl, "", "cannot open for writing");
 
   // This process's episodes: its shard, up to max_episodes of them, minus those already done.
-  std::vector<const Episode*> todo;
+  std::vector<const Episode*> pending;
   std::size_t total = 0;
   for (const auto& e : episodes) {
     if (!inShard(e.instr_id, options.shard)) continue;
     if (options.max_episodes >= 0 && static_cast<int>(total) >= options.max_episodes) break;
     ++total;
-    if (!done.count(e.instr_id)) todo.push_back(&e);
+    if (!done.count(e.instr_id)) pending.push_back(&e);
   }
   // One read-only graph view per scan, shared by the workers (NavGraph is thread-safe).
   std::map<std::string, std::unique_ptr<NavGraphView>> views;
-  for (const Episode* e : todo) {
+  for (const Episode* e : pending) {
     auto& view = views[e->scan];
     if (!view) view = std::make_unique<NavGraphView>(*worlds.world(e->scan).graph);
   }
 
   std::atomic<std::size_t> next{0};
   std::mutex out_mutex;
-  std::size_t finished = total - todo.size();
+  std::size_t finished = total - pending.size();
   ProgressBar progress(total, "episodes", !options.progress);
   progress.update(finished);
   // A worker owns its runners (one dynamics world per scan) and takes episodes in turn. Every
   // record depends only on the episode and the run seed, never on the worker that ran it.
   auto work = [&] {
     std::map<std::string, std::unique_ptr<EpisodeRunner>> runners;
-    for (std::size_t i = next++; i < todo.size(); i = next++) {
-      const Episode& e = *todo[i];
+    for (std::size_t i = next++; i < pending.size(); i = next++) {
+      const Episode& e = *pending[i];
       EpisodeRecord rec;
       std::string agent_name = options.agent;
       try {
@@ -277,7 +277,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
     }
   };
   const int threads = std::min<int>(resolveThreads(options.threads),
-                                    std::max<int>(1, static_cast<int>(todo.size())));
+                                    std::max<int>(1, static_cast<int>(pending.size())));
   if (threads <= 1) {
     work();
   } else {

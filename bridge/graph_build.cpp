@@ -211,19 +211,7 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
 
   // 3. Neighbours within the step height: orthogonal first, then diagonals between them.
   const auto walkableIn = [&](int ix, int iy, double z) {
-    if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return -1;
-    const std::size_t k = static_cast<std::size_t>(columnIndex(ix, iy));
-    int best = -1;
-    double best_dz = kInf;
-    for (int c = column_offsets_[k]; c < column_offsets_[k + 1]; ++c) {
-      const Cell& o = cells_[static_cast<std::size_t>(c)];
-      const double dz = std::abs(o.z - z);
-      if (o.walkable && dz <= step_m_ && dz < best_dz) {
-        best = c;
-        best_dz = dz;
-      }
-    }
-    return best;
+    return walkableInColumn(ix, iy, z, step_m_);
   };
   for (int pass = 0; pass < 2; ++pass) {
     for (Cell& cell : cells_) {
@@ -328,9 +316,7 @@ Eigen::Vector3d WalkableGrid::floorPoint(int c) const {
   return {p.x(), p.y(), static_cast<double>(cell.z)};
 }
 
-int WalkableGrid::findWalkable(double x, double y, double z, double tolerance_m) const {
-  const int ix = static_cast<int>(std::floor((x - origin_.x()) / cell_m_));
-  const int iy = static_cast<int>(std::floor((y - origin_.y()) / cell_m_));
+int WalkableGrid::walkableInColumn(int ix, int iy, double z, double tolerance_m) const {
   if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) return -1;
   const std::size_t k = static_cast<std::size_t>(columnIndex(ix, iy));
   int best = -1;
@@ -344,6 +330,12 @@ int WalkableGrid::findWalkable(double x, double y, double z, double tolerance_m)
     }
   }
   return best;
+}
+
+int WalkableGrid::findWalkable(double x, double y, double z, double tolerance_m) const {
+  const int ix = static_cast<int>(std::floor((x - origin_.x()) / cell_m_));
+  const int iy = static_cast<int>(std::floor((y - origin_.y()) / cell_m_));
+  return walkableInColumn(ix, iy, z, tolerance_m);
 }
 
 int WalkableGrid::nearestWalkable(const Eigen::Vector3d& p_W, double radius_m,

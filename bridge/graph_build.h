@@ -142,6 +142,9 @@ class WalkableGrid {
 
  private:
   int columnIndex(int ix, int iy) const { return iy * nx_ + ix; }
+  /// The walkable cell of column (ix, iy) nearest in height to z, within tolerance_m; -1 if none
+  /// (or outside the grid).
+  int walkableInColumn(int ix, int iy, double z, double tolerance_m) const;
 
   double cell_m_ = 0.1;
   double step_m_ = 0.2;
