@@ -89,20 +89,8 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
   if (config_.rendering) view_observer_ = config_.rendering->makeObserver(world_.name);
 }
 
-EpisodeRunner::~EpisodeRunner() = default;
-
-void EpisodeRunner::record(State& s, bool force) {
-  if (!force && s.t_s + 1e-9 < s.next_record_s) return;
-  s.trajectory.push_back({s.t_s, s.p_W, s.heading_rad});
-  s.next_record_s = s.t_s + config_.record_period_s;
-}
-
-namespace {
-
-// Candidates of `node` relative to the true pose: from the body's camera to each neighbour's
-// camera centre. Fills `obs` in place, reusing its strings' and vector's storage.
-void observe(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera, double heading_rad,
-             int step, agent::Observation& obs) {
+void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
+                       double heading_rad, int step, agent::Observation& obs) {
   obs.step = step;
   obs.viewpoint_id = g.viewpointId(node);
   obs.heading_rad = heading_rad;
@@ -124,6 +112,16 @@ void observe(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera, dou
     c.rel_direction_bin = agent::directionBin(c.rel_heading_rad, c.rel_elevation_rad);
   }
 }
+
+EpisodeRunner::~EpisodeRunner() = default;
+
+void EpisodeRunner::record(State& s, bool force) {
+  if (!force && s.t_s + 1e-9 < s.next_record_s) return;
+  s.trajectory.push_back({s.t_s, s.p_W, s.heading_rad});
+  s.next_record_s = s.t_s + config_.record_period_s;
+}
+
+namespace {
 
 double polyLength(const std::vector<Eigen::Vector3d>& p) {
   double len = 0.0;
@@ -507,7 +505,7 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
     // without localisation noise).
     const Eigen::Vector3d camera =
         s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
-    observe(g, s.node, camera, s.heading_believed_rad, step, obs);
+    observeCandidates(g, s.node, camera, s.heading_believed_rad, step, obs);
     // Views are rendered where the camera really is; their angles are relative to the
     // believed heading, like the candidates'.
     if (view_observer_) {

@@ -191,6 +191,13 @@ class EpisodeRunner {
 };
 
 /// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).
+/// Fills `obs` with the candidates of `node` (its neighbours, in the graph's order) seen from a
+/// camera at `p_W_camera` with heading `heading_rad` and elevation 0: angles from the camera to
+/// each neighbour's camera centre and their direction bins; sets step, viewpoint and heading.
+/// Reuses the storage of `obs`. (What the runner gives agents; MARVAL's trainer uses it too.)
+void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
+                       double heading_rad, int step, agent::Observation& obs);
+
 std::string episodeRecordJson(const EpisodeRecord& record);
 
 /// A per-episode seed from the run seed and the instruction id (FNV-1a of the id, mixed).

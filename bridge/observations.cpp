@@ -25,6 +25,39 @@ class BuiltinFeatures : public FeatureExtractor {
   void encode(const sim::ViewImage& view, float* out) override { builtinDescriptor(view, out); }
 };
 
+// The built-in descriptor with floats 66-95 binned by object class instead of object id: the
+// class is the scene material's name up to its first '/' (worldgen names materials
+// "<label>/<colour>", docs/worldgen.md), binned by semanticClassBin().
+class SemanticFeatures : public FeatureExtractor {
+ public:
+  std::string name() const override { return "semantic"; }
+  int size() const override { return kBuiltinFeatureSize; }
+  unsigned channels() const override { return sim::kAllChannels; }
+  void bindScene(const sim::Scene& scene) override {
+    object_bin_.clear();
+    for (std::size_t t = 0; t < scene.triangle_object.size(); ++t) {
+      const int id = scene.triangle_object[t];
+      if (id < 0) continue;
+      if (static_cast<std::size_t>(id) >= object_bin_.size()) {
+        object_bin_.resize(static_cast<std::size_t>(id) + 1, -1);
+      }
+      int& bin = object_bin_[static_cast<std::size_t>(id)];
+      if (bin >= 0) continue;
+      const int m = scene.triangle_material[t];
+      const std::string& material = m >= 0 && m < static_cast<int>(scene.materials.size())
+                                        ? scene.materials[static_cast<std::size_t>(m)].name
+                                        : std::string();
+      bin = semanticClassBin(material.substr(0, material.find('/')));
+    }
+  }
+  void encode(const sim::ViewImage& view, float* out) override {
+    builtinDescriptor(view, out, &object_bin_);
+  }
+
+ private:
+  std::vector<int> object_bin_;  // object id -> class bin (0..29), -1 unknown
+};
+
 class OnnxFeatures : public FeatureExtractor {
  public:
   OnnxFeatures(const std::string& path, int input_px) : path_(path), input_px_(input_px) {
@@ -100,7 +133,28 @@ class OnnxFeatures : public FeatureExtractor {
 
 }  // namespace
 
-void builtinDescriptor(const sim::ViewImage& view, float* out) {
+int semanticClassBin(const std::string& label) {
+  // The object classes of navbridge's generated worlds (bridge/worldgen/furnisher.cpp) have a
+  // bin each; any other class is hashed (FNV-1a, 32 bits) into the last four.
+  static const char* const kClasses[] = {
+      "armchair",   "bathtub",      "bed",      "bench", "bin",          "bookshelf", "cabinet",
+      "chair",      "coffee table", "counter",  "desk",  "dining table", "fridge",    "lamp",
+      "nightstand", "office chair", "plant",    "shelf", "sink",         "sofa",      "stove",
+      "table",      "toilet",       "tv stand", "tv",    "wardrobe"};
+  constexpr int kKnown = static_cast<int>(sizeof(kClasses) / sizeof(kClasses[0]));
+  static_assert(kKnown == 26, "26 named classes, 4 hashed bins");
+  for (int i = 0; i < kKnown; ++i) {
+    if (label == kClasses[i]) return i;
+  }
+  std::uint32_t h = 2166136261u;
+  for (const char c : label) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 16777619u;
+  }
+  return kKnown + static_cast<int>(h % 4u);
+}
+
+void builtinDescriptor(const sim::ViewImage& view, float* out, const std::vector<int>* object_bin) {
   const std::size_t n = static_cast<std::size_t>(view.width) * view.height;
   NAVBRIDGE_CHECK(
       view.rgb.size() == 3 * n && view.depth_m.size() == n && view.object_id.size() == n,
@@ -112,7 +166,13 @@ void builtinDescriptor(const sim::ViewImage& view, float* out) {
     const std::uint8_t* p = &view.rgb[3 * i];
     out[(p[0] >> 6) * 16 + (p[1] >> 6) * 4 + (p[2] >> 6)] += w;
     const std::int32_t id = view.object_id[i];
-    const int bin = id == sim::kNoHit ? 0 : (id < 0 ? 1 : 2 + id % 30);
+    int bin = id == sim::kNoHit ? 0 : (id < 0 ? 1 : 2 + id % 30);
+    if (object_bin && id >= 0) {
+      const int c = static_cast<std::size_t>(id) < object_bin->size()
+                        ? (*object_bin)[static_cast<std::size_t>(id)]
+                        : -1;
+      bin = c < 0 ? 1 : 2 + c;
+    }
     out[64 + bin] += w;
   }
   // Depth: statistics over the pixels that hit geometry, thirds, histogram.
@@ -155,10 +215,11 @@ std::unique_ptr<FeatureExtractor> makeFeatureExtractor(const std::string& spec,
                                                        const std::string& source,
                                                        int onnx_input_px) {
   if (spec == "builtin") return std::make_unique<BuiltinFeatures>();
+  if (spec == "semantic") return std::make_unique<SemanticFeatures>();
   if (spec.rfind("onnx:", 0) == 0 && spec.size() > 5) {
     return std::make_unique<OnnxFeatures>(spec.substr(5), onnx_input_px);
   }
-  throw InputError(source, "", "expected builtin or onnx:PATH, got '" + spec + "'");
+  throw InputError(source, "", "expected builtin, semantic or onnx:PATH, got '" + spec + "'");
 }
 
 void setViewDirection(int view_index, double agent_heading_rad, double agent_elevation_rad,
@@ -175,7 +236,9 @@ void setViewDirection(int view_index, double agent_heading_rad, double agent_ele
 ViewObserver::ViewObserver(const sim::Scene& scene, const ObservationConfig& config)
     : config_(config),
       renderer_(std::make_unique<sim::Renderer>(scene, config.render)),
-      extractor_(makeFeatureExtractor(config.features)) {}
+      extractor_(makeFeatureExtractor(config.features)) {
+  extractor_->bindScene(scene);
+}
 
 ViewObserver::~ViewObserver() = default;
 

@@ -27,7 +27,7 @@ namespace navbridge::bridge {
 class FeatureExtractor {
  public:
   virtual ~FeatureExtractor() = default;
-  /// "builtin" or "onnx:PATH".
+  /// "builtin", "semantic" or "onnx:PATH".
   virtual std::string name() const = 0;
   /// Floats per view.
   virtual int size() const = 0;
@@ -35,6 +35,8 @@ class FeatureExtractor {
   virtual unsigned channels() const = 0;
   /// Writes size() floats for `view` to `out`.
   virtual void encode(const sim::ViewImage& view, float* out) = 0;
+  /// Called once with the scene the views come from, before any encode().
+  virtual void bindScene(const sim::Scene& /*scene*/) {}
 };
 
 /// The built-in descriptor: 128 floats, deterministic, no weights (layout in docs/rendering.md):
@@ -42,22 +44,30 @@ class FeatureExtractor {
 /// histogram (nothing, structure, then object id mod 30), [96, 128) depth statistics.
 constexpr int kBuiltinFeatureSize = 128;
 
-/// Makes an extractor from its spec: "builtin", or "onnx:PATH" (an ONNX image encoder run by
-/// OpenCV's DNN module on the RGB view, resized to the model's input of `onnx_input_px` squared,
-/// scaled to [0, 1] and normalised with the ImageNet mean and standard deviation, NCHW; the
-/// output is flattened). Throws InputError naming `source` for an unknown spec and naming the
+/// "semantic": the built-in layout with floats 66-95 binned by object class, not object id: 66 +
+/// semanticClassBin(class), the class being the name of the object's material up to its first
+/// '/' (worldgen's materials are "<label>/<colour>"). Bins 0-25 are the 26 classes of the
+/// generated worlds, 26-29 any other class (hashed); they mean the same in every world.
+int semanticClassBin(const std::string& label);
+
+/// Makes an extractor from its spec: "builtin", "semantic", or "onnx:PATH" (an ONNX image encoder
+/// run by OpenCV's DNN module on the RGB view, resized to the model's input of `onnx_input_px`
+/// squared, scaled to [0, 1] and normalised with the ImageNet mean and standard deviation, NCHW;
+/// the output is flattened). Throws InputError naming `source` for an unknown spec and naming the
 /// model file when it cannot be loaded or run.
 std::unique_ptr<FeatureExtractor> makeFeatureExtractor(const std::string& spec,
                                                        const std::string& source = "--features",
                                                        int onnx_input_px = 224);
 
 /// The built-in descriptor of one view (the function behind "builtin"); `out` has
-/// kBuiltinFeatureSize floats. The view needs RGB, depth and object ids.
-void builtinDescriptor(const sim::ViewImage& view, float* out);
+/// kBuiltinFeatureSize floats. The view needs RGB, depth and object ids. With `object_bin`
+/// (object id -> 0..29, -1 for none), objects are binned by it ("semantic") instead of id mod 30.
+void builtinDescriptor(const sim::ViewImage& view, float* out,
+                       const std::vector<int>* object_bin = nullptr);
 
 struct ObservationConfig {
   sim::RenderConfig render;
-  std::string features = "builtin";  ///< builtin | onnx:PATH
+  std::string features = "builtin";  ///< builtin | semantic | onnx:PATH
 };
 
 /// Renders and encodes the views of one scene. One per thread.

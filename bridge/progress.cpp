@@ -60,7 +60,8 @@ void ProgressBar::drawLocked(bool force) {
   drawn_done_ = done_;
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   // Trailing spaces clear what a longer previous line left.
-  std::fprintf(stderr, "\r%s   ", line(done_, total_, unit_, elapsed).c_str());
+  std::fprintf(stderr, "\r%s%s%s   ", line(done_, total_, unit_, elapsed).c_str(),
+               status_.empty() ? "" : "  ", status_.c_str());
   std::fflush(stderr);
 }
 
@@ -81,6 +82,11 @@ void ProgressBar::setTotal(std::size_t total) {
   std::lock_guard<std::mutex> lock(mutex_);
   total_ = total;
   drawLocked(true);
+}
+
+void ProgressBar::setStatus(std::string status) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  status_ = std::move(status);
 }
 
 std::size_t ProgressBar::done() const {

@@ -39,6 +39,8 @@ class ProgressBar {
   /// Sets the total, for work whose size is known only once it started.
   void setTotal(std::size_t total);
 
+  /// Text drawn after the rate and ETA (a training loss, ...); redrawn with the next update.
+  void setStatus(std::string status);
   /// Whether this bar draws (stderr is a terminal and not quiet).
   bool enabled() const { return enabled_; }
   std::size_t done() const;
@@ -55,6 +57,7 @@ class ProgressBar {
   std::size_t total_ = 0;
   std::size_t done_ = 0;
   std::string unit_;
+  std::string status_;
   bool enabled_ = false;
   bool finished_ = false;
   std::chrono::steady_clock::time_point start_;

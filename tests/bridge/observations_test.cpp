@@ -147,7 +147,7 @@ TEST_F(OnnxFeatures, LoadsAModelAndEncodesNormalisedRgb) {
 
 TEST_F(OnnxFeatures, BadSpecsAndFilesAreInputErrors) {
   EXPECT_THAT(inputErrorOf([] { makeFeatureExtractor("clip"); }),
-              HasSubstr("--features: expected builtin or onnx:PATH, got 'clip'"));
+              HasSubstr("--features: expected builtin, semantic or onnx:PATH, got 'clip'"));
   EXPECT_THAT(inputErrorOf([&] { makeFeatureExtractor("onnx:" + path("absent.onnx")); }),
               HasSubstr("absent.onnx: ONNX model not found"));
   std::ofstream(path("junk.onnx")) << "not a model";
