@@ -31,6 +31,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+# libtorch (Debian libtorch-dev, CPU) for the MARVAL agent; imported here so every folder sees it.
+find_package(Torch REQUIRED)
 
 if(NAVBRIDGE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -5,3 +5,4 @@ target_include_directories(navbridge_agent PUBLIC ${PROJECT_SOURCE_DIR})
 navbridge_warnings(navbridge_agent)
 # nlohmann::json for the external-agent protocol (header-only).
 target_link_libraries(navbridge_agent PUBLIC nlohmann_json::nlohmann_json)
+add_subdirectory(marval)

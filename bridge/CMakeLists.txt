@@ -9,7 +9,7 @@ find_package(yaml-cpp REQUIRED)
 # Maps and reports draw with OpenCV (core, imgproc, imgcodecs); tests read the PNGs back.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 target_include_directories(navbridge_bridge SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
-target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent opencv_core
+target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent navbridge_marval opencv_core
                                               opencv_imgproc opencv_imgcodecs
                                        PRIVATE fmt::fmt Threads::Threads yaml-cpp ${OMPL_LIBRARIES} opencv_dnn)
 navbridge_warnings(navbridge_bridge)

@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "agent/dagger_expert.h"
+#include "agent/marval/marval_agent.h"
 #include "agent/oracle_agent.h"
 #include "agent/replay_agent.h"
 #include "sim/error.h"
@@ -13,7 +14,13 @@ const char* AgentFactory::kHelp =
     "oracle, random, noisy:P (the oracle with a wrong move at probability P), replay:FILE (an "
     "R2R submission), dagger (MARVAL's DAgger expert; also expert) or cmd:PROGRAM ARGS... (an "
     "external agent over JSON lines, docs/agent-protocol.md; cmd@S:... sets a per-step timeout "
-    "of S seconds, default 30)";
+    "of S seconds, default 30) or marval:CHECKPOINT (the MARVAL transformer, e.g. "
+    "agent/models/marval_tiny.pt; views are rendered for it, docs/marval.md)";
+
+std::optional<agent::marval::FeatureSettings> AgentFactory::viewsNeeded(const std::string& spec) {
+  if (spec.rfind("marval:", 0) != 0) return std::nullopt;
+  return agent::marval::policyFeatures(*agent::marval::loadPolicy(spec.substr(7)));
+}
 
 AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes)
     : spec_(spec) {
@@ -58,10 +65,15 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     options.argv = agent::splitCommandLine(spec.substr(colon + 1));
     if (options.argv.empty()) throw InputError("--agent", "", "cmd:PROGRAM needs a program");
     pool_ = std::make_shared<agent::AgentProcessPool>(std::move(options));
+  } else if (spec.rfind("marval:", 0) == 0) {
+    kind_ = Kind::kMarval;
+    if (spec.size() == 7) throw InputError("--agent", "", "marval:CHECKPOINT needs a file");
+    policy_ = agent::marval::loadPolicy(spec.substr(7));
   } else {
-    throw InputError(
-        "--agent", "",
-        "expected oracle, random, noisy:P, replay:FILE, dagger or cmd:PROGRAM, got " + spec);
+    throw InputError("--agent", "",
+                     "expected oracle, random, noisy:P, replay:FILE, dagger, cmd:PROGRAM or "
+                     "marval:CHECKPOINT, got " +
+                         spec);
   }
 }
 
@@ -84,6 +96,8 @@ std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
       return std::make_unique<agent::DaggerExpertAgent>(graph, episode.path);
     case Kind::kExternal:
       return std::make_unique<agent::ExternalAgent>(pool_, episode.path);
+    case Kind::kMarval:
+      return std::make_unique<agent::marval::MarvalAgent>(policy_);
   }
   return nullptr;
 }

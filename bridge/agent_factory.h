@@ -10,9 +10,12 @@
 //   dagger        the DAgger expert of MARVAL (agent/dagger_expert.h; also `expert`);
 //   cmd:PROGRAM ARGS...    an external program over JSON lines (docs/agent-protocol.md),
 //                 started directly with argv split on spaces (no quoting, no shell);
-//   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30).
+//   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30);
+//   marval:CHECKPOINT      the MARVAL transformer (agent/marval/, `navbridge train`), which
+//                 needs views: eval and robustness render them as it was trained.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -20,7 +23,12 @@
 #include "agent/agent.h"
 #include "agent/external_agent.h"
 #include "agent/graph_view.h"
+#include "agent/marval/config.h"
 #include "bridge/episodes.h"
+
+namespace navbridge::agent::marval {
+struct Policy;
+}
 
 namespace navbridge::bridge {
 
@@ -39,17 +47,22 @@ class AgentFactory {
   std::unique_ptr<agent::Agent> make(const Episode& episode, const agent::GraphView& graph) const;
   const std::string& spec() const { return spec_; }
 
+  /// The views an agent spec needs rendered (marval:CHECKPOINT reads them from the
+  /// checkpoint), or nullopt when it needs none. InputError for an unreadable checkpoint.
+  static std::optional<agent::marval::FeatureSettings> viewsNeeded(const std::string& spec);
+
   /// The accepted forms, for --help and error messages.
   static const char* kHelp;
 
  private:
-  enum class Kind { kOracle, kRandom, kNoisy, kReplay, kDagger, kExternal };
+  enum class Kind { kOracle, kRandom, kNoisy, kReplay, kDagger, kExternal, kMarval };
   std::string spec_;
   Kind kind_ = Kind::kOracle;
   double noise_ = 0.0;
   std::unordered_map<std::string, std::vector<std::string>> replay_;
   // External agents: idle processes, shared by every agent the factory makes (one per worker).
   std::shared_ptr<agent::AgentProcessPool> pool_;
+  std::shared_ptr<const agent::marval::Policy> policy_;
 };
 
 }  // namespace navbridge::bridge

@@ -16,6 +16,7 @@ NAVBRIDGE_PACKAGES=(
   clang clang-format libclang-rt-14-dev
   libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev
   pybind11-dev python3-dev python3-numpy
+  libtorch-dev libsentencepiece-dev libopenblas0-pthread
 )
 
 log() { printf '\033[1m[navbridge]\033[0m %s\n' "$*" >&2; }

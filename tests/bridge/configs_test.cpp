@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "bridge/controller.h"
+#include "bridge/marval_train.h"
 #include "bridge/noise.h"
 #include "bridge/planner.h"
 #include "sim/body_spec.h"
@@ -41,6 +42,8 @@ TEST(Configs, EveryFileLoads) {
       EXPECT_NO_THROW(sim::loadRenderConfig(path));
     } else if (folder == "noise") {
       EXPECT_NO_THROW(loadNoiseConfig(path));
+    } else if (folder == "agents") {
+      EXPECT_NO_THROW(loadMarvalTrainConfig(path));
     } else {
       ADD_FAILURE() << "no loader for configs/" << folder;
     }

@@ -99,8 +99,12 @@ TEST_F(EvalCli, ResumedRunEqualsUninterruptedRun) {
 TEST_F(EvalCli, BadInputStopsBeforeTheRun) {
   auto r = runCommand(demoEval("--mode teleport --agent wizard --out " + shellQuote(path("a"))));
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.output, HasSubstr("--agent: expected oracle, random, noisy:P, replay:FILE, dagger "
-                                  "or cmd:PROGRAM, got wizard"));
+  EXPECT_THAT(r.output, HasSubstr("--agent: expected oracle, random, noisy:P, replay:FILE, dagger, "
+                                  "cmd:PROGRAM or marval:CHECKPOINT, got wizard"));
+  r = runCommand(demoEval("--mode teleport --agent marval:" + shellQuote(path("none.pt")) +
+                          " --out " + shellQuote(path("m"))));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("none.pt: MARVAL checkpoint not found"));
   r = runCommand(demoEval("--mode physics --out " + shellQuote(path("b"))));
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--robot: required in physics mode"));

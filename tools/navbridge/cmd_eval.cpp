@@ -47,44 +47,6 @@ void printSummary(const bridge::EvalSummary& s) {
   std::printf("\n");
 }
 
-// The scenes to render, loaded here (EvalWorlds keeps only collision and physics structures).
-std::shared_ptr<const bridge::ObservationRendering> makeRendering(
-    const WorldSourceOptions& src, const std::vector<bridge::Episode>& episodes,
-    const std::string& render_config, const std::string& features) {
-  bridge::ObservationConfig config;
-  if (!render_config.empty()) config.render = sim::loadRenderConfig(render_config);
-  config.features = features;
-  auto rendering = std::make_shared<bridge::ObservationRendering>(config);
-  std::set<std::string> scans;
-  for (const auto& e : episodes) scans.insert(e.scan);
-  if (!src.worlds.empty()) {
-    for (const auto& dir : src.worlds) {
-      bridge::World w = bridge::loadWorld(dir);
-      if (!scans.count(w.name())) continue;
-      rendering->addScene(w.name(), std::make_shared<const sim::Scene>(std::move(*w.scene)));
-    }
-    return rendering;
-  }
-  if (src.scenes.empty()) throw InputError("--scenes", "", "--render needs scene meshes");
-  sim::SceneLoadOptions so;
-  so.up_axis = sim::parseUpAxis(src.scene_up, "--scene-up", "");
-  for (const auto& scan : scans) {
-    std::string mesh;
-    for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
-      const std::filesystem::path p = std::filesystem::path(src.scenes) / scan / (scan + ext);
-      if (std::filesystem::exists(p)) {
-        mesh = p.string();
-        break;
-      }
-    }
-    if (mesh.empty()) {
-      throw InputError(src.scenes, "", "no mesh " + scan + "/" + scan + ".glb (or .obj, .ply)");
-    }
-    rendering->addScene(scan, std::make_shared<const sim::Scene>(sim::loadScene(mesh, so)));
-  }
-  return rendering;
-}
-
 }  // namespace
 
 Command addEval(CLI::App& app) {
@@ -117,11 +79,14 @@ Command addEval(CLI::App& app) {
     EvalSetup setup = loadEvalSetup(*o);
     setup.options.resume = o->resume;
     if (o->render) {
-      setup.options.bridge.rendering =
-          makeRendering(*o, setup.episodes, o->render_config, o->features);
+      bridge::ObservationConfig config;
+      if (!o->render_config.empty()) config.render = sim::loadRenderConfig(o->render_config);
+      config.features = o->features;
+      setup.options.bridge.rendering = makeRendering(*o, setup.episodes, config);
     } else if (!o->render_config.empty()) {
       throw InputError("--render-config", "", "needs --render");
     }
+    if (!o->render) renderForAgent(*o, setup);
     std::unique_ptr<MpiSession> mpi;
     if (o->mpi) mpi = std::make_unique<MpiSession>();
     const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());

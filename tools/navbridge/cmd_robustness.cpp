@@ -83,6 +83,7 @@ Command addRobustness(CLI::App& app) {
         eo.robot = robot;
         eo.noise.clear();
         EvalSetup setup = loadEvalSetup(eo);
+        renderForAgent(eo, setup);
         const std::string curve = mode + "/" + setup.body.name;
         const fs::path curve_dir = fs::path(o->out) / "runs" / (mode + "-" + setup.body.name);
         std::map<std::string, std::vector<std::string>> level_runs;

@@ -44,6 +44,7 @@ Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
 Command addMerge(CLI::App& app);
+Command addTrain(CLI::App& app);
 Command addRobustness(CLI::App& app);
 Command addMap(CLI::App& app);
 Command addReport(CLI::App& app);

@@ -3,16 +3,19 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <thread>
 
 #include "bridge/agent_factory.h"
 #include "bridge/world.h"
 #include "sim/error.h"
+#include "sim/scene.h"
 #include "tools/navbridge/mpi_session.h"
 
 namespace navbridge::tools {
@@ -121,6 +124,58 @@ EvalSetup loadEvalSetup(const EvalSetupOptions& o) {
                                                     s.body, embodied, physics);
   }
   return s;
+}
+
+// The scenes to render, loaded here (EvalWorlds keeps only collision and physics structures).
+std::shared_ptr<const bridge::ObservationRendering> makeRendering(
+    const WorldSourceOptions& src, const std::vector<bridge::Episode>& episodes,
+    const bridge::ObservationConfig& config) {
+  auto rendering = std::make_shared<bridge::ObservationRendering>(config);
+  std::set<std::string> scans;
+  for (const auto& e : episodes) scans.insert(e.scan);
+  if (!src.worlds.empty()) {
+    for (const auto& dir : src.worlds) {
+      bridge::World w = bridge::loadWorld(dir);
+      if (!scans.count(w.name())) continue;
+      rendering->addScene(w.name(), std::make_shared<const sim::Scene>(std::move(*w.scene)));
+    }
+    return rendering;
+  }
+  if (src.scenes.empty()) throw InputError("--scenes", "", "--render needs scene meshes");
+  sim::SceneLoadOptions so;
+  so.up_axis = sim::parseUpAxis(src.scene_up, "--scene-up", "");
+  for (const auto& scan : scans) {
+    std::string mesh;
+    for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
+      const std::filesystem::path p = std::filesystem::path(src.scenes) / scan / (scan + ext);
+      if (std::filesystem::exists(p)) {
+        mesh = p.string();
+        break;
+      }
+    }
+    if (mesh.empty()) {
+      throw InputError(src.scenes, "", "no mesh " + scan + "/" + scan + ".glb (or .obj, .ply)");
+    }
+    rendering->addScene(scan, std::make_shared<const sim::Scene>(sim::loadScene(mesh, so)));
+  }
+  return rendering;
+}
+
+void renderForAgent(const EvalSetupOptions& o, EvalSetup& setup) {
+  const auto features = bridge::AgentFactory::viewsNeeded(o.agent);
+  if (!features) return;
+  bridge::ObservationConfig config;
+  config.render.width = features->width;
+  config.render.height = features->height;
+  config.render.vfov_deg = features->vfov_deg;
+  config.features = features->extractor;
+  setup.options.bridge.rendering = makeRendering(o, setup.episodes, config);
+  if (std::abs(setup.body.camera_height_m - features->camera_height_m) > 1e-6) {
+    std::fprintf(stderr,
+                 "navbridge: note: the agent's views were rendered for a camera %.2f m high in "
+                 "training; this body's camera is %.2f m high\n",
+                 features->camera_height_m, setup.body.camera_height_m);
+  }
 }
 
 namespace {

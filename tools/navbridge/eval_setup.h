@@ -12,6 +12,7 @@
 
 #include "bridge/episodes.h"
 #include "bridge/evaluation.h"
+#include "bridge/observations.h"
 #include "sim/body_spec.h"
 #include "tools/navbridge/commands.h"
 
@@ -51,6 +52,15 @@ struct EvalSetup {
 
 /// Loads everything (throws InputError naming the file or option for bad input).
 EvalSetup loadEvalSetup(const EvalSetupOptions& o);
+
+/// The scenes of `episodes`, rendered with `config` (from the worlds or --scenes).
+std::shared_ptr<const bridge::ObservationRendering> makeRendering(
+    const WorldSourceOptions& src, const std::vector<bridge::Episode>& episodes,
+    const bridge::ObservationConfig& config);
+
+/// Turns rendering on for an agent that needs views (marval:CHECKPOINT), with the settings it
+/// was trained with; does nothing for other agents.
+void renderForAgent(const EvalSetupOptions& o, EvalSetup& setup);
 
 class MpiSession;
 

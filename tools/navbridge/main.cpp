@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
       "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)");
   add(navbridge::tools::addReport, "report",
       "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)");
+  add(navbridge::tools::addTrain, "train",
+      "Train the MARVAL agent (pretraining on generated worlds, fine-tuning, DAgger) into a "
+      "checkpoint for --agent marval:FILE");
   add(navbridge::tools::addRender, "render",
       "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)");
 
