@@ -17,7 +17,7 @@ if(NOT pybind11_FOUND OR NOT Python3_Development.Module_FOUND)
 endif()
 
 # The static libraries are linked into shared modules, so they are position-independent.
-set_target_properties(navbridge_sim navbridge_bridge navbridge_agent
+set_target_properties(navbridge_sim navbridge_bridge navbridge_agent navbridge_marval
                       PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 set(NAVBRIDGE_PYTHON_DIR ${CMAKE_BINARY_DIR}/python)
