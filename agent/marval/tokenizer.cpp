@@ -26,14 +26,7 @@ std::string lower(const std::string& s) {
   return out;
 }
 
-// AddressSanitizer refuses RTLD_DEEPBIND; its builds load the module without it (the module's
-// protobuf then resolves against the process's libprotobuf first, which works for what the
-// tokenizer uses, but is not what release builds rely on).
-#if defined(__SANITIZE_ADDRESS__)
-constexpr int kDlopenFlags = RTLD_NOW | RTLD_LOCAL;
-#else
 constexpr int kDlopenFlags = RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND;
-#endif
 
 // The functions of libnavbridge_spm.so (agent/marval/spm_shim.cpp).
 struct Spm {
@@ -58,6 +51,13 @@ const Spm& spm() {
   static Spm s;
   static std::string error;
   std::call_once(once, [] {
+    if (!tokenizerAvailable()) {
+      error =
+          "SentencePiece is not available in sanitizer builds: AddressSanitizer refuses "
+          "RTLD_DEEPBIND, and without it Debian's libsentencepiece (protobuf 3.14 inside) binds "
+          "to the process's libprotobuf 3.21 and aborts";
+      return;
+    }
     std::vector<std::string> candidates;
     if (const char* env = std::getenv("NAVBRIDGE_SPM_MODULE")) candidates.push_back(env);
     std::error_code ec;
@@ -100,6 +100,14 @@ std::string takeError(char* e) {
 }
 
 }  // namespace
+
+bool tokenizerAvailable() {
+#if defined(__SANITIZE_ADDRESS__)
+  return false;
+#else
+  return true;
+#endif
+}
 
 struct Tokenizer::Handle {
   void* sp = nullptr;

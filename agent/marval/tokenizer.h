@@ -17,6 +17,10 @@
 
 namespace navbridge::agent::marval {
 
+/// Whether SentencePiece can be loaded: false in AddressSanitizer builds, which refuse the
+/// private loading the module needs (the tokenizer then throws InputError saying so).
+bool tokenizerAvailable();
+
 class Tokenizer {
  public:
   static constexpr int kPad = 0;

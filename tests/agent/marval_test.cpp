@@ -163,6 +163,7 @@ TEST(MarvalMasking, AboutFifteenPercentOfTokensAreChosen) {
 }
 
 TEST(MarvalTokenizer, EncodesWithEosAndKeepsItsSpecialPieces) {
+  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   const Tokenizer& t = tokenizer();
   const auto ids = t.encode("Turn left at the blue sofa.", 64);
   ASSERT_FALSE(ids.empty());
@@ -179,6 +180,7 @@ TEST(MarvalTokenizer, EncodesWithEosAndKeepsItsSpecialPieces) {
 }
 
 TEST(MarvalModel, BatchAndOutputShapes) {
+  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   torch::manual_seed(1);
   const ModelConfig config = smallConfig();
   MarvalModel model(config);
@@ -221,6 +223,7 @@ TEST(MarvalModel, BatchAndOutputShapes) {
 }
 
 TEST(MarvalModel, PaddingDoesNotChangeAStepsOutputs) {
+  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   // Alone or batched with longer instructions, histories and candidate sets, a step gets the
   // same logits: padding is masked out of the attention keys.
   torch::manual_seed(2);
@@ -239,6 +242,7 @@ TEST(MarvalModel, PaddingDoesNotChangeAStepsOutputs) {
 }
 
 TEST(MarvalModel, TheHistoryAndTheInstructionChangeTheOutputs) {
+  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   torch::manual_seed(3);
   const ModelConfig config = smallConfig();
   MarvalModel model(config);
@@ -259,6 +263,7 @@ TEST(MarvalModel, TheHistoryAndTheInstructionChangeTheOutputs) {
 class MarvalCheckpoint : public testing::TempDirTest {};
 
 TEST_F(MarvalCheckpoint, SaveLoadRoundTrip) {
+  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   torch::manual_seed(4);
   FeatureSettings features;
   features.extractor = "builtin";

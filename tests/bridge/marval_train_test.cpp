@@ -131,6 +131,8 @@ struct TenEpisodes {
 };
 
 TEST_F(MarvalTrain, ReferenceTrajectoriesEndWithStop) {
+  if (!marval::tokenizerAvailable())
+    GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   TenEpisodes ten(1);
   for (const auto& t : ten.trajectories) {
     ASSERT_EQ(t.nodes.size(), t.targets.size());
@@ -147,6 +149,8 @@ TEST_F(MarvalTrain, ReferenceTrajectoriesEndWithStop) {
 }
 
 TEST_F(MarvalTrain, OverfitsTenEpisodesToFullTrainingAccuracy) {
+  if (!marval::tokenizerAvailable())
+    GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   TenEpisodes ten(7);
   const double before = ten.accuracy();
   MarvalStage stage;
@@ -172,6 +176,8 @@ TEST_F(MarvalTrain, OverfitsTenEpisodesToFullTrainingAccuracy) {
 }
 
 TEST_F(MarvalTrain, StepsAreDeterministicForASeed) {
+  if (!marval::tokenizerAvailable())
+    GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   auto run = [](std::uint64_t seed) {
     TenEpisodes ten(3);
     MarvalStage stage;
@@ -192,6 +198,8 @@ TEST_F(MarvalTrain, StepsAreDeterministicForASeed) {
 }
 
 TEST_F(MarvalTrain, EmbeddingOnlyStagesChangeOnlyTheTokenEmbeddings) {
+  if (!marval::tokenizerAvailable())
+    GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   TenEpisodes ten(5);
   std::vector<torch::Tensor> before;
   for (const auto& p : ten.policy->model->parameters()) before.push_back(p.clone());
