@@ -853,7 +853,6 @@ std::vector<std::string> trainMarval(const MarvalTrainConfig& c, const MarvalTra
     const auto& source = fine.empty() ? pre : fine;
     const fs::path dagger_file = work / "state" / fmt::format("dagger_{}.json", it);
     std::vector<MarvalTrajectory> data = source;
-    std::vector<std::size_t> picked;
     nlohmann::json saved;
     if (fs::exists(dagger_file)) {
       std::ifstream in(dagger_file);
