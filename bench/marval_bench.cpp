@@ -12,6 +12,7 @@
 #include "agent/marval/checkpoint.h"
 #include "agent/marval/inputs.h"
 #include "agent/marval/model.h"
+#include "agent/marval/threads.h"
 #include "bridge/observations.h"
 
 namespace navbridge::agent::marval {
@@ -68,7 +69,7 @@ ModelConfig tiny() {
 
 // An agent step: what MarvalAgent::act costs (collate + forward, no gradients), by history length.
 void BM_AgentStep(benchmark::State& state) {
-  torch::set_num_threads(1);
+  setComputeThreads(1, 1);  // as under --agent marval:
   torch::manual_seed(1);
   MarvalModel model(tiny());
   model->eval();
@@ -82,9 +83,10 @@ void BM_AgentStep(benchmark::State& state) {
 }
 BENCHMARK(BM_AgentStep)->Arg(0)->Arg(6)->Arg(15)->Unit(benchmark::kMillisecond);
 
-// A training step of 64 samples (8 episodes x 8 steps), forward + backward + AdamW, 2 threads.
+// A training step of 64 samples (8 episodes x 8 steps), forward + backward + AdamW, with
+// (libtorch threads, BLAS threads); navbridge train uses (1, 2) on two cores (threads.h).
 void BM_TrainStep(benchmark::State& state) {
-  torch::set_num_threads(2);
+  setComputeThreads(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   torch::manual_seed(1);
   MarvalModel model(tiny());
   model->train();
@@ -106,7 +108,13 @@ void BM_TrainStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(samples.size()));
 }
-BENCHMARK(BM_TrainStep)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TrainStep)
+    ->Args({2, 2})
+    ->Args({2, 1})
+    ->Args({1, 2})
+    ->ArgNames({"torch", "blas"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace navbridge::agent::marval

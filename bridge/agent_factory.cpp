@@ -4,6 +4,7 @@
 
 #include "agent/dagger_expert.h"
 #include "agent/marval/marval_agent.h"
+#include "agent/marval/threads.h"
 #include "agent/oracle_agent.h"
 #include "agent/replay_agent.h"
 #include "sim/error.h"
@@ -69,6 +70,8 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     kind_ = Kind::kMarval;
     if (spec.size() == 7) throw InputError("--agent", "", "marval:CHECKPOINT needs a file");
     policy_ = agent::marval::loadPolicy(spec.substr(7));
+    // The workers run episodes side by side; a thread each is the fastest (threads.h).
+    agent::marval::setComputeThreads(1, 1);
   } else {
     throw InputError("--agent", "",
                      "expected oracle, random, noisy:P, replay:FILE, dagger, cmd:PROGRAM or "

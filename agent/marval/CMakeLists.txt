@@ -1,6 +1,7 @@
 # navbridge_marval: the MARVAL agent (libtorch model, SentencePiece tokenizer, checkpoints).
 # libtorch is found in the top-level CMakeLists.txt.
-add_library(navbridge_marval checkpoint.cpp inputs.cpp marval_agent.cpp model.cpp tokenizer.cpp)
+add_library(navbridge_marval checkpoint.cpp inputs.cpp marval_agent.cpp model.cpp threads.cpp
+                            tokenizer.cpp)
 target_include_directories(navbridge_marval PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(navbridge_marval SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
 target_link_libraries(navbridge_marval PUBLIC navbridge_agent navbridge_sim ${TORCH_LIBRARIES}
