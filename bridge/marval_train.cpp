@@ -19,6 +19,7 @@
 
 #include "agent/dagger_expert.h"
 #include "agent/marval/marval_agent.h"
+#include "agent/marval/threads.h"
 #include "bridge/embodied.h"
 #include "bridge/nav_graph_view.h"
 #include "bridge/observations.h"
@@ -131,6 +132,7 @@ void readStage(Keys& keys, MarvalStage& s) {
   keys.integer("warmup", s.warmup, 0);
   keys.number("weight_decay", s.weight_decay, 0.0, 1.0);
   keys.number("mlm_probability", s.mlm_probability, 0.0, 0.9);
+  keys.number("table_lr_scale", s.table_lr_scale, 0.0, 1000.0);
   std::string update;
   keys.text("update", update);
   if (!update.empty()) {
@@ -468,16 +470,29 @@ void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& wo
   if (stage.steps <= first_step || trajectories.empty()) return;
   auto& model = policy.model;
   model->train();
-  std::vector<torch::Tensor> params;
+  // Two groups: the lookup tables (table_lr_scale, no weight decay) and the rest.
+  std::vector<torch::Tensor> params, tables, rest;
   for (auto& p : model->parameters()) p.set_requires_grad(!stage.embeddings_only);
   if (stage.embeddings_only) {
     model->tokenEmbedding()->weight.set_requires_grad(true);
-    params.push_back(model->tokenEmbedding()->weight);
+    tables.push_back(model->tokenEmbedding()->weight);
   } else {
-    params = model->parameters();
+    for (const auto& item : model->named_parameters()) {
+      (marval::isLookupTable(item.key()) ? tables : rest).push_back(item.value());
+    }
   }
-  torch::optim::AdamW optimizer(
-      params, torch::optim::AdamWOptions(stage.lr).weight_decay(stage.weight_decay));
+  params = tables;
+  params.insert(params.end(), rest.begin(), rest.end());
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(tables, std::make_unique<torch::optim::AdamWOptions>(
+                                  torch::optim::AdamWOptions(stage.lr).weight_decay(0.0)));
+  if (!rest.empty()) {
+    groups.emplace_back(rest,
+                        std::make_unique<torch::optim::AdamWOptions>(
+                            torch::optim::AdamWOptions(stage.lr).weight_decay(stage.weight_decay)));
+  }
+  const double scales[2] = {stage.table_lr_scale, 1.0};
+  torch::optim::AdamW optimizer(std::move(groups));
   if (first_step > 0 && !hooks.optimizer_file.empty() && fs::exists(hooks.optimizer_file)) {
     torch::load(optimizer, hooks.optimizer_file);
   }
@@ -506,8 +521,9 @@ void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& wo
     const double warm = stage.warmup > 0 ? std::min(1.0, (step + 1.0) / stage.warmup) : 1.0;
     const double progress = static_cast<double>(step) / std::max(1, stage.steps - 1);
     const double lr = stage.lr * warm * (0.1 + 0.9 * 0.5 * (1.0 + std::cos(M_PI * progress)));
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    for (std::size_t g = 0; g < optimizer.param_groups().size(); ++g) {
+      static_cast<torch::optim::AdamWOptions&>(optimizer.param_groups()[g].options())
+          .lr(lr * scales[g]);
     }
     const marval::Output out = model->forward(batch);
     const marval::Losses losses = model->losses(batch, out);
@@ -692,7 +708,8 @@ std::vector<std::string> trainMarval(const MarvalTrainConfig& c, const MarvalTra
   auto log = [&](const std::string& line) {
     if (!quiet) std::printf("%s\n", line.c_str()), std::fflush(stdout);
   };
-  torch::set_num_threads(c.threads);
+  // One libtorch thread, the cores to the BLAS: the measured best for training (threads.h).
+  marval::setComputeThreads(1, c.threads);
   const fs::path work(c.work_dir);
   fs::create_directories(work / "worlds");
   fs::create_directories(work / "features");

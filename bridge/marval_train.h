@@ -48,6 +48,10 @@ struct MarvalStage {
   double weight_decay = 0.01;
   double mlm_probability = 0.0;  ///< 0: no MLM
   bool embeddings_only = false;
+  /// Learning-rate multiplier, without weight decay, for the lookup tables: the embeddings
+  /// (token, direction, type, CLS) and the attention-bias tables. They start at N(0, 1) and at
+  /// distances of several units, where lr steps of 1e-3 barely move them in a short run.
+  double table_lr_scale = 1.0;
 };
 
 struct MarvalTrainConfig {

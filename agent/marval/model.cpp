@@ -61,6 +61,31 @@ torch::Tensor longTensor(const std::vector<std::int64_t>& v, std::vector<std::in
 
 }  // namespace
 
+bool isLookupTable(const std::string& name) {
+  static const char* const kTables[] = {
+      "tok_emb.weight", "abs_emb.weight", "rel_emb.weight", "type_emb.weight", "cls",
+      "type_pair_bias", "text_rel_bias",  "hist_rel_bias"};
+  return std::find(std::begin(kTables), std::end(kTables), name) != std::end(kTables);
+}
+
+torch::Tensor localityBias(const ModelConfig& config) {
+  const int half = config.rel_buckets / 2, exact = half / 2;
+  auto bias = torch::zeros({config.rel_buckets, config.heads});
+  for (int r = 0; r < config.rel_buckets; ++r) {
+    const int i = r % half;
+    // About the smallest distance in bucket r (relativePositionBucket, inverted).
+    const double n = i < exact
+                         ? i
+                         : exact * std::pow(static_cast<double>(config.rel_max_distance) / exact,
+                                            static_cast<double>(i - exact) / (half - exact));
+    for (int h = 0; h < config.heads; ++h) {
+      const double slope = std::pow(2.0, -8.0 * (h + 1) / config.heads);
+      bias[r][h] = -slope * n;
+    }
+  }
+  return bias;
+}
+
 int relativePositionBucket(int rel, int buckets, int max_distance) {
   // T5, bidirectional: half the buckets for each sign; within a half, exact buckets for small
   // distances and logarithmic ones up to max_distance.
@@ -251,6 +276,10 @@ MarvalModelImpl::MarvalModelImpl(const ModelConfig& config) : config_(config) {
   dropout_ = register_module("dropout", torch::nn::Dropout(config.dropout));
   // Every embedding (token, direction, type) starts as N(0, 1), libtorch's default, so that no
   // input type drowns another in the sum before the first layer norm.
+  // The relative-position tables start as a distance penalty (localityBias).
+  torch::NoGradGuard no_grad;
+  text_rel_bias_.copy_(localityBias(config));
+  hist_rel_bias_.copy_(localityBias(config));
 }
 
 void MarvalModelImpl::setFeatureStatistics(const torch::Tensor& mean, const torch::Tensor& std) {

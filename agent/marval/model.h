@@ -121,7 +121,17 @@ class MarvalModelImpl : public torch::nn::Module {
 };
 TORCH_MODULE(MarvalModel);
 
+/// Whether the parameter called `name` (as named_parameters() names it) is a lookup table: an
+/// embedding (token, direction, type, CLS) or an attention-bias table.
+bool isLookupTable(const std::string& name);
+
 /// The T5 bucket of relative position `rel` (key minus query), bidirectional.
 int relativePositionBucket(int rel, int buckets, int max_distance);
+
+/// The starting value of the T5 relative-position biases [buckets, heads]: ALiBi's (Press et
+/// al., 2022) distance penalty, -slope_h * distance with slopes 2^(-8 (h + 1) / heads), so that
+/// attention over the instruction sees word order from the first step instead of learning it
+/// from zero.
+torch::Tensor localityBias(const ModelConfig& config);
 
 }  // namespace navbridge::agent::marval

@@ -16,7 +16,7 @@ model:
   heads: 4
   ff: 512
   history_layers: 1
-  dropout: 0.1
+  dropout: 0.0  # about 1.5 passes over the episodes: nothing to regularise against
   max_text_tokens: 96
   max_history: 16
 
@@ -32,11 +32,12 @@ features:
   camera_height_m: 1.25
 
 pretrain:
-  worlds: {count: 60, first_seed: 1000, two_storeys_every: 4, rooms: 5-12, r2r: 60, rxr: 30}
-  steps: 1250
-  episodes_per_batch: 8
+  worlds: {count: 150, first_seed: 1000, two_storeys_every: 4, rooms: 5-12, r2r: 60, rxr: 30}
+  steps: 3000
+  episodes_per_batch: 16
   max_samples_per_batch: 64
-  lr: 0.0006
+  lr: 0.001
+  table_lr_scale: 10
   warmup: 100
   weight_decay: 0.01
   mlm_probability: 0.15

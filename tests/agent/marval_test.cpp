@@ -12,6 +12,7 @@
 #include "agent/marval/checkpoint.h"
 #include "agent/marval/inputs.h"
 #include "agent/marval/model.h"
+#include "agent/marval/threads.h"
 #include "agent/marval/tokenizer.h"
 #include "bridge/observations.h"
 #include "sim/error.h"
@@ -258,6 +259,51 @@ TEST(MarvalModel, TheHistoryAndTheInstructionChangeTheOutputs) {
       torch::allclose(base, model->forward(collate({&no_history}, config)).combined_logits));
   EXPECT_FALSE(
       torch::allclose(base, model->forward(collate({&other_text}, config)).combined_logits));
+}
+
+TEST(MarvalModel, RelativeBiasesStartAsADistancePenalty) {
+  ModelConfig c;
+  c.heads = 4;
+  c.vocab_size = 16;  // no tokenizer needed
+  const torch::Tensor bias = localityBias(c);
+  ASSERT_EQ(bias.sizes(), (std::vector<std::int64_t>{c.rel_buckets, c.heads}));
+  auto at = [&](int rel, int head) {
+    return bias[relativePositionBucket(rel, c.rel_buckets, c.rel_max_distance)][head]
+        .item<double>();
+  };
+  for (int h = 0; h < c.heads; ++h) {
+    const double slope = std::pow(2.0, -8.0 * (h + 1) / c.heads);
+    EXPECT_DOUBLE_EQ(at(0, h), 0.0);
+    // Exact buckets: the penalty is the distance times the head's slope, on both sides.
+    EXPECT_NEAR(at(3, h), -3 * slope, 1e-6);
+    EXPECT_NEAR(at(-5, h), -5 * slope, 1e-6);
+    // Logarithmic buckets: farther is penalised more, never more than the distance says.
+    EXPECT_LT(at(60, h), at(12, h));
+    EXPECT_GE(at(60, h), -60 * slope - 1e-6);
+  }
+  EXPECT_LT(at(10, 0), at(10, 3));  // the first head is the most local
+  // A new model starts with it, in the text and in the history.
+  MarvalModel model(c);
+  const auto params = model->named_parameters();
+  EXPECT_TRUE(torch::equal(params["text_rel_bias"], bias));
+  EXPECT_TRUE(torch::equal(params["hist_rel_bias"], bias));
+}
+
+TEST(MarvalModel, LookupTablesAreNamedAsTheModelNamesThem) {
+  ModelConfig c;
+  c.vocab_size = 16;
+  MarvalModel model(c);
+  int tables = 0;
+  for (const auto& p : model->named_parameters()) tables += isLookupTable(p.key()) ? 1 : 0;
+  EXPECT_EQ(tables, 8);  // 4 embeddings, CLS, 3 bias tables
+  EXPECT_FALSE(isLookupTable("layers.0.qkv.weight"));
+}
+
+TEST(MarvalThreads, SetsLibtorchsThreads) {
+  setComputeThreads(2, 1);
+  EXPECT_EQ(torch::get_num_threads(), 2);
+  setComputeThreads(1, 1);
+  EXPECT_EQ(torch::get_num_threads(), 1);
 }
 
 class MarvalCheckpoint : public testing::TempDirTest {};

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 
 #include "agent/marval/checkpoint.h"
 #include "bridge/embodied.h"
@@ -216,6 +217,32 @@ TEST_F(MarvalTrain, EmbeddingOnlyStagesChangeOnlyTheTokenEmbeddings) {
   }
 }
 
+TEST_F(MarvalTrain, LookupTablesTrainAtTheirOwnRate) {
+  if (!marval::tokenizerAvailable())
+    GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
+  // Adam's first step moves every weight by about its learning rate (the sign of its gradient),
+  // so one step shows each group's rate.
+  TenEpisodes ten(6);
+  std::map<std::string, torch::Tensor> before;
+  for (const auto& p : ten.policy->model->named_parameters()) before[p.key()] = p.value().clone();
+  MarvalStage stage;
+  stage.steps = 1;
+  stage.episodes_per_batch = 3;
+  stage.lr = 1e-4;
+  stage.warmup = 0;
+  stage.weight_decay = 0.0;
+  stage.table_lr_scale = 100.0;
+  trainMarvalStage(*ten.policy, ten.worlds, ten.trajectories, stage, 1, 0, 0);
+  auto moved = [&](const std::string& name) {
+    const auto now = ten.policy->model->named_parameters()[name];
+    return (now - before.at(name)).abs().max().item<double>();
+  };
+  EXPECT_NEAR(moved("tok_emb.weight"), 1e-2, 1e-3);
+  EXPECT_NEAR(moved("type_pair_bias"), 1e-2, 1e-3);
+  EXPECT_NEAR(moved("layers.0.qkv.weight"), 1e-4, 1e-5);
+  EXPECT_NEAR(moved("cand_head.weight"), 1e-4, 1e-5);
+}
+
 TEST_F(MarvalTrain, SettingsFiles) {
   const auto c = loadMarvalTrainConfig(testing::sourceDir() + "/configs/agents/marval_tiny.yaml");
   EXPECT_EQ(c.name, "marval_tiny");
@@ -224,6 +251,8 @@ TEST_F(MarvalTrain, SettingsFiles) {
   EXPECT_TRUE(c.finetune.embeddings_only);
   EXPECT_FALSE(c.pretrain.embeddings_only);
   EXPECT_EQ(c.dagger_iterations, 1);
+  EXPECT_DOUBLE_EQ(c.pretrain.table_lr_scale, 10.0);
+  EXPECT_DOUBLE_EQ(c.finetune.table_lr_scale, 1.0);
   auto bad = [&](const std::string& text, const std::string& what) {
     const std::string file = path("bad.yaml");
     std::ofstream(file) << text;
@@ -237,6 +266,7 @@ TEST_F(MarvalTrain, SettingsFiles) {
   bad("out: a.pt\nwork_dir: w\nmodel: {layerz: 3}\n", "model.layerz");
   bad("out: a.pt\nwork_dir: w\nmodel: {d_model: 100, heads: 3}\n", "model.heads");
   bad("out: a.pt\nwork_dir: w\npretrain: {lr: -1}\n", "pretrain.lr");
+  bad("out: a.pt\nwork_dir: w\npretrain: {table_lr_scale: -1}\n", "pretrain.table_lr_scale");
   bad("out: a.pt\nwork_dir: w\nfeatures: {extractor: clip}\n", "features.extractor");
   bad("work_dir: w\n", "out");
   bad("out: a.pt\nwork_dir: w\nfinetune: {update: some}\n", "finetune.update");
