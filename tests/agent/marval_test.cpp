@@ -6,7 +6,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <random>
+#include <sstream>
 
 #include "agent/directions.h"
 #include "agent/marval/checkpoint.h"
@@ -65,6 +67,20 @@ Observation makeObservation(int n, double heading, int feature_size, float base)
   return obs;
 }
 
+// Token ids for the model tests, which need ids, not SentencePiece (so they also run in
+// sanitizer builds, where the tokenizer is unavailable): each word hashed into [4, vocab),
+// then </s>.
+constexpr int kTestVocab = 48;
+std::vector<int> testTokens(const std::string& text) {
+  std::vector<int> ids;
+  std::istringstream words(text);
+  for (std::string w; words >> w;) {
+    ids.push_back(4 + static_cast<int>(std::hash<std::string>{}(w) % (kTestVocab - 4)));
+  }
+  ids.push_back(Tokenizer::kEos);
+  return ids;
+}
+
 ModelConfig smallConfig() {
   ModelConfig c;
   c.d_model = 32;
@@ -73,14 +89,14 @@ ModelConfig smallConfig() {
   c.ff = 64;
   c.feature_size = 8;
   c.dropout = 0.0;
-  c.vocab_size = tokenizer().vocabSize();
+  c.vocab_size = kTestVocab;
   return c;
 }
 
 // A sample with `history` earlier steps and `n` candidates.
 StepSample makeSample(const std::string& text, int history, int n, float base) {
   StepSample s;
-  s.tokens = std::make_shared<const std::vector<int>>(tokenizer().encode(text, 64));
+  s.tokens = std::make_shared<const std::vector<int>>(testTokens(text));
   for (int h = 0; h < history; ++h) {
     const Observation past = makeObservation(3, 0.5 * h, 8, base + static_cast<float>(h));
     s.history.push_back(pastStepOf(past, panoOf(past, 8), h % 3));
@@ -181,7 +197,6 @@ TEST(MarvalTokenizer, EncodesWithEosAndKeepsItsSpecialPieces) {
 }
 
 TEST(MarvalModel, BatchAndOutputShapes) {
-  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   torch::manual_seed(1);
   const ModelConfig config = smallConfig();
   MarvalModel model(config);
@@ -224,7 +239,6 @@ TEST(MarvalModel, BatchAndOutputShapes) {
 }
 
 TEST(MarvalModel, PaddingDoesNotChangeAStepsOutputs) {
-  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   // Alone or batched with longer instructions, histories and candidate sets, a step gets the
   // same logits: padding is masked out of the attention keys.
   torch::manual_seed(2);
@@ -243,7 +257,6 @@ TEST(MarvalModel, PaddingDoesNotChangeAStepsOutputs) {
 }
 
 TEST(MarvalModel, TheHistoryAndTheInstructionChangeTheOutputs) {
-  if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   torch::manual_seed(3);
   const ModelConfig config = smallConfig();
   MarvalModel model(config);
@@ -253,7 +266,7 @@ TEST(MarvalModel, TheHistoryAndTheInstructionChangeTheOutputs) {
   StepSample no_history = a;
   no_history.history.clear();
   StepSample other_text = a;
-  other_text.tokens = std::make_shared<const std::vector<int>>(tokenizer().encode(corpus()[4], 64));
+  other_text.tokens = std::make_shared<const std::vector<int>>(testTokens(corpus()[4]));
   const auto base = model->forward(collate({&a}, config)).combined_logits;
   EXPECT_FALSE(
       torch::allclose(base, model->forward(collate({&no_history}, config)).combined_logits));
@@ -314,11 +327,13 @@ TEST_F(MarvalCheckpoint, SaveLoadRoundTrip) {
   FeatureSettings features;
   features.extractor = "builtin";
   features.width = 64;
+  ModelConfig config = smallConfig();
+  config.vocab_size = tokenizer().vocabSize();
   Policy p{"tiny_test",
-           smallConfig(),
+           config,
            features,
            Tokenizer::fromSerialized(tokenizer().serialized(), "t"),
-           MarvalModel(smallConfig()),
+           MarvalModel(config),
            {{"seed", 4}}};
   p.model->eval();
   const std::string file = path("m.pt");
