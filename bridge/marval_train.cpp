@@ -133,6 +133,7 @@ void readStage(Keys& keys, MarvalStage& s) {
   keys.number("weight_decay", s.weight_decay, 0.0, 1.0);
   keys.number("mlm_probability", s.mlm_probability, 0.0, 0.9);
   keys.number("table_lr_scale", s.table_lr_scale, 0.0, 1000.0);
+  keys.integer("bucket_tokens", s.bucket_tokens, 0, 4096);
   std::string update;
   keys.text("update", update);
   if (!update.empty()) {
@@ -286,6 +287,16 @@ MarvalTrainConfig loadMarvalTrainConfig(const std::string& path) {
     Keys d(top.get("dagger"), path, "dagger");
     d.integer("iterations", c.dagger_iterations, 0, 100);
     d.integer("episodes", c.dagger_episodes, 0);
+    d.text("source", c.dagger_source);
+    if (c.dagger_source != "finetune" && c.dagger_source != "pretrain") {
+      throw InputError(path, "dagger.source", "expected finetune or pretrain");
+    }
+    std::string refs = "all";
+    d.text("references", refs);
+    if (refs != "all" && refs != "rolled_out") {
+      throw InputError(path, "dagger.references", "expected all or rolled_out");
+    }
+    c.dagger_all_references = refs == "all";
     readStage(d, c.dagger);
     d.finish();
   }
@@ -463,6 +474,38 @@ MarvalTrajectory rollout(marval::Policy& policy, const MarvalWorld& w, const Mar
   return out;
 }
 
+MarvalBatchSampler::MarvalBatchSampler(const std::vector<MarvalTrajectory>& trajectories,
+                                       int bucket_tokens)
+    : count_(trajectories.size()), bucket_of_(trajectories.size(), 0) {
+  std::map<std::size_t, std::size_t> index;  // rounded length -> bucket
+  for (std::size_t i = 0; i < trajectories.size(); ++i) {
+    std::size_t key = 0;
+    if (bucket_tokens > 0) {
+      const std::size_t n = trajectories[i].tokens ? trajectories[i].tokens->size() : 0;
+      const auto width = static_cast<std::size_t>(bucket_tokens);
+      key = (n + width - 1) / width;
+    }
+    const auto [it, fresh] = index.emplace(key, buckets_.size());
+    if (fresh) buckets_.emplace_back();
+    bucket_of_[i] = it->second;
+    buckets_[it->second].push_back(i);
+  }
+}
+
+std::vector<std::size_t> MarvalBatchSampler::draw(int episodes, std::mt19937_64& rng) const {
+  std::vector<std::size_t> out;
+  if (count_ == 0 || episodes <= 0) return out;
+  std::uniform_int_distribution<std::size_t> pick(0, count_ - 1);
+  out.push_back(pick(rng));
+  // One bucket holds everything when bucket_tokens is 0: a uniform draw, as before.
+  const std::vector<std::size_t>& bucket = buckets_[bucket_of_[out.front()]];
+  std::uniform_int_distribution<std::size_t> pick_in_bucket(0, bucket.size() - 1);
+  while (static_cast<int>(out.size()) < episodes) {
+    out.push_back(buckets_.size() == 1 ? pick(rng) : bucket[pick_in_bucket(rng)]);
+  }
+  return out;
+}
+
 void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& worlds,
                       const std::vector<MarvalTrajectory>& trajectories, const MarvalStage& stage,
                       std::uint64_t seed, int stage_index, int first_step,
@@ -496,14 +539,14 @@ void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& wo
   if (first_step > 0 && !hooks.optimizer_file.empty() && fs::exists(hooks.optimizer_file)) {
     torch::load(optimizer, hooks.optimizer_file);
   }
+  const MarvalBatchSampler sampler(trajectories, stage.bucket_tokens);
   for (int step = first_step; step < stage.steps; ++step) {
     std::mt19937_64 rng(mix(mix(seed, static_cast<std::uint64_t>(stage_index) + 1),
                             static_cast<std::uint64_t>(step)));
     torch::manual_seed(mix(seed, rng()));
     std::vector<marval::StepSample> samples;
-    std::uniform_int_distribution<std::size_t> pick(0, trajectories.size() - 1);
-    for (int e = 0; e < stage.episodes_per_batch; ++e) {
-      const MarvalTrajectory& t = trajectories[pick(rng)];
+    for (const std::size_t e : sampler.draw(stage.episodes_per_batch, rng)) {
+      const MarvalTrajectory& t = trajectories[e];
       auto s = trajectorySamples(worlds[static_cast<std::size_t>(t.world)], t);
       for (auto& x : s) {
         if (x.target >= 0) samples.push_back(std::move(x));
@@ -867,9 +910,10 @@ std::vector<std::string> trainMarval(const MarvalTrainConfig& c, const MarvalTra
   for (int it = 0; it < c.dagger_iterations; ++it) {
     const int index = 2 + it;
     if (index < stage0) continue;
-    const auto& source = fine.empty() ? pre : fine;
+    const auto& source = c.dagger_source == "pretrain" || fine.empty() ? pre : fine;
     const fs::path dagger_file = work / "state" / fmt::format("dagger_{}.json", it);
-    std::vector<MarvalTrajectory> data = source;
+    std::vector<MarvalTrajectory> data;
+    if (c.dagger_all_references) data = source;
     nlohmann::json saved;
     if (fs::exists(dagger_file)) {
       std::ifstream in(dagger_file);
@@ -893,6 +937,7 @@ std::vector<std::string> trainMarval(const MarvalTrainConfig& c, const MarvalTra
     }
     for (const auto& j : saved) {
       const MarvalTrajectory& src = source.at(j.at("source").get<std::size_t>());
+      if (!c.dagger_all_references) data.push_back(src);
       MarvalTrajectory t = src;
       t.nodes = j.at("nodes").get<std::vector<int>>();
       t.targets = j.at("targets").get<std::vector<int>>();

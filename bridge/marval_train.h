@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,10 @@ struct MarvalStage {
   /// (token, direction, type, CLS) and the attention-bias tables. They start at N(0, 1) and at
   /// distances of several units, where lr steps of 1e-3 barely move them in a short run.
   double table_lr_scale = 1.0;
+  /// Batches of instructions of about one length: episodes whose token counts round up to the
+  /// same multiple of bucket_tokens share a batch (0: any mix). A batch is padded to its longest
+  /// instruction, so mixing 30-token and 96-token instructions costs about a third of a step.
+  int bucket_tokens = 0;
 };
 
 struct MarvalTrainConfig {
@@ -73,6 +78,12 @@ struct MarvalTrainConfig {
   MarvalStage finetune;
   int dagger_iterations = 1;
   int dagger_episodes = 300;
+  /// Where DAgger drives: the fine-tuning episodes ("finetune"), or the pretraining ones
+  /// ("pretrain", many more worlds; with `update: all` a DAgger pass over the pretraining data).
+  std::string dagger_source = "finetune";
+  /// The reference paths DAgger trains on beside its roll-outs: all of the source's, or only
+  /// those of the episodes it rolled out (so the roll-outs are half the data).
+  bool dagger_all_references = true;
   MarvalStage dagger;
   MarvalWorlds val_worlds;  ///< generated unseen worlds for the progress reports
   int val_episodes = 100;
@@ -141,6 +152,22 @@ struct MarvalStageHooks {
   /// Saves the run's state; `next_step` is the step to resume at.
   std::function<void(int next_step, torch::optim::Optimizer& optimizer)> save;
   std::string optimizer_file;  ///< the optimizer state to resume from (first_step > 0)
+};
+
+/// Draws the episodes of a batch. With bucket_tokens > 0 the instructions of a batch have about
+/// one length: the first episode is drawn from all of them, the others from its bucket (token
+/// counts rounding up to the same multiple of bucket_tokens), so each episode is drawn equally
+/// often and a batch is padded to little more than its own length.
+class MarvalBatchSampler {
+ public:
+  MarvalBatchSampler(const std::vector<MarvalTrajectory>& trajectories, int bucket_tokens);
+  /// `episodes` indices into the trajectories (with repeats); none when there are none.
+  std::vector<std::size_t> draw(int episodes, std::mt19937_64& rng) const;
+
+ private:
+  std::size_t count_ = 0;
+  std::vector<std::size_t> bucket_of_;             // per trajectory
+  std::vector<std::vector<std::size_t>> buckets_;  // trajectories per bucket
 };
 
 /// Trains `policy` on `trajectories` for steps [first_step, stage.steps) of stage

@@ -33,11 +33,12 @@ features:
 
 pretrain:
   worlds: {count: 150, first_seed: 1000, two_storeys_every: 4, rooms: 5-12, r2r: 60, rxr: 30}
-  steps: 3000
+  steps: 4000
   episodes_per_batch: 16
   max_samples_per_batch: 64
   lr: 0.001
   table_lr_scale: 10
+  bucket_tokens: 16  # batches of one instruction length: 1.45x the steps an hour
   warmup: 100
   weight_decay: 0.01
   mlm_probability: 0.15

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 
@@ -243,6 +244,34 @@ TEST_F(MarvalTrain, LookupTablesTrainAtTheirOwnRate) {
   EXPECT_NEAR(moved("cand_head.weight"), 1e-4, 1e-5);
 }
 
+TEST_F(MarvalTrain, BatchesHoldInstructionsOfAboutOneLength) {
+  // 30 short instructions (10 tokens) and 10 long ones (40 tokens).
+  std::vector<MarvalTrajectory> t(40);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    t[i].tokens = std::make_shared<const std::vector<int>>(i < 30 ? 10 : 40, 5);
+  }
+  std::mt19937_64 rng(3);
+  const MarvalBatchSampler bucketed(t, 16), mixed(t, 0);
+  std::vector<int> drawn(t.size(), 0);
+  int mixed_batches = 0;
+  const int batches = 4000;
+  for (int b = 0; b < batches; ++b) {
+    const auto one = bucketed.draw(8, rng);
+    ASSERT_EQ(one.size(), 8u);
+    for (const auto e : one) {
+      EXPECT_EQ(e < 30, one.front() < 30) << "a batch mixes lengths";
+      ++drawn[e];
+    }
+    const auto any = mixed.draw(8, rng);
+    mixed_batches += std::any_of(any.begin(), any.end(),
+                                 [&](std::size_t e) { return (e < 30) != (any.front() < 30); });
+  }
+  // Every episode is still drawn about equally often: 8 * 4000 / 40 = 800 times.
+  for (const int n : drawn) EXPECT_NEAR(n, 800, 120);
+  EXPECT_GT(mixed_batches, batches / 2);
+  EXPECT_TRUE(MarvalBatchSampler({}, 16).draw(8, rng).empty());
+}
+
 TEST_F(MarvalTrain, SettingsFiles) {
   const auto c = loadMarvalTrainConfig(testing::sourceDir() + "/configs/agents/marval_tiny.yaml");
   EXPECT_EQ(c.name, "marval_tiny");
@@ -253,6 +282,8 @@ TEST_F(MarvalTrain, SettingsFiles) {
   EXPECT_EQ(c.dagger_iterations, 1);
   EXPECT_DOUBLE_EQ(c.pretrain.table_lr_scale, 10.0);
   EXPECT_DOUBLE_EQ(c.finetune.table_lr_scale, 1.0);
+  EXPECT_EQ(c.pretrain.bucket_tokens, 16);
+  EXPECT_EQ(c.finetune.bucket_tokens, 0);
   auto bad = [&](const std::string& text, const std::string& what) {
     const std::string file = path("bad.yaml");
     std::ofstream(file) << text;
@@ -270,6 +301,9 @@ TEST_F(MarvalTrain, SettingsFiles) {
   bad("out: a.pt\nwork_dir: w\nfeatures: {extractor: clip}\n", "features.extractor");
   bad("work_dir: w\n", "out");
   bad("out: a.pt\nwork_dir: w\nfinetune: {update: some}\n", "finetune.update");
+  bad("out: a.pt\nwork_dir: w\npretrain: {bucket_tokens: 2.5}\n", "pretrain.bucket_tokens");
+  bad("out: a.pt\nwork_dir: w\ndagger: {source: val}\n", "dagger.source");
+  bad("out: a.pt\nwork_dir: w\ndagger: {references: some}\n", "dagger.references");
 }
 
 }  // namespace
