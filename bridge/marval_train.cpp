@@ -476,7 +476,7 @@ MarvalTrajectory rollout(marval::Policy& policy, const MarvalWorld& w, const Mar
 
 MarvalBatchSampler::MarvalBatchSampler(const std::vector<MarvalTrajectory>& trajectories,
                                        int bucket_tokens)
-    : count_(trajectories.size()), bucket_of_(trajectories.size(), 0) {
+    : bucket_of_(trajectories.size(), 0) {
   std::map<std::size_t, std::size_t> index;  // rounded length -> bucket
   for (std::size_t i = 0; i < trajectories.size(); ++i) {
     std::size_t key = 0;
@@ -494,15 +494,13 @@ MarvalBatchSampler::MarvalBatchSampler(const std::vector<MarvalTrajectory>& traj
 
 std::vector<std::size_t> MarvalBatchSampler::draw(int episodes, std::mt19937_64& rng) const {
   std::vector<std::size_t> out;
-  if (count_ == 0 || episodes <= 0) return out;
-  std::uniform_int_distribution<std::size_t> pick(0, count_ - 1);
+  if (bucket_of_.empty() || episodes <= 0) return out;
+  std::uniform_int_distribution<std::size_t> pick(0, bucket_of_.size() - 1);
   out.push_back(pick(rng));
-  // One bucket holds everything when bucket_tokens is 0: a uniform draw, as before.
+  // With bucket_tokens 0 the one bucket is every trajectory in order: a uniform draw, as before.
   const std::vector<std::size_t>& bucket = buckets_[bucket_of_[out.front()]];
   std::uniform_int_distribution<std::size_t> pick_in_bucket(0, bucket.size() - 1);
-  while (static_cast<int>(out.size()) < episodes) {
-    out.push_back(buckets_.size() == 1 ? pick(rng) : bucket[pick_in_bucket(rng)]);
-  }
+  while (static_cast<int>(out.size()) < episodes) out.push_back(bucket[pick_in_bucket(rng)]);
   return out;
 }
 

@@ -165,7 +165,6 @@ class MarvalBatchSampler {
   std::vector<std::size_t> draw(int episodes, std::mt19937_64& rng) const;
 
  private:
-  std::size_t count_ = 0;
   std::vector<std::size_t> bucket_of_;             // per trajectory
   std::vector<std::vector<std::size_t>> buckets_;  // trajectories per bucket
 };
