@@ -318,15 +318,21 @@ InstructionWriter::Summary InstructionWriter::summarise(const std::vector<int>& 
     prev_vertical = vertical;
   }
   // A leg with nothing to say but a turn is folded into the next leg's turn when both turn the
-  // same way (three small left turns read as one turn).
+  // same way (three small left turns read as one turn). Two folds are never made:
+  // - of the first leg: its turn, from the start heading, is the first move, and folding it
+  //   would name the next leg's turn instead (or a turn where the first move is straight on);
+  // - of turns that add up to half a turn or more: the sum would wrap round and name the other
+  //   side (129 deg right then 150 deg right is not a left turn).
   std::vector<Summary::Leg> legs;
   for (std::size_t i = 0; i < s.legs.size(); ++i) {
     Summary::Leg leg = s.legs[i];
-    if (!legs.empty()) {
+    if (legs.size() >= 2) {
       const Summary::Leg& prev = legs.back();
       const bool bare = prev.vertical == 0 && prev.landmarks.empty() && prev.rooms_entered.empty();
-      if (bare && leg.vertical == 0 && (prev.turn_rad > 0) == (leg.turn_rad > 0)) {
-        leg.turn_rad = wrapPi(prev.turn_rad + leg.turn_rad);
+      const double sum = prev.turn_rad + leg.turn_rad;
+      if (bare && leg.vertical == 0 && (prev.turn_rad > 0) == (leg.turn_rad > 0) &&
+          std::abs(sum) < kPi) {
+        leg.turn_rad = sum;
         legs.pop_back();
       }
     }

@@ -143,6 +143,55 @@ TEST_F(StraightLine, NoObjectsMeansEmptyInstructions) {
   EXPECT_EQ(writer.write({0, 1, 2}, 0.0, InstructionStyle::kStepByStep, rng).text, "");
 }
 
+// Bare turns (no landmark, no room, no stairs): node 0 at the origin, node 1 2 m ahead (+y);
+// from node 1, node 2 lies 129 deg right of +y; from node 2, node 3 another 150 deg right; from
+// node 1, node 4 lies 90 deg left. The one object is far from every leg and from the goals.
+class BareTurns : public ::testing::Test {
+ protected:
+  BareTurns()
+      : graph_("bare",
+               navbridge::testing::makeRecords(positions(), {{0, 1}, {1, 2}, {2, 3}, {1, 4}}),
+               "bare") {
+    rooms_ = {room("r0", "hallway", -1, 6)};
+    objects_ = {object(0, "plant", "green", "r0", 2.5, 5.5)};
+  }
+  static std::vector<Eigen::Vector3d> positions() {
+    auto step = [](const Eigen::Vector3d& from, double heading_deg) {
+      const double h = heading_deg * kPi / 180.0;
+      return Eigen::Vector3d(from.x() + 2.0 * std::sin(h), from.y() + 2.0 * std::cos(h), 1.5);
+    };
+    const Eigen::Vector3d n0(0, 0, 1.5);
+    const Eigen::Vector3d n1 = step(n0, 0.0);
+    const Eigen::Vector3d n2 = step(n1, 129.0);
+    const Eigen::Vector3d n3 = step(n2, 279.0);
+    return {n0, n1, n2, n3, step(n1, -90.0)};
+  }
+  NavGraph graph_;
+  std::vector<RoomInfo> rooms_;
+  std::vector<SceneObjectInfo> objects_;
+};
+
+TEST_F(BareTurns, AStraightFirstMoveIsSaidBeforeTheNextTurn) {
+  const InstructionWriter writer(graph_, rooms_, objects_);
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    Rng rng(k);
+    const std::string text = writer.write({0, 1, 4}, 0.0, InstructionStyle::kStepByStep, rng).text;
+    EXPECT_TRUE(startsWithAny(text, {"Walk forward", "Go straight ahead", "Move ahead"})) << text;
+    EXPECT_THAT(text, HasSubstr("left")) << text;
+  }
+}
+
+TEST_F(BareTurns, TurnsThatAddUpToHalfATurnKeepTheirSide) {
+  const InstructionWriter writer(graph_, rooms_, objects_);
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    Rng rng(k);
+    const std::string text =
+        writer.write({0, 1, 2, 3}, 0.0, InstructionStyle::kStepByStep, rng).text;
+    EXPECT_THAT(text, HasSubstr("right")) << text;
+    EXPECT_THAT(text, Not(HasSubstr("left"))) << text;
+  }
+}
+
 // A 6 x 6 grid, 2 m apart, 4-connected: R2R paths of 4-7 edges and 5-20 m exist.
 class Grid : public ::testing::Test {
  protected:
