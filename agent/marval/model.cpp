@@ -33,11 +33,17 @@ class EncoderLayerImpl : public torch::nn::Module {
     const std::int64_t b = x.size(0), l = x.size(1), d = x.size(2);
     const std::int64_t dh = d / heads_;
     auto qkv = qkv_(norm1_(x)).view({b, l, 3, heads_, dh}).permute({2, 0, 3, 1, 4});
-    const auto q = qkv[0], k = qkv[1], v = qkv[2];  // [B, h, L, dh]
-    auto scores = torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));
-    if (bias.defined()) scores = scores + bias;
+    // [B h, L, dh] each; the scale goes into q (smaller than the scores) and the bias into the
+    // product (baddbmm), so the [B h, L, L] scores are written once.
+    const auto q = (qkv[0] / std::sqrt(static_cast<double>(dh))).reshape({b * heads_, l, dh});
+    const auto k = qkv[1].reshape({b * heads_, l, dh}), v = qkv[2].reshape({b * heads_, l, dh});
+    const auto scores =
+        bias.defined() ? torch::baddbmm(bias.expand({b, heads_, l, l}).reshape({b * heads_, l, l}),
+                                        q, k.transpose(1, 2))
+                       : torch::bmm(q, k.transpose(1, 2));
     const auto attn = drop_(torch::softmax(scores, -1));
-    const auto ctx = torch::matmul(attn, v).transpose(1, 2).reshape({b, l, d});
+    const auto ctx =
+        torch::bmm(attn, v).view({b, heads_, l, dh}).transpose(1, 2).reshape({b, l, d});
     auto y = x + drop_(out_(ctx));
     return y + drop_(ff2_(drop_(F::gelu(ff1_(norm2_(y))))));
   }
