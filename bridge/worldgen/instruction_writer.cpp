@@ -36,7 +36,16 @@ struct InstructionWriter::Summary {
 
 namespace {
 
-constexpr double kLegTurnRad = 35.0 * kPi / 180.0;
+// Turn angles are cut where MARVAL's relative-direction bins are (agent/directions.h: 30-degree
+// bins centred on 0, 30, ..., 180 degrees, so edges at 15 + 30 k), so that the words for a move
+// are a function of its bin: straight on below 15 degrees (bin 0), bear 15-45 (bin 30), turn
+// 45-135 (bins 60, 90, 120), turn around from 135 (bins 150, 180). A move turning less than 45
+// degrees carries on its leg. (Cut at 30, 60 and 150 degrees, and legs at 35, the words split
+// bins 30, 60 and 150 in two, and no view's direction embedding could tell them apart.)
+constexpr double kStraightDeg = 15.0;
+constexpr double kBearDeg = 45.0;
+constexpr double kTurnAroundDeg = 135.0;
+constexpr double kLegTurnRad = kBearDeg * kPi / 180.0;
 constexpr double kLandmarkMaxM = 2.0;
 constexpr double kLandmarkMinM = 0.3;
 constexpr double kNearObjectM = 2.5;
@@ -115,9 +124,12 @@ class Composer {
   std::string turn(double rad) {
     const double deg = std::abs(rad) * 180.0 / kPi;
     const std::string d = rad > 0 ? "right" : "left";
-    if (deg < 30.0) return "";
-    if (deg < 60.0) return replaceAll(pick({"bear {d}", "veer {d}", "turn slightly {d}"}), "d", d);
-    if (deg < 150.0) return replaceAll(pick({"turn {d}", "make a {d}", "take a {d} turn"}), "d", d);
+    if (deg < kStraightDeg) return "";
+    if (deg < kBearDeg)
+      return replaceAll(pick({"bear {d}", "veer {d}", "turn slightly {d}"}), "d", d);
+    if (deg < kTurnAroundDeg) {
+      return replaceAll(pick({"turn {d}", "make a {d}", "take a {d} turn"}), "d", d);
+    }
     return pick({"turn around", "turn back"});
   }
 

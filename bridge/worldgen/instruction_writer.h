@@ -2,7 +2,7 @@
 
 // Templated navigation instructions grounded in what a path passes.
 //
-// A path (node indices of a NavGraph) is cut into legs at turns of 35 degrees or more and where
+// A path (node indices of a NavGraph) is cut into legs at turns of 45 degrees or more and where
 // it starts or stops climbing stairs. The writer finds, from the world's rooms and objects: the
 // rooms the path starts in, leaves, enters and ends in; per level leg the most salient objects
 // beside it (centre 0.3-2 m to the side of the leg's line, between the leg's ends, in a room the

@@ -26,7 +26,7 @@
 namespace navbridge::bridge::worldgen {
 
 /// The generator's version, written to world.yaml's provenance.
-constexpr const char* kWorldgenVersion = "navbridge worldgen 0.1.1";
+constexpr const char* kWorldgenVersion = "navbridge worldgen 0.1.2";
 /// Largest seed accepted (path ids stay below 2^53).
 constexpr std::uint64_t kMaxSeed = 9999999999ULL;
 

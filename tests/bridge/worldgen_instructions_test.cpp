@@ -192,6 +192,57 @@ TEST_F(BareTurns, TurnsThatAddUpToHalfATurnKeepTheirSide) {
   }
 }
 
+// The words for a move follow MARVAL's 30-degree relative-direction bins (edges at 15, 45, 135
+// degrees), so no bin holds two kinds of move. A path of 2 m edges from heading 0 whose moves
+// turn by `turns` degrees (the first from the start heading), in a room with one far object.
+std::string describe(const std::vector<double>& turns) {
+  std::vector<Eigen::Vector3d> p = {{0, 0, 1.5}};
+  std::vector<std::pair<int, int>> edges;
+  double h = 0.0;
+  for (const double t : turns) {
+    h += t * kPi / 180.0;
+    p.emplace_back(p.back().x() + 2.0 * std::sin(h), p.back().y() + 2.0 * std::cos(h), 1.5);
+    edges.emplace_back(static_cast<int>(p.size()) - 2, static_cast<int>(p.size()) - 1);
+  }
+  const NavGraph graph("bins", navbridge::testing::makeRecords(p, edges), "bins");
+  const std::vector<RoomInfo> rooms = {room("r0", "hallway", -9, 9)};
+  const std::vector<SceneObjectInfo> objects = {object(0, "plant", "green", "r0", 8.9, -8.9)};
+  const InstructionWriter writer(graph, rooms, objects);
+  std::vector<int> path(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) path[i] = static_cast<int>(i);
+  Rng rng(3);
+  return writer.write(path, 0.0, InstructionStyle::kStepByStep, rng).text;
+}
+
+TEST(TurnWords, FollowTheRelativeDirectionBins) {
+  const std::vector<std::string> straight = {"Walk forward", "Go straight ahead", "Move ahead"};
+  const std::vector<std::string> bear = {"Bear", "Veer", "Turn slightly"};
+  const std::vector<std::string> turn = {"Turn left", "Turn right", "Make a", "Take a"};
+  const std::vector<std::string> around = {"Turn around", "Turn back"};
+  const std::vector<std::pair<double, std::vector<std::string>>> cases = {
+      {0.0, straight}, {14.0, straight}, {16.0, bear},    {44.0, bear},   {46.0, turn},
+      {90.0, turn},    {134.0, turn},    {136.0, around}, {179.0, around}};
+  for (const auto& [deg, words] : cases) {
+    for (const double sign : {1.0, -1.0}) {
+      const std::string text = describe({sign * deg});
+      EXPECT_TRUE(startsWithAny(text, words)) << sign * deg << " deg: " << text;
+      if (words != straight && words != around) {
+        EXPECT_THAT(text, HasSubstr(sign > 0 ? "right" : "left")) << text;
+      }
+    }
+  }
+}
+
+TEST(TurnWords, AMoveTurningLessThan45DegreesCarriesOnItsLeg) {
+  for (const double deg : {-40.0, 40.0}) {
+    const std::string text = describe({0.0, 0.0, deg});
+    EXPECT_THAT(text, Not(AnyOf(HasSubstr("left"), HasSubstr("right")))) << text;
+  }
+  for (const double deg : {-50.0, 50.0}) {
+    EXPECT_THAT(describe({0.0, 0.0, deg}), HasSubstr(deg > 0 ? "right" : "left"));
+  }
+}
+
 // A 6 x 6 grid, 2 m apart, 4-connected: R2R paths of 4-7 edges and 5-20 m exist.
 class Grid : public ::testing::Test {
  protected:

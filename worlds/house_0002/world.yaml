@@ -13,7 +13,7 @@ episodes:
   val_seen_rxr: episodes/val_seen_rxr.json
 provenance:
   floors: "2"
-  generator: "navbridge worldgen 0.1.1"
+  generator: "navbridge worldgen 0.1.2"
   r2r_paths: "60"
   rooms: "8-12"
   rxr_paths: "30"

@@ -11,7 +11,7 @@ episodes:
   val_unseen_rxr: episodes/val_unseen_rxr.json
 provenance:
   floors: "2"
-  generator: "navbridge worldgen 0.1.1"
+  generator: "navbridge worldgen 0.1.2"
   r2r_paths: "60"
   rooms: "8-11"
   rxr_paths: "30"
