@@ -253,6 +253,10 @@ TEST(Validation, ThreadsDoNotChangeTheVerdicts) {
   const sim::CollisionWorld world(*w.scene);
   ValidationConfig one;
   one.threads = 1;
+  // Only the iteration budget may end a query here: the wall-clock guard (5 s by default) is hit
+  // by the hardest edges in a sanitizer build on a loaded machine, and then the verdict depends
+  // on the load, not on the threads.
+  one.planner.max_time_s = 600.0;
   ValidationConfig two = one;
   two.threads = 2;
   const sim::BodySpec wide = body(0.3);
