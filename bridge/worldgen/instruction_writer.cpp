@@ -125,8 +125,9 @@ class Composer {
     const double deg = std::abs(rad) * 180.0 / kPi;
     const std::string d = rad > 0 ? "right" : "left";
     if (deg < kStraightDeg) return "";
-    if (deg < kBearDeg)
+    if (deg < kBearDeg) {
       return replaceAll(pick({"bear {d}", "veer {d}", "turn slightly {d}"}), "d", d);
+    }
     if (deg < kTurnAroundDeg) {
       return replaceAll(pick({"turn {d}", "make a {d}", "take a {d} turn"}), "d", d);
     }
