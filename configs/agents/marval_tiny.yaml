@@ -1,6 +1,6 @@
 # MARVAL, tiny (navbridge train --config configs/agents/marval_tiny.yaml; docs/marval.md):
-# 4 layers of width 128, trained in under an hour on two CPU cores. Paths are relative to the
-# directory navbridge train runs in (the repository root).
+# 4 layers of width 128, trained in about an hour on two CPU cores (55 min to 1 h 40 min by
+# machine). Paths are relative to the directory navbridge train runs in (the repository root).
 name: marval_tiny
 seed: 1
 out: agent/models/marval_tiny.pt
