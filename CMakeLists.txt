@@ -61,6 +61,23 @@ function(navbridge_warnings target)
   endif()
 endfunction()
 
+# navbridge_library(NAME SOURCES ... [PUBLIC ...] [PRIVATE ...]): one stage of the data flow as a
+# shared library in build/lib (docs/architecture.md). Shared, so that a program loads each stage
+# once and only the stages it uses, and the MARVAL library can be loaded on demand.
+function(navbridge_library name)
+  cmake_parse_arguments(L "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(${name} SHARED ${L_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${L_PUBLIC} PRIVATE ${L_PRIVATE})
+  # Calls inside a library bind to it (no PLT detour, inlining kept), as in a static build.
+  target_compile_options(${name} PRIVATE -fno-semantic-interposition)
+  if(NOT NAVBRIDGE_SANITIZE AND NOT NAVBRIDGE_FUZZ)
+    # Every library names everything it uses: a missing dependency fails at link time.
+    target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  endif()
+  navbridge_warnings(${name})
+endfunction()
+
 add_subdirectory(sim)
 add_subdirectory(agent)
 add_subdirectory(bridge)

@@ -1,8 +1,9 @@
-# navbridge_agent: the agent API and the agents. Every .cpp in this folder belongs to it.
-file(GLOB NAVBRIDGE_AGENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(navbridge_agent ${NAVBRIDGE_AGENT_SOURCES})
-target_include_directories(navbridge_agent PUBLIC ${PROJECT_SOURCE_DIR})
-navbridge_warnings(navbridge_agent)
-# nlohmann::json for the external-agent protocol (header-only).
-target_link_libraries(navbridge_agent PUBLIC nlohmann_json::nlohmann_json)
+# navbridge_agent: the agent API (observation, action) and the agents that need no model:
+# oracle, random, replay, the DAgger expert, external programs over JSON lines, and the loader
+# that brings in the MARVAL library (agent/marval/) only when a `marval:` agent is asked for.
+navbridge_library(navbridge_agent
+  SOURCES dagger_expert.cpp external_agent.cpp marval_loader.cpp oracle_agent.cpp
+          replay_agent.cpp
+  PUBLIC navbridge_core nlohmann_json::nlohmann_json
+  PRIVATE ${CMAKE_DL_LIBS})
 add_subdirectory(marval)

@@ -7,7 +7,7 @@
 // agent's true heading) and answers with one of them or STOP. The bridge decides what a move
 // means (teleport, kinematic or physics execution); the agent never needs to know.
 //
-// Angles follow navbridge's conventions (sim/angles.h): headings from +y, clockwise positive;
+// Angles follow navbridge's conventions (sim/core/angles.h): headings from +y, clockwise positive;
 // relative headings in (-pi, pi], positive to the right.
 
 #include <cstdint>

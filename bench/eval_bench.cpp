@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/world.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/run/evaluation.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
 
 namespace {

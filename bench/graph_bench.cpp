@@ -11,9 +11,9 @@
 #include <filesystem>
 #include <random>
 
-#include "bridge/episodes.h"
-#include "bridge/nav_graph.h"
-#include "bridge/scoring.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/metrics/scoring.h"
 
 namespace {
 

@@ -1,5 +1,6 @@
-// Building a navigation graph (bridge/graph_build.h) for the vlnce body on one thread, with the
-// shipped defaults: walkable grid, Poisson panoramas, geodesics and scores, rule OR MST, records.
+// Building a navigation graph (bridge/authoring/graph_build.h) for the vlnce body on one thread,
+// with the shipped defaults: walkable grid, Poisson panoramas, geodesics and scores, rule OR MST,
+// records.
 //
 // Scenes: the two real scenes of ../shared/data/scenes (aws_small_house, 146 k triangles;
 // gazebo_willowgarage, 58 x 49 m) when present, and always the generated 40 x 40 m block of 64
@@ -17,7 +18,7 @@
 #include <memory>
 #include <string>
 
-#include "bridge/graph_build.h"
+#include "bridge/authoring/graph_build.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 #include "sim/scene.h"

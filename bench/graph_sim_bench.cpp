@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "bridge/graph_sim.h"
-#include "bridge/nav_graph.h"
-#include "sim/angles.h"
+#include "bridge/graph/graph_sim.h"
+#include "bridge/graph/nav_graph.h"
+#include "sim/core/angles.h"
 
 namespace navbridge::bridge {
 namespace {

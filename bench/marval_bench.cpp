@@ -13,7 +13,7 @@
 #include "agent/marval/inputs.h"
 #include "agent/marval/model.h"
 #include "agent/marval/threads.h"
-#include "bridge/observations.h"
+#include "bridge/episode/observations.h"
 
 namespace navbridge::agent::marval {
 namespace {

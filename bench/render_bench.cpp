@@ -20,9 +20,9 @@
 #include <filesystem>
 #include <memory>
 
-#include "bridge/observations.h"
+#include "bridge/episode/observations.h"
 #include "sim/collision.h"
-#include "sim/render.h"
+#include "sim/render/render.h"
 #include "sim/scene.h"
 
 namespace navbridge::sim {

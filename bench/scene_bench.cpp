@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "bridge/nav_graph.h"
-#include "bridge/world.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/world/world.h"
 #include "sim/scene.h"
 
 namespace navbridge::bridge {

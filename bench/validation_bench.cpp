@@ -12,8 +12,8 @@
 #include <memory>
 #include <vector>
 
-#include "bridge/validation.h"
-#include "bridge/world.h"
+#include "bridge/run/validation.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 

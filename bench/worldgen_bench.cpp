@@ -11,8 +11,8 @@
 
 #include <filesystem>
 
-#include "bridge/world.h"
-#include "bridge/worldgen/worldgen.h"
+#include "bridge/authoring/worldgen/worldgen.h"
+#include "bridge/world/world.h"
 
 namespace {
 

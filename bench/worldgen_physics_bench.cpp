@@ -33,9 +33,9 @@
 #include <string>
 #include <vector>
 
-#include "bridge/controller.h"
-#include "bridge/planner.h"
-#include "bridge/world.h"
+#include "bridge/motion/controller.h"
+#include "bridge/motion/planner.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 #include "sim/physics.h"

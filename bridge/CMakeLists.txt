@@ -1,15 +1,63 @@
-# navbridge_bridge: navigation graphs, episodes, metrics, the teleport simulator, world
-# generation, planning, driving, localisation. Every .cpp in this folder and its subfolders
-# belongs to the library.
-file(GLOB_RECURSE NAVBRIDGE_BRIDGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(navbridge_bridge ${NAVBRIDGE_BRIDGE_SOURCES})
-target_include_directories(navbridge_bridge PUBLIC ${PROJECT_SOURCE_DIR})
+# The bridge's libraries, one per stage of the data flow (docs/architecture.md). Each links only
+# the stages below it; the graph stage needs nothing but navbridge_core, so the scorer, GraphSim
+# and the teleport MatterSim module load no physics, planner, renderer or libtorch.
 find_package(ompl REQUIRED CONFIG PATHS /usr/share/ompl/cmake)
 find_package(yaml-cpp REQUIRED)
-# Maps and reports draw with OpenCV (core, imgproc, imgcodecs); tests read the PNGs back.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
-target_include_directories(navbridge_bridge SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
-target_link_libraries(navbridge_bridge PUBLIC navbridge_sim navbridge_agent navbridge_marval opencv_core
-                                              opencv_imgproc opencv_imgcodecs
-                                       PRIVATE fmt::fmt Threads::Threads yaml-cpp ${OMPL_LIBRARIES} opencv_dnn)
-navbridge_warnings(navbridge_bridge)
+
+# Graphs, episodes, the teleport simulator, graph statistics; metrics and scoring.
+navbridge_library(navbridge_graph
+  SOURCES graph/episodes.cpp graph/graph_sim.cpp graph/graph_stats.cpp graph/nav_graph.cpp
+          metrics/metrics.cpp metrics/scoring.cpp
+  PUBLIC navbridge_core Eigen3::Eigen
+  PRIVATE fmt::fmt)
+
+# World folders: world.yaml, the scene mesh, the graph, objects and episode sets.
+navbridge_library(navbridge_world
+  SOURCES world/world.cpp
+  PUBLIC navbridge_graph navbridge_sim
+  PRIVATE fmt::fmt yaml-cpp)
+
+# Planning (OMPL), control, localisation and noise for a body on a graph.
+navbridge_library(navbridge_motion
+  SOURCES motion/controller.cpp motion/localiser.cpp motion/noise.cpp motion/planner.cpp
+  PUBLIC navbridge_graph navbridge_sim
+  PRIVATE fmt::fmt ${OMPL_LIBRARIES})
+target_include_directories(navbridge_motion SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+
+# One episode: the runner, the observations it gives agents, the step-wise session.
+navbridge_library(navbridge_episode
+  SOURCES episode/observations.cpp episode/runner.cpp episode/session.cpp
+  PUBLIC navbridge_motion navbridge_render navbridge_agent
+  PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_dnn)
+
+# World generation and graph building for any mesh.
+navbridge_library(navbridge_authoring
+  SOURCES authoring/graph_build.cpp authoring/worldgen/catalogue.cpp
+          authoring/worldgen/episode_sampler.cpp authoring/worldgen/floor_plan.cpp
+          authoring/worldgen/furnisher.cpp authoring/worldgen/geometry.cpp
+          authoring/worldgen/graph_builder.cpp authoring/worldgen/house.cpp
+          authoring/worldgen/instruction_writer.cpp authoring/worldgen/mesher.cpp
+          authoring/worldgen/obstacles.cpp authoring/worldgen/scene_world.cpp
+          authoring/worldgen/worldgen.cpp
+  PUBLIC navbridge_world navbridge_motion
+  PRIVATE fmt::fmt Threads::Threads)
+
+# Many episodes: evaluation, shards, validation, robustness sweeps, agents by name.
+navbridge_library(navbridge_run
+  SOURCES run/agent_factory.cpp run/evaluation.cpp run/robustness.cpp run/shard.cpp
+          run/validation.cpp
+  PUBLIC navbridge_episode navbridge_world
+  PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+
+# Maps and HTML reports of runs.
+navbridge_library(navbridge_report
+  SOURCES report/map.cpp report/report.cpp
+  PUBLIC navbridge_run
+  PRIVATE fmt::fmt opencv_core opencv_imgproc opencv_imgcodecs)
+
+# MARVAL training: generated worlds, roll-outs, DAgger (the model itself is agent/marval/).
+navbridge_library(navbridge_train
+  SOURCES train/marval_train.cpp
+  PUBLIC navbridge_run navbridge_authoring navbridge_marval
+  PRIVATE fmt::fmt yaml-cpp Threads::Threads)

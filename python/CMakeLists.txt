@@ -16,29 +16,32 @@ if(NOT pybind11_FOUND OR NOT Python3_Development.Module_FOUND)
   return()
 endif()
 
-# The static libraries are linked into shared modules, so they are position-independent.
-set_target_properties(navbridge_sim navbridge_bridge navbridge_agent navbridge_marval
-                      PROPERTIES POSITION_INDEPENDENT_CODE ON)
-
 set(NAVBRIDGE_PYTHON_DIR ${CMAKE_BINARY_DIR}/python)
 
-# Shared code of both modules (conversions, exception translation, the embodied batch).
+# Shared code of both modules: InputError as ValueError.
 add_library(navbridge_pycommon STATIC common.cpp)
-target_link_libraries(navbridge_pycommon PUBLIC navbridge_bridge navbridge_agent navbridge_sim
-                                                pybind11::headers Python3::Module)
+target_link_libraries(navbridge_pycommon PUBLIC navbridge_core pybind11::headers Python3::Module)
 set_target_properties(navbridge_pycommon PROPERTIES POSITION_INDEPENDENT_CODE ON)
 navbridge_warnings(navbridge_pycommon)
+
+# The worlds both modules share, and MatterSim's bodies (python/embodiment.h): a library of its
+# own, which the MatterSim module loads only when it needs a body or a world folder.
+navbridge_library(navbridge_python_embodiment
+  SOURCES embodiment.cpp worlds.cpp
+  PUBLIC navbridge_run)
 
 pybind11_add_module(navbridge_python MODULE navbridge_module.cpp)
 set_target_properties(navbridge_python PROPERTIES OUTPUT_NAME navbridge
                       LIBRARY_OUTPUT_DIRECTORY ${NAVBRIDGE_PYTHON_DIR})
-target_link_libraries(navbridge_python PRIVATE navbridge_pycommon)
+target_link_libraries(navbridge_python PRIVATE navbridge_pycommon navbridge_python_embodiment)
 navbridge_warnings(navbridge_python)
 
-pybind11_add_module(mattersim_python MODULE mattersim_module.cpp)
+# MatterSim links the graph library only (teleport on Matterport3D graphs).
+pybind11_add_module(mattersim_python MODULE mattersim_module.cpp embodiment_loader.cpp)
 set_target_properties(mattersim_python PROPERTIES OUTPUT_NAME MatterSim
                       LIBRARY_OUTPUT_DIRECTORY ${NAVBRIDGE_PYTHON_DIR})
-target_link_libraries(mattersim_python PRIVATE navbridge_pycommon)
+target_link_libraries(mattersim_python PRIVATE navbridge_pycommon navbridge_graph ${CMAKE_DL_LIBS})
+add_dependencies(mattersim_python navbridge_python_embodiment)
 navbridge_warnings(mattersim_python)
 
 # The modules are part of the default build: `ninja -C build` (and so scripts/test) builds them.
@@ -48,7 +51,7 @@ if(NAVBRIDGE_BUILD_TESTS)
   # Replays a recorded action trace through the C++ GraphSim and prints the states, so the Python
   # tests compare MatterSim's states against C++ without going through the bindings.
   add_executable(graph_sim_replay ${PROJECT_SOURCE_DIR}/tests/python/graph_sim_replay.cpp)
-  target_link_libraries(graph_sim_replay PRIVATE navbridge_bridge navbridge_sim fmt::fmt)
+  target_link_libraries(graph_sim_replay PRIVATE navbridge_world fmt::fmt)
   navbridge_warnings(graph_sim_replay)
 
   get_filename_component(NAVBRIDGE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)

@@ -1,16 +1,10 @@
 #include "python/common.h"
 
-#include <algorithm>
-#include <filesystem>
-#include <map>
-#include <mutex>
-
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::python {
 
 namespace py = pybind11;
-namespace fs = std::filesystem;
 
 void registerExceptions(py::module_& m) {
   (void)m;
@@ -21,51 +15,6 @@ void registerExceptions(py::module_& m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
-}
-
-std::vector<std::string> worldDirsOf(const std::string& path) {
-  std::vector<std::string> dirs;
-  if (fs::exists(fs::path(path) / "world.yaml")) return {path};
-  if (!fs::is_directory(path)) return dirs;
-  for (const auto& entry : fs::directory_iterator(path)) {
-    if (entry.is_directory() && fs::exists(entry.path() / "world.yaml")) {
-      dirs.push_back(entry.path().string());
-    }
-  }
-  std::sort(dirs.begin(), dirs.end());
-  return dirs;
-}
-
-std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
-                                                       const std::string& scenes_dir,
-                                                       const std::string& robot_yaml,
-                                                       bool need_scene, bool need_physics) {
-  static std::mutex mutex;
-  static std::map<std::string, std::weak_ptr<const bridge::EvalWorlds>> cache;
-  const std::string key = path + "\n" + scenes_dir + "\n" + robot_yaml + "\n" +
-                          (need_scene ? "s" : "-") + (need_physics ? "p" : "-");
-  std::lock_guard<std::mutex> lock(mutex);
-  if (auto hit = cache[key].lock()) return hit;
-  sim::BodySpec body;
-  if (!robot_yaml.empty()) body = sim::loadBodySpec(robot_yaml);
-  const auto dirs = worldDirsOf(path);
-  std::shared_ptr<const bridge::EvalWorlds> worlds;
-  if (!dirs.empty()) {
-    worlds = std::make_shared<const bridge::EvalWorlds>(
-        bridge::EvalWorlds::fromWorldDirs(dirs, body, need_scene, need_physics));
-  } else {
-    if (!fs::exists(fs::path(path) / "scans.txt")) {
-      throw InputError(path, "",
-                       "not a connectivity folder (no scans.txt), a world folder (no world.yaml) "
-                       "or a folder of worlds");
-    }
-    std::vector<std::string> scans;
-    if (need_scene) scans = bridge::NavGraphSet::load(path).scanIds();
-    worlds = std::make_shared<const bridge::EvalWorlds>(bridge::EvalWorlds::fromConnectivity(
-        path, scenes_dir, "z", scans, body, need_scene, need_physics));
-  }
-  cache[key] = worlds;
-  return worlds;
 }
 
 }  // namespace navbridge::python

@@ -1,30 +1,34 @@
 // The `MatterSim` Python module: MatterSim's batched API (spec/VLN-FORMATS.md §2) with its exact
 // semantics in teleport mode, over bridge::GraphSim; plus setEmbodiment(), which runs the same
-// agent loop on a robot body (kinematic or physics) through bridge::EmbodiedSession.
-// docs/python.md describes it.
+// agent loop on a robot body (kinematic or physics) through python/embodiment.h, a library
+// loaded only then (and for navbridge world folders). docs/python.md describes it.
 
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <filesystem>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
-#include "bridge/graph_sim.h"
-#include "bridge/session.h"
+#include "bridge/graph/graph_sim.h"
 #include "python/common.h"
-#include "sim/angles.h"
-#include "sim/error.h"
+#include "python/embodiment.h"
+#include "python/world_dirs.h"
+#include "sim/core/angles.h"
+#include "sim/core/error.h"
 
 namespace navbridge::python {
 namespace {
 
 namespace py = pybind11;
-using bridge::BridgeMode;
 using bridge::GraphSim;
 using bridge::GraphSimConfig;
 using bridge::NavGraph;
+using bridge::NavGraphSet;
 using bridge::SimState;
 using bridge::ViewPoint;
 
@@ -62,22 +66,22 @@ struct Impl {
   std::string dataset_path = "./data/v1/scans/";
   bool rendering = true, depth = false, preload = false;
   int cache_size = 200;
-  // Embodiment.
-  BridgeMode mode = BridgeMode::kTeleport;
-  std::string robot_yaml;
-  bridge::BridgeConfig bridge_config;
-  // Runtime.
+  // Embodiment (setEmbodiment; the paths are filled in at load).
+  EmbodimentOptions body_options{"teleport", "", "", 1000, "", "", 1};
+  // Runtime. The graphs are either `teleport_graphs` (a connectivity folder in teleport mode) or
+  // the bodies' (`body`, from the embodiment library).
   bool initialized = false;
-  std::shared_ptr<const bridge::EvalWorlds> worlds;
-  std::unique_ptr<GraphSim> sim;                                   // teleport
-  std::vector<std::unique_ptr<bridge::EmbodiedSession>> sessions;  // embodied, per agent
+  std::shared_ptr<const NavGraphSet> teleport_graphs;
+  std::unique_ptr<Embodiment> body;
+  std::unique_ptr<GraphSim> sim;  // teleport
   std::vector<SimState> emb_states;
   std::vector<EmbodiedExtras> extras;
   std::vector<py::object> proxies;
   std::vector<py::object> nav_lists;
   bool episode_started = false;
 
-  bool embodied() const { return mode != BridgeMode::kTeleport; }
+  bool embodied() const { return body_options.mode != "teleport"; }
+  const NavGraphSet& graphs() const { return body ? body->graphs() : *teleport_graphs; }
   std::size_t batch() const { return static_cast<std::size_t>(config.batch_size); }
   const SimState& state(std::size_t a) const {
     return embodied() ? emb_states[a] : sim->getState()[a];
@@ -243,28 +247,20 @@ class Simulator {
   /// navbridge's extra setter: "teleport" (MatterSim), "kinematic" or "physics" on `robot`.
   void setEmbodiment(const std::string& mode, const std::string& robot, const py::object& noise,
                      int max_actions) {
-    const BridgeMode m = bridge::parseBridgeMode(mode, "setEmbodiment: mode");
-    if (m != BridgeMode::kTeleport && robot.empty())
-      throw InputError("setEmbodiment", "robot", "required in " + mode + " mode");
-    if (max_actions < 1) throw InputError("setEmbodiment", "max_actions", "must be >= 1");
-    bridge::NoiseConfig noise_config;
-    if (!noise.is_none()) {
-      // A noise profile (configs/noise/*.yaml, docs/robustness.md).
-      if (m == BridgeMode::kTeleport)
-        throw InputError("setEmbodiment", "noise", "teleport mode has no body to be noisy");
-      noise_config = bridge::loadNoiseConfig(py::str(noise).cast<std::string>());
+    EmbodimentOptions o;
+    o.mode = mode;
+    o.robot_yaml = robot;
+    o.max_actions = max_actions;
+    if (!noise.is_none()) o.noise_yaml = py::str(noise).cast<std::string>();
+    // Plain teleport needs no check of the body library's (nor the library).
+    if (mode != "teleport" || !o.noise_yaml.empty() || max_actions < 1) {
+      embodimentLibrary().check(o);
     }
-    impl_->mode = m;
-    impl_->robot_yaml = robot;
-    impl_->bridge_config = bridge::BridgeConfig{};
-    impl_->bridge_config.noise = noise_config;
-    impl_->bridge_config.mode = m;
-    impl_->bridge_config.max_actions = max_actions;
-    impl_->sessions.clear();
+    impl_->body_options = o;
     impl_->episode_started = false;
     if (impl_->initialized) load();
   }
-  std::string embodiment() const { return bridge::bridgeModeName(impl_->mode); }
+  std::string embodiment() const { return impl_->body_options.mode; }
 
   void initialize() {
     if (impl_->initialized) return;
@@ -282,7 +278,7 @@ class Simulator {
       return;
     }
     // Validate exactly as GraphSim does (same messages), then start one body per agent.
-    GraphSim check(im.worlds->graphs(), im.config);
+    GraphSim check(im.graphs(), im.config);
     check.newEpisode(scans, vps, headings, elevations);
     startEmbodied(check);
   }
@@ -324,16 +320,38 @@ class Simulator {
   const std::shared_ptr<Impl>& impl() const { return impl_; }
 
  private:
+  // A connectivity folder's graphs, shared by the process like MatterSim's NavGraph singleton.
+  static std::shared_ptr<const NavGraphSet> sharedGraphs(const std::string& path) {
+    static std::mutex mutex;
+    static std::map<std::string, std::weak_ptr<const NavGraphSet>> cache;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (auto hit = cache[path].lock()) return hit;
+    auto graphs = std::make_shared<const NavGraphSet>(NavGraphSet::load(path));
+    cache[path] = graphs;
+    return graphs;
+  }
+
   void load() {
     Impl& im = *impl_;
-    const bool embodied = im.embodied();
-    im.worlds = sharedWorlds(im.nav_graph_path, im.dataset_path, im.robot_yaml, embodied,
-                             im.mode == BridgeMode::kPhysics);
-    im.sim = std::make_unique<GraphSim>(im.worlds->graphs(), im.config);
+    im.sim.reset();
+    im.body.reset();
+    im.teleport_graphs.reset();
+    namespace fs = std::filesystem;
+    if (!im.embodied() && worldDirsOf(im.nav_graph_path).empty() &&
+        fs::exists(fs::path(im.nav_graph_path) / "scans.txt")) {
+      im.teleport_graphs = sharedGraphs(im.nav_graph_path);
+    } else {
+      // World folders (and their world.yaml), bodies, or a path that is neither: the library
+      // reads them (and names what is wrong).
+      EmbodimentOptions o = im.body_options;
+      o.nav_graph_path = im.nav_graph_path;
+      o.dataset_path = im.dataset_path;
+      o.batch = im.batch();
+      im.body = embodimentLibrary().make(o);
+    }
+    im.sim = std::make_unique<GraphSim>(im.graphs(), im.config);
     im.emb_states.assign(im.batch(), SimState{});
     im.extras.assign(im.batch(), EmbodiedExtras{});
-    im.sessions.clear();
-    im.sessions.resize(im.batch());
     im.proxies.clear();
     im.nav_lists.clear();
     for (std::size_t a = 0; a < im.batch(); ++a) {
@@ -344,24 +362,16 @@ class Simulator {
 
   void refreshEmbodied(std::size_t a) {
     Impl& im = *impl_;
-    bridge::EmbodiedSession& s = *im.sessions[a];
-    const NavGraph& g = *s.world().graph;
+    const BodyState b = im.body->state(a);
     SimState& st = im.emb_states[a];
+    const NavGraph& g = im.graphs().scan(st.scanId);
     EmbodiedExtras& ex = im.extras[a];
-    const std::string& node_id =
-        s.done() ? (s.record().discrete_path.empty() ? st.location.viewpointId()
-                                                     : s.record().discrete_path.back())
-                 : s.observation().viewpoint_id;
-    const int ix = *g.find(node_id);
+    const int ix = *g.find(b.node_id.empty() ? st.location.viewpointId() : b.node_id);
     const Eigen::Vector3f& p = g.positionF(ix);
     st.location = ViewPoint{&g.viewpointId(ix), ix, p.x(), p.y(), p.z(), 0.0, 0.0, 0.0};
-    const bridge::PoseSample& pose = s.pose();
-    ex.pose[0] = pose.p_W.x();
-    ex.pose[1] = pose.p_W.y();
-    ex.pose[2] = pose.p_W.z();
-    ex.pose[3] = pose.heading_rad;
-    ex.ended = s.done();
-    const Eigen::Vector3d cam = pose.p_W + Eigen::Vector3d(0, 0, s.world().body.camera_height_m);
+    for (int i = 0; i < 4; ++i) ex.pose[i] = b.pose[i];
+    ex.ended = b.ended;
+    const Eigen::Vector3d cam(b.pose[0], b.pose[1], b.pose[2] + b.camera_height_m);
     populateEmbodied(im.config, g, cam, st, ex.candidate_of);
   }
 
@@ -369,19 +379,10 @@ class Simulator {
     Impl& im = *impl_;
     for (std::size_t a = 0; a < im.batch(); ++a) {
       const SimState& src = from.getState()[a];
-      const bridge::EmbodiedWorld& w = im.worlds->world(src.scanId);
-      if (!im.sessions[a] || &im.sessions[a]->world() != &w) {
-        im.sessions[a] = std::make_unique<bridge::EmbodiedSession>(w, im.bridge_config);
-      }
-      bridge::Episode e;
-      e.instr_id = "agent" + std::to_string(a);
-      e.scan = src.scanId;
-      e.path = {src.location.viewpointId()};
-      e.heading_rad = src.heading;
       {
         py::gil_scoped_release release;
-        im.sessions[a]->reset(
-            e, bridge::episodeSeed(static_cast<std::uint64_t>(im.config.seed), e.instr_id));
+        im.body->reset(a, src.scanId, src.location.viewpointId(), src.heading,
+                       static_cast<std::uint64_t>(im.config.seed));
       }
       SimState& st = im.emb_states[a];
       st.scanId = src.scanId;
@@ -428,19 +429,19 @@ class Simulator {
       st.step += 1;
       if (indices[a] > 0) {
         const int k = ex.candidate_of[static_cast<std::size_t>(indices[a])];
-        bridge::EmbodiedSession& s = *im.sessions[a];
-        if (s.done()) {
+        if (ex.ended) {
           ex.outcome = "episode-ended";
-          ex.reason = s.record().end;
+          ex.reason = im.body->state(a).end;
         } else {
           {
             py::gil_scoped_release release;
-            s.step(agent::Action::MoveTo(k));
+            im.body->step(a, k);
           }
-          if (const bridge::ActionRecord* r = s.lastAction()) {
-            ex.outcome = r->outcome;
-            ex.reason = r->reason;
-            ex.off_graph = r->off_graph;
+          const BodyState b = im.body->state(a);
+          if (b.acted) {
+            ex.outcome = b.outcome;
+            ex.reason = b.reason;
+            ex.off_graph = b.off_graph;
           }
         }
       }
@@ -519,9 +520,8 @@ PYBIND11_MODULE(MatterSim, m) {
       .def_property_readonly("rgb", [](const PyState&) { return py::none(); })
       .def_property_readonly("depth", [](const PyState&) { return py::none(); })
       // navbridge extras (both modes): the body's true pose and the last move's outcome.
-      .def_property_readonly(
-          "embodiment",
-          [](const PyState& p) { return navbridge::bridge::bridgeModeName(p.impl->mode); })
+      .def_property_readonly("embodiment",
+                             [](const PyState& p) { return p.impl->body_options.mode; })
       .def_property_readonly("pose",
                              [](const PyState& p) {
                                const Impl& im = *p.impl;
@@ -530,7 +530,7 @@ PYBIND11_MODULE(MatterSim, m) {
                                  return py::make_tuple(e.pose[0], e.pose[1], e.pose[2], e.pose[3]);
                                }
                                const SimState& s = p.s();
-                               const auto* g = im.worlds->graphs().find(s.scanId);
+                               const auto* g = im.graphs().find(s.scanId);
                                const double h = g ? g->record(s.location.ix).height : 0.0;
                                return py::make_tuple(s.location.x, s.location.y, s.location.z - h,
                                                      s.heading);

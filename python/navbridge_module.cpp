@@ -9,15 +9,16 @@
 #include <vector>
 
 #include "agent/dagger_expert.h"
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/metrics.h"
-#include "bridge/nav_graph_view.h"
-#include "bridge/session.h"
-#include "bridge/world.h"
+#include "bridge/episode/session.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/metrics/metrics.h"
+#include "bridge/run/evaluation.h"
+#include "bridge/run/nav_graph_view.h"
+#include "bridge/world/world.h"
 #include "python/common.h"
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "python/worlds.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 
 namespace navbridge::python {
 namespace {

@@ -1,5 +1,10 @@
-# navbridge_sim: scenes, robot bodies, physics (Bullet), collision (FCL), noise, rendering.
-# Every .cpp in this folder belongs to the library.
+# The simulator's libraries, from the bottom of the data flow up (docs/architecture.md):
+#
+#   navbridge_core    sim/core/    errors, angles, strict JSON/YAML input, random numbers, seeds,
+#                                  progress; nothing of ours below it
+#   navbridge_sim     sim/         scenes (assimp), robot bodies, FCL collision, Bullet physics,
+#                                  mesh export
+#   navbridge_render  sim/render/  the OSMesa renderer (cameras, panoramas, image output)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(assimp REQUIRED)
@@ -9,12 +14,18 @@ pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
-file(GLOB NAVBRIDGE_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(navbridge_sim ${NAVBRIDGE_SIM_SOURCES})
-target_include_directories(navbridge_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(navbridge_sim
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE ZLIB::ZLIB fmt::fmt assimp::assimp yaml-cpp PkgConfig::BULLET PkgConfig::FCL
-          PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs Threads::Threads)
-target_include_directories(navbridge_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-navbridge_warnings(navbridge_sim)
+navbridge_library(navbridge_core
+  SOURCES core/error.cpp core/json_input.cpp core/progress.cpp core/rng.cpp core/yaml_config.cpp
+  PUBLIC nlohmann_json::nlohmann_json yaml-cpp
+  PRIVATE fmt::fmt ZLIB::ZLIB)
+
+navbridge_library(navbridge_sim
+  SOURCES body_spec.cpp collision.cpp mesh_export.cpp physics.cpp scene.cpp
+  PUBLIC navbridge_core Eigen3::Eigen
+  PRIVATE fmt::fmt assimp::assimp yaml-cpp PkgConfig::BULLET PkgConfig::FCL Threads::Threads)
+
+navbridge_library(navbridge_render
+  SOURCES render/render.cpp render/render_config.cpp
+  PUBLIC navbridge_sim
+  PRIVATE fmt::fmt yaml-cpp PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(navbridge_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -7,8 +7,8 @@
 #include <set>
 #include <sstream>
 
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 
 namespace navbridge::sim {
 namespace {

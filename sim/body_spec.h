@@ -23,7 +23,7 @@
 
 #include <string>
 
-#include "sim/angles.h"
+#include "sim/core/angles.h"
 
 namespace navbridge::sim {
 

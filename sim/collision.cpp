@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::sim {
 namespace {

@@ -9,7 +9,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::sim {
 namespace {

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "sim/collision.h"
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::sim {
 namespace {

@@ -122,7 +122,7 @@ struct VelocityCommand {
   double forward_mps = 0.0;  ///< along the heading.
   double lateral_mps = 0.0;  ///< to the right of the heading; holonomic drives only.
   /// Rate of change of the heading: positive turns clockwise seen from above (navbridge
-  /// heading convention, sim/angles.h).
+  /// heading convention, sim/core/angles.h).
   double heading_rate_radps = 0.0;
 };
 

@@ -4,7 +4,7 @@
 //
 // The body frame B: origin on the body's vertical axis at the bottom of the body (the floor point
 // it stands on), +z up, +y forward (along the heading), +x to the right. A pose X_WB places B in
-// the world frame W (z up, metres). The heading h follows sim/angles.h: 0 faces +y, increasing
+// the world frame W (z up, metres). The heading h follows sim/core/angles.h: 0 faces +y, increasing
 // clockwise seen from above, so B's forward axis is (sin h, cos h, 0) in W and the rotation R_WB
 // is the rotation by -h about +z.
 
@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "sim/angles.h"
+#include "sim/core/angles.h"
 
 namespace navbridge::sim {
 

@@ -16,7 +16,7 @@
 #include <system_error>
 #include <utility>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::sim {
 namespace {

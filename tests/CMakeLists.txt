@@ -13,26 +13,34 @@ target_compile_definitions(navbridge_test_common INTERFACE
   NAVBRIDGE_BINARY_DIR="${PROJECT_BINARY_DIR}"
   # mpiexec when navbridge was built with --mpi support, else empty (the MPI tests skip).
   NAVBRIDGE_MPIEXEC="$<$<BOOL:${NAVBRIDGE_HAVE_MPI}>:${NAVBRIDGE_MPIEXEC}>")
-target_link_libraries(navbridge_test_common INTERFACE GTest::gtest GTest::gtest_main)
+target_link_libraries(navbridge_test_common INTERFACE GTest::gtest GTest::gtest_main fmt::fmt
+                                                     Threads::Threads)
 
-# Every tests/<folder>/<name>_test.cpp is one GoogleTest program, <folder>_<name>_test, linked
-# with every navbridge library. They all depend on the navbridge program, which the end-to-end
-# tests run.
+# Every tests/<path>/<name>_test.cpp is one GoogleTest program, <path>_<name>_test with the
+# slashes as underscores; the tree mirrors the libraries' (tests/bridge/motion/planner_test.cpp
+# tests bridge/motion/planner.cpp). Each links every library but MARVAL's, which only its own
+# tests and the training tests load. They all depend on the navbridge programs, which the
+# end-to-end tests run.
 find_package(ZLIB REQUIRED)
-file(GLOB NAVBRIDGE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
+find_package(assimp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+file(GLOB_RECURSE NAVBRIDGE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${NAVBRIDGE_TEST_SOURCES})
-  get_filename_component(folder ${src} DIRECTORY)
-  get_filename_component(folder ${folder} NAME)
-  get_filename_component(name ${src} NAME_WE)
-  set(target ${folder}_${name})
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+  string(REGEX REPLACE "\\.cpp$" "" target ${rel})
+  string(REPLACE "/" "_" target ${target})
   add_executable(${target} ${src})
-  target_link_libraries(${target} PRIVATE navbridge_test_common navbridge_bridge navbridge_sim
-                                          navbridge_agent ZLIB::ZLIB)
+  target_link_libraries(${target} PRIVATE navbridge_test_common navbridge_report navbridge_authoring
+                                          ZLIB::ZLIB assimp::assimp opencv_core opencv_imgcodecs)
+  target_include_directories(${target} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  if(rel MATCHES "marval|^bridge/train/|configs_test")
+    target_link_libraries(${target} PRIVATE navbridge_train)
+  endif()
   navbridge_warnings(${target})
-  add_dependencies(${target} navbridge)
+  add_dependencies(${target} navbridge_programs)
   # End-to-end tests of the program (tests/cli) are labelled e2e; the sanitizer build runs the
   # unit label only.
-  if(folder STREQUAL "cli")
+  if(rel MATCHES "^cli/")
     set(label e2e)
   else()
     set(label unit)

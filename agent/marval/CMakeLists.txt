@@ -1,12 +1,12 @@
 # navbridge_marval: the MARVAL agent (libtorch model, SentencePiece tokenizer, checkpoints).
-# libtorch is found in the top-level CMakeLists.txt.
-add_library(navbridge_marval checkpoint.cpp inputs.cpp marval_agent.cpp model.cpp threads.cpp
-                            tokenizer.cpp)
-target_include_directories(navbridge_marval PUBLIC ${PROJECT_SOURCE_DIR})
+# libtorch is found in the top-level CMakeLists.txt. Only training links this library; `--agent
+# marval:` loads it at run time (agent/marval_loader.h), so nothing else loads libtorch.
+navbridge_library(navbridge_marval
+  SOURCES checkpoint.cpp inputs.cpp library.cpp marval_agent.cpp model.cpp threads.cpp
+          tokenizer.cpp
+  PUBLIC navbridge_agent ${TORCH_LIBRARIES}
+  PRIVATE ${CMAKE_DL_LIBS})
 target_include_directories(navbridge_marval SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
-target_link_libraries(navbridge_marval PUBLIC navbridge_agent navbridge_sim ${TORCH_LIBRARIES}
-                                       PRIVATE ${CMAKE_DL_LIBS})
-navbridge_warnings(navbridge_marval)
 
 # SentencePiece behind a C interface, loaded privately at run time (tokenizer.h says why).
 find_package(PkgConfig REQUIRED)

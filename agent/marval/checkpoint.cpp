@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <numeric>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::agent::marval {
 namespace {

@@ -6,7 +6,7 @@
 #include <map>
 
 #include "agent/directions.h"
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::agent::marval {
 namespace F = torch::nn::functional;

@@ -10,7 +10,7 @@
 #include <mutex>
 #include <string>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 #ifndef NAVBRIDGE_SPM_MODULE_PATH
 #define NAVBRIDGE_SPM_MODULE_PATH ""

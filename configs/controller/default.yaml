@@ -1,4 +1,4 @@
-# Controller settings for physics mode (bridge/controller.h, docs/planning.md). The defaults.
+# Controller settings for physics mode (bridge/motion/controller.h, docs/planning.md). The defaults.
 goal_tolerance_m: 0.2      # distance to the node that counts as arrived
 lookahead_m: 0.5           # pure-pursuit look-ahead
 turn_in_place_rad: 0.35    # turn on the spot above this heading error

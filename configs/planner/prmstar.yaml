@@ -1,4 +1,4 @@
-# Planner settings (bridge/planner.h, docs/planning.md). These are the defaults.
+# Planner settings (bridge/motion/planner.h, docs/planning.md). These are the defaults.
 algorithm: prmstar      # rrtconnect | prmstar | bitstar
 max_iterations: 1000    # OMPL iterations per query (deterministic budget)
 max_time_s: 5.0         # wall-clock guard, well above what the iterations take

@@ -1,4 +1,4 @@
-# Renderer settings (sim/render.h, docs/rendering.md): 36 views of 224 x 224 at a 60-degree
+# Renderer settings (sim/render/render.h, docs/rendering.md): 36 views of 224 x 224 at a 60-degree
 # vertical field of view, resampled from a cube map rendered once per pose.
 width: 224
 height: 224

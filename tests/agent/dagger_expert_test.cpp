@@ -6,11 +6,11 @@
 #include <cmath>
 #include <memory>
 
-#include "bridge/embodied.h"
-#include "bridge/episodes.h"
-#include "bridge/nav_graph.h"
-#include "bridge/nav_graph_view.h"
-#include "bridge/world.h"
+#include "bridge/episode/runner.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/run/nav_graph_view.h"
+#include "bridge/world/world.h"
 #include "tests/common/test_data.h"
 
 namespace navbridge::agent {

@@ -10,14 +10,14 @@
 #include <map>
 #include <thread>
 
-#include "bridge/agent_factory.h"
-#include "bridge/embodied.h"
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/nav_graph_view.h"
-#include "bridge/world.h"
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "bridge/episode/runner.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/run/agent_factory.h"
+#include "bridge/run/evaluation.h"
+#include "bridge/run/nav_graph_view.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "tests/common/temp_dir_test.h"
 
 namespace navbridge::agent {

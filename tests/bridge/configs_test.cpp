@@ -6,13 +6,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bridge/controller.h"
-#include "bridge/marval_train.h"
-#include "bridge/noise.h"
-#include "bridge/planner.h"
+#include "bridge/motion/controller.h"
+#include "bridge/motion/noise.h"
+#include "bridge/motion/planner.h"
+#include "bridge/train/marval_train.h"
 #include "sim/body_spec.h"
-#include "sim/error.h"
-#include "sim/render.h"
+#include "sim/core/error.h"
+#include "sim/render/render.h"
 #include "tests/common/input_error.h"
 #include "tests/common/test_data.h"
 

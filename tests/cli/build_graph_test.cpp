@@ -8,9 +8,9 @@
 #include <fstream>
 #include <regex>
 
-#include "bridge/nav_graph.h"
-#include "bridge/world.h"
-#include "sim/json_input.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/world/world.h"
+#include "sim/core/json_input.h"
 #include "tests/common/run_command.h"
 #include "tests/common/temp_dir_test.h"
 #include "tests/common/test_data.h"

@@ -8,8 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sim/json_input.h"
-#include "sim/render.h"
+#include "sim/core/json_input.h"
+#include "sim/render/render.h"
 #include "tests/common/run_command.h"
 #include "tests/common/temp_dir_test.h"
 #include "tests/common/test_data.h"

@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "sim/json_input.h"
+#include "sim/core/json_input.h"
 #include "tests/common/run_command.h"
 #include "tests/common/temp_dir_test.h"
 #include "tests/common/test_data.h"

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "bridge/nav_graph.h"
+#include "bridge/graph/nav_graph.h"
 
 namespace navbridge::testing {
 

@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <memory>
 
-#include "bridge/embodied.h"
-#include "bridge/nav_graph.h"
+#include "bridge/episode/runner.h"
+#include "bridge/graph/nav_graph.h"
 #include "sim/collision.h"
 #include "sim/physics.h"
 #include "tests/common/graph_fixtures.h"

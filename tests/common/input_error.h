@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 namespace navbridge::testing {
 

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "bridge/nav_graph.h"
-#include "sim/error.h"
+#include "bridge/graph/nav_graph.h"
+#include "sim/core/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace navbridge;

@@ -5,8 +5,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "bridge/episodes.h"
-#include "sim/error.h"
+#include "bridge/graph/episodes.h"
+#include "sim/core/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

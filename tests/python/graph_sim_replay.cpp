@@ -17,10 +17,10 @@
 #include <exception>
 #include <filesystem>
 
-#include "bridge/graph_sim.h"
-#include "bridge/world.h"
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "bridge/graph/graph_sim.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 
 namespace nb = navbridge;
 namespace fs = std::filesystem;

@@ -2,7 +2,7 @@
 """Independent reference implementation of the VLN episode metrics (stdlib only).
 
 Written from spec/VLN-FORMATS.md (§1.4 graph, §3 formats, §4 goal metrics, §5 path fidelity)
-and the definitions in bridge/metrics.h, not from the C++ code, so that the two can be compared.
+and the definitions in bridge/metrics/metrics.h, not from the C++ code, so that the two can be compared.
 
 Graph (§1.4): one node per record of <scan>_connectivity.json. Edge (i, j) iff included[i],
 unobstructed[i][j] and included[j]; weight = 3-D euclidean distance of the pose translations

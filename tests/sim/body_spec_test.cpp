@@ -8,7 +8,7 @@
 #include <map>
 #include <string>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 #include "tests/common/test_data.h"
 
 namespace navbridge::sim {

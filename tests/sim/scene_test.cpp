@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 #include "tests/common/test_data.h"
 
 namespace navbridge::sim {

@@ -8,7 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bridge/graph_build.h"
+#include "bridge/authoring/graph_build.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 #include "sim/scene.h"

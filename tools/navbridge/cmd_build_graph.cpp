@@ -9,19 +9,19 @@
 #include <memory>
 #include <string>
 
-#include "bridge/graph_build.h"
-#include "bridge/nav_graph.h"
-#include "bridge/progress.h"
+#include "bridge/authoring/graph_build.h"
+#include "bridge/graph/nav_graph.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
-#include "sim/error.h"
+#include "sim/core/error.h"
+#include "sim/core/progress.h"
 #include "sim/scene.h"
 #include "tools/navbridge/build_graph_options.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {
 
-// The shared progress bar (bridge/progress.h), one bar per stage of the build.
+// The shared progress bar (sim/core/progress.h), one bar per stage of the build.
 class GraphProgressBar {
  public:
   explicit GraphProgressBar(bool quiet) : quiet_(quiet) {}

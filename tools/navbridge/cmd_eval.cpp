@@ -6,14 +6,14 @@
 #include <memory>
 #include <set>
 
-#include "bridge/agent_factory.h"
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/observations.h"
-#include "bridge/world.h"
+#include "bridge/episode/observations.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/run/agent_factory.h"
+#include "bridge/run/evaluation.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
-#include "sim/error.h"
-#include "sim/render.h"
+#include "sim/core/error.h"
+#include "sim/render/render.h"
 #include "sim/scene.h"
 #include "tools/navbridge/commands.h"
 #include "tools/navbridge/eval_setup.h"

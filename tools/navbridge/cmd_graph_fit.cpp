@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "bridge/graph_build.h"
-#include "bridge/world.h"
+#include "bridge/authoring/graph_build.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
-#include "sim/error.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

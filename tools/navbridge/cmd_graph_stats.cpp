@@ -2,10 +2,10 @@
 
 #include <cstdio>
 
-#include "bridge/graph_stats.h"
-#include "bridge/nav_graph.h"
-#include "bridge/world.h"
-#include "sim/error.h"
+#include "bridge/graph/graph_stats.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

@@ -4,11 +4,11 @@
 #include <filesystem>
 #include <memory>
 
-#include "bridge/map.h"
-#include "bridge/world.h"
+#include "bridge/report/map.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

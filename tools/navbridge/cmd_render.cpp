@@ -9,11 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bridge/world.h"
-#include "sim/angles.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
-#include "sim/error.h"
-#include "sim/render.h"
+#include "sim/core/angles.h"
+#include "sim/core/error.h"
+#include "sim/render/render.h"
 #include "sim/scene.h"
 #include "tools/navbridge/commands.h"
 

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "bridge/report.h"
+#include "bridge/report/report.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "bridge/noise.h"
-#include "bridge/robustness.h"
-#include "sim/error.h"
+#include "bridge/motion/noise.h"
+#include "bridge/run/robustness.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 #include "tools/navbridge/eval_setup.h"
 #include "tools/navbridge/mpi_session.h"

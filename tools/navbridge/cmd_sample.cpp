@@ -7,9 +7,9 @@
 #include <memory>
 #include <string>
 
-#include "bridge/world.h"
-#include "bridge/worldgen/episode_sampler.h"
-#include "sim/error.h"
+#include "bridge/authoring/worldgen/episode_sampler.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

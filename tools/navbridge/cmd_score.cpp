@@ -6,10 +6,10 @@
 #include <fstream>
 #include <memory>
 
-#include "bridge/episodes.h"
-#include "bridge/nav_graph.h"
-#include "bridge/scoring.h"
-#include "sim/error.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/metrics/scoring.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

@@ -1,11 +1,11 @@
-// navbridge train: MARVAL's training recipe from a settings file (bridge/marval_train.h).
+// navbridge train: MARVAL's training recipe from a settings file (bridge/train/marval_train.h).
 
 #include <unistd.h>
 
 #include <cstdio>
 #include <memory>
 
-#include "bridge/marval_train.h"
+#include "bridge/train/marval_train.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

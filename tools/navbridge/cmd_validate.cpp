@@ -4,12 +4,12 @@
 #include <memory>
 #include <set>
 
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/validation.h"
-#include "bridge/world.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/run/evaluation.h"
+#include "bridge/run/validation.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
-#include "sim/error.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

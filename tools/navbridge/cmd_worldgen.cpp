@@ -6,10 +6,10 @@
 #include <memory>
 #include <string>
 
-#include "bridge/progress.h"
-#include "bridge/worldgen/scene_world.h"
-#include "bridge/worldgen/worldgen.h"
-#include "sim/error.h"
+#include "bridge/authoring/worldgen/scene_world.h"
+#include "bridge/authoring/worldgen/worldgen.h"
+#include "sim/core/error.h"
+#include "sim/core/progress.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

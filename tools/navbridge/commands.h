@@ -4,6 +4,8 @@
 // function that runs it (returning the exit status). The tool stays thin: every command parses
 // options and calls the libraries.
 
+#include <array>
+#include <cstring>
 #include <functional>
 #include <map>
 #include <string>
@@ -14,6 +16,54 @@
 namespace navbridge::tools {
 
 using Command = std::function<int()>;
+
+/// One sub-command: `navbridge NAME ...` runs the program libexec/navbridge/navbridge-NAME
+/// (tools/navbridge/main.cpp), so each command loads only the libraries it uses.
+struct CommandInfo {
+  const char* name;
+  const char* help;
+};
+
+/// Every sub-command, in the order `navbridge --help` lists them.
+inline constexpr std::array<CommandInfo, 14> kCommands{{
+    {"graph-stats", "Print node, edge, edge-length and degree statistics of navigation graphs"},
+    {"build-graph", "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)"},
+    {"graph-fit",
+     "Grid-search the edge rule's weights against worlds' own graphs (precision, recall, F1)"},
+    {"score", "Score an R2R/RxR submission on the navigation graphs with the official metrics"},
+    {"worldgen",
+     "Generate a procedural house world (mesh, graph, objects, R2R/RxR episodes) from a seed"},
+    {"sample", "Sample R2R- or RxR-style trajectories with templated instructions on a world"},
+    {"eval",
+     "Run an agent on episodes with a body: teleport, kinematic or physics, discrete vs "
+     "continuous metrics"},
+    {"validate",
+     "Check which graph edges, episodes and submissions a robot body can execute on the meshes"},
+    {"robustness",
+     "Sweep actuation, slip, drift, localisation or start-pose noise: metrics with 95% "
+     "intervals and plots"},
+    {"merge", "Join the shards of an eval run (--shard i/K or job arrays) into one run folder"},
+    {"map", "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)"},
+    {"report",
+     "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)"},
+    {"train",
+     "Train the MARVAL agent (pretraining on generated worlds, fine-tuning, DAgger) into a "
+     "checkpoint for --agent marval:FILE"},
+    {"render", "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)"},
+}};
+
+/// The command called `name`, or null.
+inline const CommandInfo* findCommand(const char* name) {
+  for (const CommandInfo& c : kCommands) {
+    if (std::strcmp(c.name, name) == 0) return &c;
+  }
+  return nullptr;
+}
+
+/// The main() of one command's program: parses `argv` (the command's own options) with the
+/// options `add` registers, runs the command and maps errors to the exit status (0 success,
+/// 1 a run-time failure, 2 bad input).
+int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, char** argv);
 
 /// Where the scenes and graphs come from, for commands that need worlds (eval, validate):
 /// world folders, or a Matterport3D-style connectivity folder with scene meshes.

@@ -12,9 +12,9 @@
 #include <string>
 #include <thread>
 
-#include "bridge/agent_factory.h"
-#include "bridge/world.h"
-#include "sim/error.h"
+#include "bridge/run/agent_factory.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
 #include "sim/scene.h"
 #include "tools/navbridge/mpi_session.h"
 

@@ -10,9 +10,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bridge/episodes.h"
-#include "bridge/evaluation.h"
-#include "bridge/observations.h"
+#include "bridge/episode/observations.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/run/evaluation.h"
 #include "sim/body_spec.h"
 #include "tools/navbridge/commands.h"
 

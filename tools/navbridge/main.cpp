@@ -1,76 +1,66 @@
 // navbridge: run discrete-graph VLN agents on an embodied robot body.
 //
+// This program only dispatches: `navbridge NAME ARGS...` replaces itself (execv) with
+// libexec/navbridge/navbridge-NAME ARGS..., the program of that one command, which links only
+// the libraries the command uses (docs/architecture.md). So `navbridge --help` and `navbridge
+// score` load no physics, renderer or libtorch.
+//
 // Exit status: 0 success, 1 a run-time failure, 2 bad input (files, options).
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
-#include <map>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
-#include "sim/error.h"
 #include "tools/navbridge/commands.h"
 
+namespace {
+
+// The folder of this executable (from /proc/self/exe), with a trailing slash.
+std::string selfDir() {
+  std::vector<char> buf(4096);
+  const ssize_t n = readlink("/proc/self/exe", buf.data(), buf.size() - 1);
+  if (n <= 0) return "";
+  std::string path(buf.data(), static_cast<std::size_t>(n));
+  return path.substr(0, path.rfind('/') + 1);
+}
+
+[[noreturn]] void runProgram(const char* name, int argc, char** argv) {
+  const std::string program = selfDir() + "../libexec/navbridge/navbridge-" + name;
+  std::vector<char*> args;
+  args.push_back(const_cast<char*>(program.c_str()));
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+  execv(program.c_str(), args.data());
+  std::fprintf(stderr, "navbridge: failed: cannot run %s: %s\n", program.c_str(),
+               std::strerror(errno));
+  std::exit(1);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc >= 2 && navbridge::tools::findCommand(argv[1]) != nullptr) {
+    runProgram(argv[1], argc, argv);
+  }
+  // No command given (or an unknown one): the overview, or CLI11's message for the mistake.
   CLI::App app{
       "navbridge: evaluate Matterport3D-graph navigation agents (R2R, RxR, MARVAL) on the\n"
       "navigation graphs and, embodied, on a robot body in mesh scenes.\n"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "navbridge 0.1.0");
-
-  std::map<CLI::App*, navbridge::tools::Command> commands;
-  auto add = [&](navbridge::tools::Command (*f)(CLI::App&), const char* name, const char* help) {
-    CLI::App* sub = app.add_subcommand(name, help);
-    commands[sub] = f(*sub);
-  };
-  add(navbridge::tools::addGraphStats, "graph-stats",
-      "Print node, edge, edge-length and degree statistics of navigation graphs");
-  add(navbridge::tools::addBuildGraph, "build-graph",
-      "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)");
-  add(navbridge::tools::addGraphFit, "graph-fit",
-      "Grid-search the edge rule's weights against worlds' own graphs (precision, recall, F1)");
-  add(navbridge::tools::addScore, "score",
-      "Score an R2R/RxR submission on the navigation graphs with the official metrics");
-  add(navbridge::tools::addWorldgen, "worldgen",
-      "Generate a procedural house world (mesh, graph, objects, R2R/RxR episodes) from a seed");
-  add(navbridge::tools::addSample, "sample",
-      "Sample R2R- or RxR-style trajectories with templated instructions on a world");
-  add(navbridge::tools::addEval, "eval",
-      "Run an agent on episodes with a body: teleport, kinematic or physics, discrete vs "
-      "continuous metrics");
-  add(navbridge::tools::addValidate, "validate",
-      "Check which graph edges, episodes and submissions a robot body can execute on the meshes");
-  add(navbridge::tools::addRobustness, "robustness",
-      "Sweep actuation, slip, drift, localisation or start-pose noise: metrics with 95% "
-      "intervals and plots");
-  add(navbridge::tools::addMerge, "merge",
-      "Join the shards of an eval run (--shard i/K or job arrays) into one run folder");
-  add(navbridge::tools::addMap, "map",
-      "Draw a top-down map of a world per storey, and of an eval episode on it (PNG)");
-  add(navbridge::tools::addReport, "report",
-      "Write a static HTML report of an eval, validate or robustness run (RUN_DIR/report/)");
-  add(navbridge::tools::addTrain, "train",
-      "Train the MARVAL agent (pretraining on generated worlds, fine-tuning, DAgger) into a "
-      "checkpoint for --agent marval:FILE");
-  add(navbridge::tools::addRender, "render",
-      "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)");
-
+  for (const auto& c : navbridge::tools::kCommands) app.add_subcommand(c.name, c.help);
+  app.footer("Run `navbridge COMMAND --help` for a command's options.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  try {
-    for (auto& [sub, run] : commands) {
-      if (sub->parsed()) return run();
-    }
-  } catch (const navbridge::InputError& e) {
-    std::fprintf(stderr, "navbridge: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navbridge: failed: %s\n", e.what());
-    return 1;
-  }
-  return 1;
+  return 2;
 }

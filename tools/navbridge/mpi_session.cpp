@@ -2,7 +2,7 @@
 
 #include <cstdlib>
 
-#include "sim/error.h"
+#include "sim/core/error.h"
 
 #ifdef NAVBRIDGE_WITH_MPI
 #include <mpi.h>

@@ -1,8 +1,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "sim/error.h"
-#include "sim/json_input.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

@@ -1,4 +1,4 @@
-#include "sim/error.h"
+#include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {

@@ -1,0 +1,123 @@
+#pragma once
+
+// View observations: the 36 panorama views at the body's true camera pose and the view towards
+// each candidate, rendered (sim/render/render.h) and encoded by a feature extractor into
+// agent::Observation::views and agent::Candidate::feature. docs/rendering.md has the feature
+// layout.
+//
+// Thread safety: an ObservationRendering (settings and scenes) is shared read-only by all
+// threads; each thread makes its own ViewObserver (an OSMesa context and an extractor), which is
+// not thread-safe.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "agent/agent.h"
+#include "sim/render/render.h"
+#include "sim/scene.h"
+
+namespace navbridge::bridge {
+
+/// Encodes one rendered view into a fixed-size feature vector.
+class FeatureExtractor {
+ public:
+  virtual ~FeatureExtractor() = default;
+  /// "builtin", "semantic" or "onnx:PATH".
+  virtual std::string name() const = 0;
+  /// Floats per view.
+  virtual int size() const = 0;
+  /// The render channels encode() reads (sim::RenderChannel bits).
+  virtual unsigned channels() const = 0;
+  /// Writes size() floats for `view` to `out`.
+  virtual void encode(const sim::ViewImage& view, float* out) = 0;
+  /// Called once with the scene the views come from, before any encode().
+  virtual void bindScene(const sim::Scene& /*scene*/) {}
+};
+
+/// The built-in descriptor: 128 floats, deterministic, no weights (layout in docs/rendering.md):
+/// [0, 64) colour histogram (4 levels a channel, fractions of pixels), [64, 96) object-id
+/// histogram (nothing, structure, then object id mod 30), [96, 128) depth statistics.
+constexpr int kBuiltinFeatureSize = 128;
+
+/// "semantic": the built-in layout with floats 66-95 binned by object class, not object id: 66 +
+/// semanticClassBin(class), the class being the name of the object's material up to its first
+/// '/' (worldgen's materials are "<label>/<colour>"). Bins 0-25 are the 26 classes of the
+/// generated worlds, 26-29 any other class (hashed); they mean the same in every world.
+int semanticClassBin(const std::string& label);
+
+/// Makes an extractor from its spec: "builtin", "semantic", or "onnx:PATH" (an ONNX image encoder
+/// run by OpenCV's DNN module on the RGB view, resized to the model's input of `onnx_input_px`
+/// squared, scaled to [0, 1] and normalised with the ImageNet mean and standard deviation, NCHW;
+/// the output is flattened). Throws InputError naming `source` for an unknown spec and naming the
+/// model file when it cannot be loaded or run.
+std::unique_ptr<FeatureExtractor> makeFeatureExtractor(const std::string& spec,
+                                                       const std::string& source = "--features",
+                                                       int onnx_input_px = 224);
+
+/// The built-in descriptor of one view (the function behind "builtin"); `out` has
+/// kBuiltinFeatureSize floats. The view needs RGB, depth and object ids. With `object_bin`
+/// (object id -> 0..29, -1 for none), objects are binned by it ("semantic") instead of id mod 30.
+void builtinDescriptor(const sim::ViewImage& view, float* out,
+                       const std::vector<int>* object_bin = nullptr);
+
+struct ObservationConfig {
+  sim::RenderConfig render;
+  std::string features = "builtin";  ///< builtin | semantic | onnx:PATH
+};
+
+/// Renders and encodes the views of one scene. One per thread.
+class ViewObserver {
+ public:
+  ViewObserver(const sim::Scene& scene, const ObservationConfig& config);
+  ~ViewObserver();
+  ViewObserver(const ViewObserver&) = delete;
+  ViewObserver& operator=(const ViewObserver&) = delete;
+
+  /// Fills obs.views (the 36 views at optical centre `p_WC`, world-fixed as in Matterport3D:
+  /// view step 0 faces heading 0) with their directions, relative to (obs.heading_rad,
+  /// obs.elevation_rad), and features; and each obs.candidates[k].feature with the features of
+  /// the view towards the candidate (at its heading_rad and elevation_rad, which must be set).
+  void observe(const Eigen::Vector3d& p_WC, agent::Observation& obs);
+
+  const FeatureExtractor& extractor() const { return *extractor_; }
+  sim::Renderer& renderer() { return *renderer_; }
+  /// The panorama of the last observe().
+  const sim::Panorama& panorama() const { return panorama_; }
+
+ private:
+  ObservationConfig config_;
+  std::unique_ptr<sim::Renderer> renderer_;
+  std::unique_ptr<FeatureExtractor> extractor_;
+  sim::Panorama panorama_;
+  sim::ViewImage candidate_view_;
+};
+
+/// Fills the direction fields of `view` (index, angles and bins) for an agent at heading
+/// `agent_heading_rad` and camera elevation `agent_elevation_rad`.
+void setViewDirection(int view_index, double agent_heading_rad, double agent_elevation_rad,
+                      agent::View& view);
+
+/// The settings and scenes views are rendered from, by scan. Shared read-only; makes one
+/// ViewObserver per thread and scan.
+class ObservationRendering {
+ public:
+  /// Checks the feature spec (loading an ONNX model once); InputError for bad settings.
+  explicit ObservationRendering(ObservationConfig config);
+  void addScene(const std::string& scan, std::shared_ptr<const sim::Scene> scene);
+  /// A new observer for `scan`; InputError when no scene was added for it.
+  std::unique_ptr<ViewObserver> makeObserver(const std::string& scan) const;
+  const ObservationConfig& config() const { return config_; }
+  int featureSize() const { return feature_size_; }
+
+ private:
+  ObservationConfig config_;
+  int feature_size_ = 0;
+  std::map<std::string, std::shared_ptr<const sim::Scene>> scenes_;
+};
+
+}  // namespace navbridge::bridge

@@ -1,0 +1,752 @@
+#include "bridge/episode/runner.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <random>
+
+#include "agent/directions.h"
+#include "bridge/episode/observations.h"
+#include "bridge/motion/localiser.h"
+#include "sim/core/angles.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
+#include "sim/pose.h"
+
+namespace navbridge::bridge {
+
+BridgeMode parseBridgeMode(const std::string& text, const std::string& source) {
+  if (text == "teleport") return BridgeMode::kTeleport;
+  if (text == "kinematic") return BridgeMode::kKinematic;
+  if (text == "physics") return BridgeMode::kPhysics;
+  throw InputError(source, "", "expected teleport, kinematic or physics, got " + text);
+}
+
+const char* bridgeModeName(BridgeMode mode) {
+  switch (mode) {
+    case BridgeMode::kTeleport:
+      return "teleport";
+    case BridgeMode::kKinematic:
+      return "kinematic";
+    case BridgeMode::kPhysics:
+      return "physics";
+  }
+  return "unknown";
+}
+
+std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : instr_id) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  // splitmix64 of the combination.
+  std::uint64_t z = h ^ (run_seed + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// Everything an episode mutates.
+struct EpisodeRunner::State {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // body floor point (true)
+  double heading_rad = 0.0;
+  double t_s = 0.0;
+  double next_record_s = 0.0;
+  int node = -1;        // localised node
+  bool on_node = true;  // the true pose is exactly the node's (snapped) floor point
+  int contacts = 0;
+  std::vector<ContactRecord> contact_points;
+  bool fell = false;
+  // The last plan that failed, and from where: retrying from the same pose gives the same
+  // answer, so it is not planned again.
+  int failed_target = -1;
+  Eigen::Vector3d failed_from = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  PlanResult failed_plan;
+  std::vector<PoseSample> trajectory;
+  // Noise (bridge/motion/noise.h): the pose the bridge believes, the episode's draws.
+  Eigen::Vector3d p_W_believed = Eigen::Vector3d::Zero();
+  double heading_believed_rad = 0.0;
+  std::mt19937_64 rng;
+  double drift_sign = 1.0;
+};
+
+EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
+    : world_(world), config_(std::move(config)) {
+  NAVBRIDGE_CHECK(world_.graph != nullptr, "EmbodiedWorld without a graph");
+  if (config_.mode != BridgeMode::kTeleport) {
+    NAVBRIDGE_CHECK(world_.collision != nullptr, "kinematic and physics modes need a scene");
+    planner_ = std::make_unique<Planner>(*world_.collision, world_.body, config_.planner);
+  }
+  if (config_.mode == BridgeMode::kPhysics) {
+    NAVBRIDGE_CHECK(world_.physics != nullptr, "physics mode needs a physics scene");
+    physics_ = std::make_unique<sim::PhysicsWorld>(*world_.physics, world_.body,
+                                                   config_.controller.physics);
+  }
+  if (config_.rendering) view_observer_ = config_.rendering->makeObserver(world_.name);
+  localiser_ =
+      std::make_unique<Localiser>(*world_.graph, world_.collision, config_.localise_radius_m);
+}
+
+void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
+                       double heading_rad, int step, agent::Observation& obs) {
+  obs.step = step;
+  obs.viewpoint_id = g.viewpointId(node);
+  obs.heading_rad = heading_rad;
+  obs.elevation_rad = 0.0;
+  const IndexRange nb = g.neighbours(node);
+  obs.candidates.resize(nb.size());
+  for (std::size_t k = 0; k < nb.size(); ++k) {
+    const int j = nb[k];
+    const Eigen::Vector3d d = g.position(j) - p_W_camera;
+    agent::Candidate& c = obs.candidates[k];
+    c.viewpoint_id = g.viewpointId(j);
+    c.rel_heading_rad = wrapPi(headingOf(d.x(), d.y()) - heading_rad);
+    c.rel_elevation_rad =
+        (d.head<2>().norm() == 0.0 && d.z() == 0.0) ? 0.0 : elevationOf(d.x(), d.y(), d.z());
+    c.distance_m = d.norm();
+    c.heading_rad = wrapTwoPi(heading_rad + c.rel_heading_rad);
+    c.elevation_rad = c.rel_elevation_rad + obs.elevation_rad;
+    c.direction_bin = agent::directionBin(c.heading_rad, c.elevation_rad);
+    c.rel_direction_bin = agent::directionBin(c.rel_heading_rad, c.rel_elevation_rad);
+  }
+}
+
+EpisodeRunner::~EpisodeRunner() = default;
+
+void EpisodeRunner::record(State& s, bool force) {
+  if (!force && s.t_s + 1e-9 < s.next_record_s) return;
+  s.trajectory.push_back({s.t_s, s.p_W, s.heading_rad});
+  s.next_record_s = s.t_s + config_.record_period_s;
+}
+
+namespace {
+
+double polyLength(const std::vector<Eigen::Vector3d>& p) {
+  double len = 0.0;
+  for (std::size_t i = 1; i < p.size(); ++i) len += (p[i] - p[i - 1]).norm();
+  return len;
+}
+
+// Points every `spacing` metres along a polyline (first and last included).
+std::vector<Eigen::Vector3d> resample(const std::vector<Eigen::Vector3d>& p, double spacing) {
+  std::vector<Eigen::Vector3d> out;
+  if (p.empty()) return out;
+  out.push_back(p.front());
+  double carry = 0.0;
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    const Eigen::Vector3d a = p[i - 1];
+    const Eigen::Vector3d d = p[i] - a;
+    const double len = d.norm();
+    double s = spacing - carry;
+    while (s <= len) {
+      out.push_back(a + d * (s / len));
+      s += spacing;
+    }
+    carry = len - (s - spacing);
+  }
+  if ((out.back() - p.back()).norm() > 1e-9) out.push_back(p.back());
+  return out;
+}
+
+double euclideanNdtw(const std::vector<Eigen::Vector3d>& q, const std::vector<Eigen::Vector3d>& r,
+                     double d_th) {
+  const std::size_t n = q.size();
+  const std::size_t m = r.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> prev(m + 1, inf), cur(m + 1, inf);
+  prev[0] = 0.0;
+  for (std::size_t i = 1; i <= n; ++i) {
+    cur[0] = inf;
+    for (std::size_t j = 1; j <= m; ++j) {
+      const double c = (q[i - 1] - r[j - 1]).norm();
+      cur[j] = c + std::min({prev[j], cur[j - 1], prev[j - 1]});
+    }
+    std::swap(prev, cur);
+  }
+  return std::exp(-prev[m] / (static_cast<double>(m) * d_th));
+}
+
+}  // namespace
+
+PlanResult EpisodeRunner::planTo(State& s, int target, std::uint64_t seed) {
+  const NavGraph& g = *world_.graph;
+  // The bridge plans from where it believes the body is (the true pose without noise).
+  const Eigen::Vector3d& from = s.p_W_believed;
+  if (target == s.failed_target && from == s.failed_from) return s.failed_plan;
+  const bool cacheable = s.on_node && from == s.p_W;
+  if (cacheable) {
+    if (auto cached = world_.plan_cache->find(s.node, target)) return *cached;
+    // Cached plans must not depend on which episode planned first: seed them by the edge.
+    seed = (static_cast<std::uint64_t>(s.node) << 32) ^ static_cast<std::uint64_t>(target);
+  }
+  PlanResult plan = planner_->plan(from, g.floorPoint(target), seed);
+  if (cacheable) world_.plan_cache->store(s.node, target, plan);
+  if (plan.status != PlanStatus::kPlanned) {
+    s.failed_target = target;
+    s.failed_from = from;
+    s.failed_plan = plan;
+  }
+  return plan;
+}
+
+bool EpisodeRunner::noisy() const {
+  return config_.mode != BridgeMode::kTeleport && !config_.noise.off();
+}
+
+void EpisodeRunner::relocalise(State& s, ActionRecord* rec) {
+  s.p_W_believed = s.p_W;
+  s.heading_believed_rad = s.heading_rad;
+  const NoiseConfig& n = config_.noise;
+  if (!noisy() || n.localisation <= 0.0) return;
+  const double t = n.truncate_sigma;
+  const double sp = n.localisation * n.localisation_position_sigma_m;
+  const double sy = n.localisation * n.localisation_yaw_sigma_rad;
+  const double ex = truncatedGaussian(s.rng, 0.0, sp, t);
+  const double ey = truncatedGaussian(s.rng, 0.0, sp, t);
+  const double eh = truncatedGaussian(s.rng, 0.0, sy, t);
+  s.p_W_believed += Eigen::Vector3d(ex, ey, 0.0);
+  s.heading_believed_rad = wrapTwoPi(s.heading_rad + eh);
+  if (rec) {
+    rec->localisation_error_m = std::hypot(ex, ey);
+    rec->localisation_error_rad = eh;
+  }
+}
+
+bool EpisodeRunner::walkClamped(State& s, const Eigen::Vector3d& to, double top, int* object) {
+  const Eigen::Vector2d d = (to - s.p_W).head<2>();
+  const double len = d.norm();
+  const double res = config_.planner.resolution_m;
+  const int n = std::max(1, static_cast<int>(std::ceil(len / res)));
+  const Eigen::Vector3d from = s.p_W;
+  for (int i = 1; i <= n; ++i) {
+    const double f = static_cast<double>(i) / n;
+    const Eigen::Vector2d xy = from.head<2>() + d * f;
+    const auto p = planner_->surfacePoint(xy.x(), xy.y(), top);
+    if (!p || std::abs(p->z() - s.p_W.z()) > world_.body.max_step_height_m) return false;
+    const sim::CollisionCheck c = world_.collision->check(
+        world_.body, sim::toIsometry(sim::PlanarPose{p->x(), p->y(), p->z(), s.heading_rad}));
+    if (c.colliding) {
+      if (object) *object = c.object_id;
+      return false;
+    }
+    s.p_W = *p;
+  }
+  return true;
+}
+
+std::vector<Eigen::Vector3d> EpisodeRunner::executedPath(const State& s,
+                                                         const std::vector<Eigen::Vector3d>& path,
+                                                         const MotionError& e) const {
+  std::vector<Eigen::Vector3d> out = path;
+  // Believed frame -> true frame: rotate about the believed position by the heading error
+  // (clockwise angle a maps (x, y) to (x cos a + y sin a, -x sin a + y cos a)), then put the
+  // believed position on the true one.
+  const double a = wrapPi(s.heading_rad - s.heading_believed_rad);
+  if (a != 0.0 || s.p_W_believed != s.p_W) {
+    const double c = std::cos(a);
+    const double sn = std::sin(a);
+    for (auto& p : out) {
+      const Eigen::Vector2d v = (p - s.p_W_believed).head<2>();
+      p.x() = s.p_W.x() + v.x() * c + v.y() * sn;
+      p.y() = s.p_W.y() - v.x() * sn + v.y() * c;
+    }
+  }
+  if (e.along_m == 0.0 && e.across_m == 0.0) return out;
+  // The motion error grows along the path to (along, across) at its end, in the frame of the
+  // last direction of travel.
+  Eigen::Vector2d dir(0.0, 1.0);
+  for (std::size_t i = out.size(); i-- > 1;) {
+    const Eigen::Vector2d d = (out[i] - out[i - 1]).head<2>();
+    if (d.norm() > 1e-9) {
+      dir = d.normalized();
+      break;
+    }
+  }
+  const Eigen::Vector2d right(dir.y(), -dir.x());
+  const Eigen::Vector2d err = e.along_m * dir + e.across_m * right;
+  double total = 0.0;
+  for (std::size_t i = 1; i < out.size(); ++i) total += (out[i] - out[i - 1]).head<2>().norm();
+  if (total <= 0.0) return out;
+  std::vector<Eigen::Vector3d> bent = out;
+  double run = 0.0;
+  for (std::size_t i = 1; i < out.size(); ++i) {
+    run += (out[i] - out[i - 1]).head<2>().norm();
+    bent[i].head<2>() += err * (run / total);
+  }
+  return bent;
+}
+
+MotionError EpisodeRunner::drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path) {
+  if (!noisy()) return {};
+  double length = 0.0;
+  double turn = 0.0;
+  double net = 0.0;
+  double h = s.heading_rad;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector2d d = (path[i] - path[i - 1]).head<2>();
+    if (d.norm() < 1e-9) continue;
+    length += d.norm();
+    const double dh = wrapPi(headingOf(d.x(), d.y()) - h);
+    turn += std::abs(dh);
+    net += dh;
+    h = headingOf(d.x(), d.y());
+  }
+  return motionError(config_.noise, s.rng, length, turn, net < 0.0 ? -1.0 : 1.0, s.drift_sign);
+}
+
+void EpisodeRunner::executeTeleport(State& s, int target, ActionRecord& rec) {
+  const NavGraph& g = *world_.graph;
+  const Eigen::Vector3d to = g.floorPoint(target);
+  rec.plan = "teleport";
+  rec.outcome = "reached";
+  const Eigen::Vector3d d = to - s.p_W;
+  if (d.head<2>().norm() > 0.0) s.heading_rad = headingOf(d.x(), d.y());
+  rec.path_length_m = d.norm();
+  s.p_W = to;
+  s.on_node = true;
+  record(s, true);
+}
+
+std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, ActionRecord& rec,
+                                                    std::uint64_t seed) {
+  PlanResult plan = planTo(s, target, seed);
+  rec.plan = planStatusName(plan.status);
+  rec.straight = plan.straight;
+  rec.blocking_object = plan.blocking_object;
+  rec.blocking_cause = plan.blocking_cause;
+  rec.planned_path = plan.path_W;
+  if (plan.status == PlanStatus::kPlanned) return plan;
+  rec.outcome = rec.plan;
+  rec.reason = plan.reason;
+  return std::nullopt;
+}
+
+void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
+  const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
+  if (!planned) return;
+  PlanResult plan = *planned;
+  const bool noise = noisy();
+  if (noise) {
+    rec.motion_error = drawMotionError(s, plan.path_W);
+    plan.path_W = executedPath(s, plan.path_W, rec.motion_error);
+  }
+  // Follow the path exactly: turn in place to each segment, then move along it, at the body's
+  // velocity limits; heights come from the walking surface.
+  const sim::BodySpec& body = world_.body;
+  const double top = planner_->surfaceTop(s.p_W.z(), plan.path_W.back().z());
+  const double v = body.max_linear_velocity_mps;
+  const double w = body.max_angular_velocity_radps;
+  // Advances simulated time by `duration`, applying the motion at each record instant.
+  auto animate = [&](double duration, auto&& apply) {
+    const double t_start = s.t_s;
+    while (s.next_record_s < t_start + duration) {
+      s.t_s = s.next_record_s;
+      apply((s.t_s - t_start) / duration);
+      record(s, false);
+    }
+    s.t_s = t_start + duration;
+    apply(1.0);
+  };
+  for (std::size_t i = 1; i < plan.path_W.size(); ++i) {
+    const Eigen::Vector3d a = i == 1 ? s.p_W : plan.path_W[i - 1];
+    Eigen::Vector3d b = plan.path_W[i];
+    if (noise) {
+      // The executed path is no longer the checked plan: walk it, and stop where it collides.
+      State probe = s;
+      probe.p_W = a;
+      int object = -1;
+      if (!walkClamped(probe, b, top, &object)) {
+        b = probe.p_W;
+        plan.path_W.resize(i + 1);
+        plan.path_W[i] = b;
+        rec.outcome = "blocked";
+        rec.reason = "the executed path (with noise) meets the scene";
+        rec.blocking_object = object;
+      }
+    }
+    const Eigen::Vector2d d = (b - a).head<2>();
+    const double len = d.norm();
+    if (len < 1e-9) continue;
+    const double h0 = s.heading_rad;
+    const double turn = wrapPi(headingOf(d.x(), d.y()) - h0);
+    animate(std::abs(turn) / w, [&](double f) { s.heading_rad = wrapTwoPi(h0 + turn * f); });
+    animate(len / v, [&](double f) {
+      const Eigen::Vector2d xy = a.head<2>() + d * f;
+      const auto p = planner_->surfacePoint(xy.x(), xy.y(), top);
+      const Eigen::Vector3d next(xy.x(), xy.y(), f >= 1.0 ? b.z() : (p ? p->z() : s.p_W.z()));
+      rec.path_length_m += (next - s.p_W).norm();
+      s.p_W = next;
+    });
+  }
+  s.p_W = plan.path_W.back();
+  if (noise) s.heading_rad = wrapTwoPi(s.heading_rad + rec.motion_error.yaw_rad);
+  s.on_node = (s.p_W - world_.graph->floorPoint(target)).head<2>().norm() < 1e-9;
+  if (rec.outcome != "blocked") rec.outcome = "reached";
+  record(s, true);
+}
+
+void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
+  const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
+  if (!planned) return;
+  std::vector<Eigen::Vector3d> path = planned->path_W;
+  DriveSlip slip;
+  const NoiseConfig& n = config_.noise;
+  const bool noise = noisy();
+  if (noise) {
+    rec.motion_error = drawMotionError(s, path);
+    path = executedPath(s, path, rec.motion_error);
+    if (n.slip > 0.0) {
+      auto factor = [&](double sigma) {
+        return std::clamp(1.0 + truncatedGaussian(s.rng, 0.0, n.slip * sigma, n.truncate_sigma),
+                          0.2, 2.0);
+      };
+      slip.linear_scale = factor(n.slip_linear_sigma);
+      slip.angular_scale = factor(n.slip_angular_sigma);
+      rec.slip_linear = slip.linear_scale;
+      rec.slip_angular = slip.angular_scale;
+    }
+  }
+  const std::size_t events0 = physics_->contactEvents().size();
+  auto on_step = [&](const sim::BodyState& b) {
+    const Eigen::Vector3d p = b.pose.p_WB();
+    rec.path_length_m += (p - s.p_W).norm();
+    s.p_W = p;
+    s.heading_rad = b.pose.heading_rad;
+    s.t_s = b.time_s;
+    record(s, false);
+  };
+  const bool slipping = slip.linear_scale != 1.0 || slip.angular_scale != 1.0;
+  DriveResult drive =
+      drivePath(*physics_, path, config_.controller, on_step, slipping ? &slip : nullptr);
+  if (noise && drive.outcome == "reached" && rec.motion_error.yaw_rad != 0.0) {
+    // The yaw part of the motion error: the body ends turned by it.
+    const double goal = s.heading_rad + rec.motion_error.yaw_rad;
+    const double w = world_.body.max_angular_velocity_radps;
+    for (int i = 0; i < 2000; ++i) {
+      const double err = wrapPi(goal - s.heading_rad);
+      if (std::abs(err) < 0.01) break;
+      sim::VelocityCommand cmd;
+      cmd.heading_rate_radps = std::clamp(config_.controller.heading_gain_per_s * err, -w, w);
+      const sim::StepStatus st = physics_->step(cmd);
+      on_step(physics_->state());
+      if (st != sim::StepStatus::kOk) break;
+    }
+  }
+  const auto& events = physics_->contactEvents();
+  s.contacts += static_cast<int>(events.size() - events0);
+  for (std::size_t i = events0; i < events.size(); ++i)
+    s.contact_points.push_back({events[i].time_s, events[i].p_W, events[i].object_id});
+  rec.outcome = drive.outcome;
+  rec.reason = drive.reason;
+  if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
+  if (drive.outcome == "fell" || drive.outcome == "numerical-failure") s.fell = true;
+  s.on_node = false;
+  record(s, true);
+}
+
+EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, std::uint64_t seed) {
+  reset(episode, seed, agent.name());
+  agent.reset(start_);
+  while (!done_) step(agent.act(obs_));
+  return std::move(out_);
+}
+
+const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint64_t seed,
+                                               const std::string& agent_name) {
+  const NavGraph& g = *world_.graph;
+  episode_ = episode;
+  seed_ = seed;
+  out_ = EpisodeRecord{};
+  out_.instr_id = episode.instr_id;
+  out_.scan = episode.scan;
+  out_.mode = bridgeModeName(config_.mode);
+  out_.agent = agent_name;
+  out_.noisy = noisy();
+  out_.reference_path = episode.path;
+  reference_.clear();
+  for (const auto& id : episode.path) {
+    const auto ix = g.find(id);
+    NAVBRIDGE_CHECK(ix.has_value(), "episode viewpoint not in graph (validate episodes first)");
+    reference_.push_back(*ix);
+  }
+
+  state_ = std::make_unique<State>();
+  State& s = *state_;
+  s.node = reference_.front();
+  s.heading_rad = wrapTwoPi(episode.heading_rad);
+  s.p_W = g.floorPoint(s.node);
+  if (planner_) {
+    const double top = planner_->surfaceTop(s.p_W.z(), s.p_W.z());
+    if (const auto p = planner_->surfacePoint(s.p_W.x(), s.p_W.y(), top)) s.p_W = *p;
+  }
+  s.rng = noiseGenerator(seed);
+  const NoiseConfig& noise = config_.noise;
+  if (noisy()) {
+    if (noise.drift > 0.0) s.drift_sign = (s.rng() & 1u) ? 1.0 : -1.0;
+    if (noise.start > 0.0 && (noise.start_radius_m > 0.0 || noise.start_yaw_sigma_rad > 0.0)) {
+      // Uniform in the disc of the start radius; the body stops short of anything in the way.
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      const double r = noise.start * noise.start_radius_m * std::sqrt(u(s.rng));
+      const double a = 2.0 * 3.141592653589793 * u(s.rng);
+      const Eigen::Vector3d to = s.p_W + Eigen::Vector3d(r * std::sin(a), r * std::cos(a), 0.0);
+      const Eigen::Vector3d node_floor = s.p_W;
+      walkClamped(s, to, planner_->surfaceTop(s.p_W.z(), s.p_W.z()), nullptr);
+      s.heading_rad = wrapTwoPi(
+          s.heading_rad + truncatedGaussian(s.rng, 0.0, noise.start * noise.start_yaw_sigma_rad,
+                                            noise.truncate_sigma));
+      s.on_node = s.p_W == node_floor;
+    }
+  }
+  if (physics_) physics_->reset(sim::PlanarPose{s.p_W.x(), s.p_W.y(), s.p_W.z(), s.heading_rad});
+  relocalise(s, nullptr);
+  record(s, true);
+
+  start_ = agent::EpisodeStart{episode.instr_id,     episode.scan,  episode.instruction,
+                               episode.path.front(), s.heading_rad, seed};
+  discrete_.assign(1, s.node);
+  out_.actions.reserve(static_cast<std::size_t>(std::min(config_.max_actions, 64)));
+  step_ = 0;
+  done_ = false;
+  if (config_.max_actions <= 0) {
+    finish("max-actions");
+  } else {
+    observe(0);
+  }
+  return obs_;
+}
+
+void EpisodeRunner::observe(int step) {
+  const State& s = *state_;
+  // The agent's candidates are relative to the pose the bridge believes (the true pose
+  // without localisation noise).
+  const Eigen::Vector3d camera =
+      s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
+  observeCandidates(*world_.graph, s.node, camera, s.heading_believed_rad, step, obs_);
+  // Views are rendered where the camera really is; their angles are relative to the
+  // believed heading, like the candidates'.
+  if (view_observer_) {
+    view_observer_->observe(s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m), obs_);
+  }
+}
+
+PoseSample EpisodeRunner::pose() const {
+  if (!state_) return PoseSample{};
+  return {state_->t_s, state_->p_W, state_->heading_rad};
+}
+
+StepResult EpisodeRunner::step(const agent::Action& action) {
+  StepResult result;
+  if (done_) {
+    result.done = true;
+    result.pose = pose();
+    return result;
+  }
+  const NavGraph& g = *world_.graph;
+  State& s = *state_;
+  if (action.stop) {
+    finish("stop");
+  } else if (action.candidate < 0 || action.candidate >= static_cast<int>(obs_.candidates.size())) {
+    out_.error =
+        fmt::format("agent chose candidate {} of {}", action.candidate, obs_.candidates.size());
+    finish("error");
+  } else {
+    const int target = g.neighbours(s.node)[static_cast<std::size_t>(action.candidate)];
+    ActionRecord rec;
+    rec.step = step_;
+    rec.target = g.viewpointId(target);
+    const double t0 = s.t_s;
+    const int contacts0 = s.contacts;
+    const std::uint64_t action_seed =
+        seed_ + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(step_ + 1);
+    switch (config_.mode) {
+      case BridgeMode::kTeleport:
+        executeTeleport(s, target, rec);
+        break;
+      case BridgeMode::kKinematic:
+        executeKinematic(s, target, rec, action_seed);
+        break;
+      case BridgeMode::kPhysics:
+        executePhysics(s, target, rec, action_seed);
+        break;
+    }
+    rec.sim_time_s = s.t_s - t0;
+    rec.contacts = s.contacts - contacts0;
+    if (config_.mode == BridgeMode::kTeleport) {
+      s.node = target;
+      relocalise(s, nullptr);
+    } else {
+      relocalise(s, &rec);
+      const Eigen::Vector3d cam =
+          s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
+      const Localisation loc = localiser_->localise(s.p_W_believed, cam);
+      s.node = loc.node;
+      rec.off_graph = loc.off_graph;
+      rec.localise_distance_m = loc.distance_m;
+    }
+    rec.localised = g.viewpointId(s.node);
+    discrete_.push_back(s.node);
+    if (out_.first_failure.empty() && rec.outcome != "reached") out_.first_failure = rec.outcome;
+    if (out_.first_failure.empty() && rec.off_graph) out_.first_failure = "off-graph";
+    out_.actions.push_back(std::move(rec));
+    result.action = &out_.actions.back();
+    ++step_;
+    if (s.fell) {
+      finish("fell");
+    } else if (step_ >= config_.max_actions) {
+      finish("max-actions");
+    } else {
+      observe(step_);
+      result.observation = &obs_;
+    }
+  }
+  result.done = done_;
+  result.pose = pose();
+  return result;
+}
+
+void EpisodeRunner::finish(const char* end) {
+  const NavGraph& g = *world_.graph;
+  State& s = *state_;
+  out_.end = end;
+  record(s, true);
+  out_.trajectory = std::move(s.trajectory);
+  out_.contacts = s.contacts;
+  out_.contact_points = std::move(s.contact_points);
+  out_.sim_time_s = s.t_s;
+  for (int i : discrete_) out_.discrete_path.push_back(g.viewpointId(i));
+  MetricOptions mo;
+  mo.success_distance_m = config_.success_distance_m;
+  out_.discrete = scoreEpisode(g, reference_, discrete_, mo);
+  computeContinuous(episode_, s, out_, seed_);
+  done_ = true;
+}
+
+void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeRecord& out,
+                                      std::uint64_t seed) {
+  const NavGraph& g = *world_.graph;
+  const int start = *g.find(episode.path.front());
+  const int goal = *g.find(episode.path.back());
+  ContinuousMetrics& c = out.continuous;
+  std::vector<Eigen::Vector3d> traj;
+  for (const auto& p : out.trajectory) {
+    if (traj.empty() || (traj.back() - p.p_W).norm() > 0.0) traj.push_back(p.p_W);
+  }
+  c.trajectory_length = polyLength(traj);
+  c.collisions = out.contacts;
+  const Eigen::Vector3d goal_floor = g.floorPoint(goal);
+  if (planner_) {
+    const PlanResult to_goal = planner_->plan(s.p_W, goal_floor, seed ^ 0xC0FFEEull);
+    if (to_goal.status == PlanStatus::kPlanned) {
+      c.navigation_error = to_goal.length_m;
+    } else {
+      c.navigation_error = (goal_floor - s.p_W).norm();
+      c.navigation_error_euclidean = true;
+    }
+  } else {
+    // Teleport without a scene: the body stands on a node; the graph distance is the geodesic.
+    c.navigation_error = g.distance(s.node, goal);
+  }
+  // Without a path for the body the geodesic distance is infinite: no success, whatever the
+  // straight-line distance (a body stuck on the storey above its goal is not "within 3 m").
+  c.success =
+      !c.navigation_error_euclidean && c.navigation_error < config_.success_distance_m ? 1.0 : 0.0;
+  const double l_star = g.distance(start, goal);
+  const double denom = std::max(c.trajectory_length, l_star);
+  c.spl = c.success * (denom > 0.0 ? l_star / denom : 1.0);
+  std::vector<Eigen::Vector3d> ref;
+  for (const auto& id : episode.path) ref.push_back(g.floorPoint(*g.find(id)));
+  // As VLN-CE, both sequences are dense: the true trajectory and the reference polyline through
+  // the nodes' floor points, each resampled every ndtw_resample_m.
+  c.ndtw = euclideanNdtw(
+      resample(traj.empty() ? std::vector<Eigen::Vector3d>{s.p_W} : traj, config_.ndtw_resample_m),
+      resample(ref, config_.ndtw_resample_m), config_.success_distance_m);
+}
+
+std::string episodeRecordJson(const EpisodeRecord& r) {
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  Json o = Json::object();
+  o["instr_id"] = r.instr_id;
+  o["scan"] = r.scan;
+  o["mode"] = r.mode;
+  o["agent"] = r.agent;
+  o["end"] = r.end;
+  if (!r.error.empty()) o["error"] = r.error;
+  o["reference_path"] = r.reference_path;
+  o["discrete_path"] = r.discrete_path;
+  Json traj = Json::array();
+  for (const auto& p : r.trajectory) {
+    traj.push_back({p.t_s, p.p_W.x(), p.p_W.y(), p.p_W.z(), p.heading_rad});
+  }
+  o["trajectory"] = std::move(traj);  // [t_s, x, y, z, heading_rad] of the floor point
+  Json actions = Json::array();
+  for (const auto& a : r.actions) {
+    Json j = {{"step", a.step},
+              {"target", a.target},
+              {"plan", a.plan},
+              {"straight", a.straight},
+              {"outcome", a.outcome},
+              {"localised", a.localised},
+              {"off_graph", a.off_graph},
+              {"contacts", a.contacts},
+              {"path_length_m", a.path_length_m},
+              {"sim_time_s", a.sim_time_s},
+              {"localise_distance_m", a.localise_distance_m}};
+    if (!a.reason.empty()) j["reason"] = a.reason;
+    if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
+    if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
+    if (r.noisy) {
+      j["noise"] = {{"along_m", a.motion_error.along_m},
+                    {"across_m", a.motion_error.across_m},
+                    {"yaw_rad", a.motion_error.yaw_rad},
+                    {"slip_linear", a.slip_linear},
+                    {"slip_angular", a.slip_angular},
+                    {"localisation_error_m", a.localisation_error_m},
+                    {"localisation_error_rad", a.localisation_error_rad}};
+    }
+    if (!a.planned_path.empty()) {
+      Json plan = Json::array();
+      for (const auto& p : a.planned_path) plan.push_back({p.x(), p.y(), p.z()});
+      j["planned_path"] = std::move(plan);  // [x, y, z] waypoints
+    }
+    actions.push_back(std::move(j));
+  }
+  o["actions"] = std::move(actions);
+  o["contacts"] = r.contacts;
+  Json contact_points = Json::array();
+  for (const auto& c : r.contact_points) {
+    contact_points.push_back({{"t_s", c.t_s},
+                              {"p", {c.p_W.x(), c.p_W.y(), c.p_W.z()}},
+                              {"object_id", c.object_id >= 0 ? Json(c.object_id) : Json(nullptr)}});
+  }
+  o["contact_points"] = std::move(contact_points);
+  o["true_path_length_m"] = r.continuous.trajectory_length;
+  o["sim_time_s"] = r.sim_time_s;
+  o["first_failure"] = r.first_failure;
+  const EpisodeMetrics& d = r.discrete;
+  o["discrete"] = {{"trajectory_length", num(d.trajectory_length)},
+                   {"navigation_error", num(d.navigation_error)},
+                   {"oracle_error", num(d.oracle_error)},
+                   {"success", d.success},
+                   {"oracle_success", d.oracle_success},
+                   {"spl", d.spl},
+                   {"spl_ref_length", d.spl_ref_length},
+                   {"ndtw", d.ndtw},
+                   {"sdtw", d.sdtw},
+                   {"cls", d.cls},
+                   {"steps", d.steps}};
+  const ContinuousMetrics& c = r.continuous;
+  o["continuous"] = {{"trajectory_length", c.trajectory_length},
+                     {"navigation_error", num(c.navigation_error)},
+                     {"navigation_error_euclidean", c.navigation_error_euclidean},
+                     {"success", c.success},
+                     {"spl", c.spl},
+                     {"ndtw", c.ndtw},
+                     {"collisions", c.collisions}};
+  return o.dump();
+}
+
+}  // namespace navbridge::bridge

@@ -1,0 +1,252 @@
+#pragma once
+
+// The bridge: runs one episode of a graph agent with a body, in one of three modes.
+//
+//   teleport   choosing a candidate jumps to that node (GraphSim, Matterport3D behaviour);
+//   kinematic  the body follows the planned, collision-checked path exactly, no dynamics;
+//   physics    a controller drives the Bullet body along the plan (contacts, slip, falls).
+//
+// At each step the agent sees the node the body is localised on and that node's neighbours,
+// with headings, elevations and distances relative to the body's TRUE pose. A chosen candidate
+// is planned for (bridge/motion/planner.h), executed, and the body localised again
+// (bridge/motion/localiser.h). Everything that happens is recorded in an EpisodeRecord; failures
+// are outcomes, never exceptions, and never end a run.
+//
+// Thread safety: an EmbodiedWorld is shared read-only by all threads (its plan cache is
+// internally synchronised); each thread uses its own EpisodeRunner.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "agent/agent.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/metrics/metrics.h"
+#include "bridge/motion/controller.h"
+#include "bridge/motion/noise.h"
+#include "bridge/motion/planner.h"
+#include "sim/body_spec.h"
+#include "sim/collision.h"
+#include "sim/physics.h"
+
+namespace navbridge::bridge {
+
+class ObservationRendering;  // bridge/episode/observations.h
+class Localiser;             // bridge/motion/localiser.h
+class ViewObserver;
+
+enum class BridgeMode { kTeleport, kKinematic, kPhysics };
+
+/// "teleport", "kinematic" or "physics"; throws InputError naming `source` otherwise.
+BridgeMode parseBridgeMode(const std::string& text, const std::string& source = "--mode");
+const char* bridgeModeName(BridgeMode mode);
+
+struct BridgeConfig {
+  BridgeMode mode = BridgeMode::kPhysics;
+  double localise_radius_m = 1.0;
+  int max_actions = 30;           ///< agent actions per episode before it is stopped.
+  double record_period_s = 0.25;  ///< trajectory samples every this much simulated time.
+  double success_distance_m = 3.0;
+  double ndtw_resample_m = 0.25;  ///< continuous nDTW: both paths resampled this densely.
+  PlannerConfig planner;
+  ControllerConfig controller;
+  NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/motion/noise.h).
+  /// Rendered views in the observations (bridge/episode/observations.h); null: rendering off.
+  std::shared_ptr<const ObservationRendering> rendering;
+};
+
+/// The read-only world an episode runs in. `collision` and `physics` may be null in teleport
+/// mode; kinematic needs `collision`, physics needs both.
+struct EmbodiedWorld {
+  std::string name;
+  const NavGraph* graph = nullptr;
+  const sim::CollisionWorld* collision = nullptr;
+  const sim::PhysicsScene* physics = nullptr;
+  sim::BodySpec body;
+  std::shared_ptr<PlanCache> plan_cache = std::make_shared<PlanCache>();
+};
+
+/// One sample of the body's true trajectory.
+struct PoseSample {
+  double t_s = 0.0;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< floor point of the body.
+  double heading_rad = 0.0;
+};
+
+/// Where the body began touching the scene (physics mode; sim::ContactEvent).
+struct ContactRecord {
+  double t_s = 0.0;                               ///< simulated time of the episode.
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< contact point on the scene.
+  int object_id = -1;                             ///< objects.json id, -1 for structure/unknown.
+};
+
+/// What happened to one agent action.
+struct ActionRecord {
+  int step = 0;
+  std::string target;          ///< viewpoint id the agent chose.
+  std::string plan;            ///< planStatusName(), or "teleport".
+  bool straight = false;       ///< the straight segment was free.
+  std::string outcome;         ///< reached, no-plan, start-in-collision, goal-in-collision,
+                               ///< blocked, stuck, fell, timeout.
+  std::string reason;          ///< details of a failure.
+  int blocking_object = -1;    ///< object that blocked the plan's straight segment or the body.
+  std::string blocking_cause;  ///< why the straight segment failed: collision, step, no-floor.
+  std::string localised;       ///< node after the motion.
+  bool off_graph = false;
+  double localise_distance_m = 0.0;
+  int contacts = 0;
+  double path_length_m = 0.0;  ///< true distance travelled during the action.
+  double sim_time_s = 0.0;
+  // With noise on (recorded only then):
+  MotionError motion_error;                   ///< actuation + drift error applied to the motion.
+  double slip_linear = 1.0;                   ///< physics: achieved / commanded linear velocity.
+  double slip_angular = 1.0;                  ///< physics: achieved / commanded angular velocity.
+  double localisation_error_m = 0.0;          ///< believed minus true position, after the action.
+  double localisation_error_rad = 0.0;        ///< believed minus true heading, after the action.
+  std::vector<Eigen::Vector3d> planned_path;  ///< the plan's waypoints (floor points), if any.
+};
+
+struct ContinuousMetrics {
+  double navigation_error = 0.0;  ///< free-space distance for the body to the goal floor point.
+  bool navigation_error_euclidean = false;  ///< no path existed: straight-line distance instead.
+  double success = 0.0;
+  double spl = 0.0;
+  double ndtw = 0.0;
+  double trajectory_length = 0.0;  ///< length of the true trajectory.
+  int collisions = 0;
+};
+
+struct EpisodeRecord {
+  std::string instr_id;
+  std::string scan;
+  std::string mode;
+  std::string agent;
+  std::vector<std::string> reference_path;  ///< the episode's reference viewpoints.
+  std::vector<std::string> discrete_path;   ///< localised nodes, start first, one per action.
+  std::vector<PoseSample> trajectory;
+  std::vector<ActionRecord> actions;
+  std::string end;    ///< stop, max-actions, fell, error.
+  std::string error;  ///< set when end == "error".
+  int contacts = 0;
+  std::vector<ContactRecord> contact_points;  ///< every contact event, in order (physics mode).
+  double sim_time_s = 0.0;
+  EpisodeMetrics discrete;
+  ContinuousMetrics continuous;
+  /// The first action outcome other than "reached" (or "off-graph"), empty when none.
+  std::string first_failure;
+  bool noisy = false;  ///< noise was on: actions carry their noise draws.
+};
+
+/// What one step() did.
+struct StepResult {
+  bool done = false;  ///< the episode has ended; record() is final.
+  /// The executed action's record (outcome, reason, plan, contacts, where the body was
+  /// localised), or null when the action ended the episode without moving (STOP, an invalid
+  /// candidate) or came after the end. Valid until the next step() or reset().
+  const ActionRecord* action = nullptr;
+  PoseSample pose;  ///< the body's true pose after the step.
+  /// What the agent sees next; null once done.
+  const agent::Observation* observation = nullptr;
+};
+
+/// Runs episodes one at a time, step by step: reset() places the body and gives the first
+/// observation, step(action) executes one action and gives the next, until the episode ends
+/// (STOP, max_actions, a fall or an invalid action). run() is that loop with an agent::Agent.
+class EpisodeRunner {
+ public:
+  EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config);
+  ~EpisodeRunner();
+  EpisodeRunner(const EpisodeRunner&) = delete;
+  EpisodeRunner& operator=(const EpisodeRunner&) = delete;
+
+  /// Runs `episode` with `agent` (reset here). `seed` seeds every random draw of the episode.
+  EpisodeRecord run(const Episode& episode, agent::Agent& agent, std::uint64_t seed);
+
+  /// Starts `episode` (front of its path = start, back = goal), ending any episode in progress
+  /// without a record. `seed` seeds every draw, as in run(). Returns the first observation
+  /// (valid until the next step() or reset()); done() may already hold (max_actions 0).
+  const agent::Observation& reset(const Episode& episode, std::uint64_t seed,
+                                  const std::string& agent_name);
+  /// Executes `action` (a candidate of observation(), or STOP). An action after the end does
+  /// nothing and returns done.
+  StepResult step(const agent::Action& action);
+
+  /// Whether the episode has ended (true before the first reset()).
+  bool done() const { return done_; }
+  /// What the agent sees now (the last observation before the end).
+  const agent::Observation& observation() const { return obs_; }
+  /// What an agent is told at the start of the episode (agent::Agent::reset).
+  const agent::EpisodeStart& start() const { return start_; }
+  /// The body's true pose now.
+  PoseSample pose() const;
+  /// The episode's record; complete once done().
+  const EpisodeRecord& record() const { return out_; }
+
+  const BridgeConfig& config() const { return config_; }
+
+ private:
+  struct State;
+  /// The observation of step `step` from the current pose, into obs_.
+  void observe(int step);
+  /// Ends the episode with `end`: the last pose sample, the paths and the metrics.
+  void finish(const char* end);
+  void executeTeleport(State& s, int target, ActionRecord& rec);
+  void executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed);
+  void executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed);
+  PlanResult planTo(State& s, int target, std::uint64_t seed);
+  /// Plans an action and records the plan in `rec`; nullopt (outcome recorded) without a plan.
+  std::optional<PlanResult> planAction(State& s, int target, ActionRecord& rec, std::uint64_t seed);
+  void record(State& s, bool force);
+  bool noisy() const;
+  /// The believed pose from the true one (a fresh localisation error when that noise is on).
+  void relocalise(State& s, ActionRecord* rec);
+  /// Moves the body from its pose straight towards `to` on the walking surface (top `top`),
+  /// stopping at the last free sample; returns whether it got there.
+  bool walkClamped(State& s, const Eigen::Vector3d& to, double top, int* object);
+  /// The planned path (believed frame) as the body really executes it: moved rigidly to the
+  /// true pose and bent by the motion error.
+  std::vector<Eigen::Vector3d> executedPath(const State& s,
+                                            const std::vector<Eigen::Vector3d>& path,
+                                            const MotionError& e) const;
+  MotionError drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path);
+  void computeContinuous(const Episode& episode, State& s, EpisodeRecord& out, std::uint64_t seed);
+
+  const EmbodiedWorld& world_;
+  BridgeConfig config_;
+  std::unique_ptr<Planner> planner_;
+  std::unique_ptr<sim::PhysicsWorld> physics_;
+  std::unique_ptr<ViewObserver> view_observer_;  // null when config_.rendering is
+  std::unique_ptr<Localiser> localiser_;
+
+  // The episode in progress.
+  std::unique_ptr<State> state_;
+  Episode episode_;
+  std::uint64_t seed_ = 0;
+  std::vector<int> reference_;  // the reference path's nodes
+  std::vector<int> discrete_;   // the nodes the body was localised on, start first
+  int step_ = 0;
+  bool done_ = true;
+  agent::EpisodeStart start_;
+  agent::Observation obs_;
+  EpisodeRecord out_;
+};
+
+/// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).
+/// Fills `obs` with the candidates of `node` (its neighbours, in the graph's order) seen from a
+/// camera at `p_W_camera` with heading `heading_rad` and elevation 0: angles from the camera to
+/// each neighbour's camera centre and their direction bins; sets step, viewpoint and heading.
+/// Reuses the storage of `obs`. (What the runner gives agents; MARVAL's trainer uses it too.)
+void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
+                       double heading_rad, int step, agent::Observation& obs);
+
+std::string episodeRecordJson(const EpisodeRecord& record);
+
+/// A per-episode seed from the run seed and the instruction id (FNV-1a of the id, mixed).
+std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id);
+
+}  // namespace navbridge::bridge

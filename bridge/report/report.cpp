@@ -1,0 +1,605 @@
+#include "bridge/report/report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+
+#include "bridge/report/map.h"
+#include "bridge/run/validation.h"
+#include "bridge/world/world.h"
+#include "sim/body_spec.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
+#include "sim/core/progress.h"
+
+namespace navbridge::bridge {
+
+namespace fs = std::filesystem;
+
+std::string htmlEscape(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+const char* kStyle = R"(<style>
+body { font-family: sans-serif; margin: 1.5em; color: #222; max-width: 1500px; }
+h1 { font-size: 1.5em; } h2 { font-size: 1.25em; margin-top: 1.6em; border-bottom: 1px solid #ccc; }
+h3 { font-size: 1.05em; }
+table { border-collapse: collapse; margin: 0.5em 0 1em 0; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
+th { background: #f0f0f0; } td.l, th.l { text-align: left; }
+tr.bad td { background: #fde8e8; }
+img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
+.muted { color: #777; } .episode { margin-bottom: 2em; }
+</style>
+)";
+
+std::string fileName(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '-' || c == '_' || c == '.';
+    out += ok ? c : '_';
+  }
+  return out;
+}
+
+std::string fmtNumber(const Json& v) {
+  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";
+  if (v.is_number_integer()) return std::to_string(v.get<long long>());
+  if (v.is_number()) return fmt::format("{:.4f}", v.get<double>());
+  if (v.is_null()) return "-";
+  if (v.is_string()) return htmlEscape(v.get<std::string>());
+  return htmlEscape(v.dump());
+}
+
+// j[group][key], or null when either is missing (records of other versions).
+Json field(const Json& j, const char* group, const char* key) {
+  if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
+    return Json();
+  return j[group][key];
+}
+
+double numberOr(const Json& j, const char* group, const char* key, double fallback) {
+  if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
+    return fallback;
+  const Json& v = j[group][key];
+  return v.is_number() ? v.get<double>() : fallback;
+}
+
+// A table of counts with their shares of `total`.
+std::string countTable(const std::string& head, const std::map<std::string, int>& counts,
+                       int total) {
+  std::string h =
+      "<table><tr><th class=\"l\">" + htmlEscape(head) + "</th><th>count</th><th>share</th></tr>\n";
+  std::vector<std::pair<std::string, int>> rows(counts.begin(), counts.end());
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  for (const auto& [k, n] : rows) {
+    h += fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{:.3f}</td></tr>\n", htmlEscape(k),
+                     n, total > 0 ? static_cast<double>(n) / total : 0.0);
+  }
+  return h + "</table>\n";
+}
+
+std::vector<std::string> csvRow(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+// The worlds a report can draw on, by scan name; loaded (with their meshes) on first use.
+class WorldIndex {
+ public:
+  explicit WorldIndex(const std::vector<std::string>& dirs) {
+    for (const auto& dir : dirs) {
+      WorldLoadOptions wo;
+      wo.load_mesh = false;
+      const World w = loadWorld(dir, wo);
+      dirs_.emplace(w.name(), dir);
+    }
+  }
+  const World* find(const std::string& scan) {
+    auto it = loaded_.find(scan);
+    if (it != loaded_.end()) return it->second.get();
+    auto d = dirs_.find(scan);
+    if (d == dirs_.end()) return nullptr;
+    auto w = std::make_unique<World>(loadWorld(d->second));
+    return (loaded_[scan] = std::move(w)).get();
+  }
+  bool empty() const { return dirs_.empty(); }
+
+ private:
+  std::map<std::string, std::string> dirs_;
+  std::map<std::string, std::unique_ptr<World>> loaded_;
+};
+
+struct Context {
+  fs::path run;
+  fs::path out;  // run/report
+  fs::path images;
+  ReportOptions options;
+  Json summary;  // summary.json, or null
+  std::unique_ptr<WorldIndex> worlds;
+  MapOptions map_options;
+  std::string html;
+};
+
+// Image under report/images/, referenced relatively.
+std::string img(const std::string& rel, const std::string& alt) {
+  return "<img src=\"" + htmlEscape(rel) + "\" alt=\"" + htmlEscape(alt) + "\">\n";
+}
+
+void evalSection(Context& c) {
+  const Json& s = c.summary;
+  std::string& h = c.html;
+  h += "<h2>Evaluation</h2>\n<table>";
+  for (const char* k : {"episodes", "mode", "agent", "robot", "seed"}) {
+    if (s.contains(k))
+      h += fmt::format("<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", k,
+                       fmtNumber(s[k]));
+  }
+  h += "</table>\n";
+  // Summary table: discrete vs continuous.
+  std::vector<std::string> metrics = {"success",
+                                      "oracle_success",
+                                      "spl",
+                                      "ndtw",
+                                      "sdtw",
+                                      "cls",
+                                      "navigation_error",
+                                      "oracle_error",
+                                      "trajectory_length",
+                                      "collisions",
+                                      "steps",
+                                      "spl_ref_length"};
+  std::set<std::string> seen(metrics.begin(), metrics.end());
+  for (const char* g : {"discrete", "continuous"}) {
+    if (!s.contains(g)) continue;
+    for (const auto& item : s[g].items()) {
+      if (seen.insert(item.key()).second) metrics.push_back(item.key());
+    }
+  }
+  h += "<h3>Metrics (means)</h3>\n<table><tr><th class=\"l\">metric</th><th>discrete</th>"
+       "<th>continuous</th></tr>\n";
+  for (const auto& m : metrics) {
+    const bool d = s.contains("discrete") && s["discrete"].contains(m);
+    const bool k = s.contains("continuous") && s["continuous"].contains(m);
+    if (!d && !k) continue;
+    h += "<tr><td class=\"l\">" + htmlEscape(m) + "</td><td>" +
+         (d ? fmtNumber(s["discrete"][m]) : "-") + "</td><td>" +
+         (k ? fmtNumber(s["continuous"][m]) : "-") + "</td></tr>\n";
+  }
+  h += "</table>\n";
+
+  // Per-episode facts.
+  const std::string jsonl = (c.run / "episodes.jsonl").string();
+  const std::string text = readFileText(jsonl);
+  std::vector<Json> records;
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  int line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line_no;
+    std::string line = text.substr(start, end - start);
+    start = end + 1;
+    if (line.empty()) continue;
+    records.push_back(parseJson(line, jsonl + ": line " + std::to_string(line_no)));
+    lines.push_back(std::move(line));
+  }
+  std::map<std::string, int> outcomes;
+  std::map<std::string, int> ends;
+  std::map<std::string, int> first;
+  std::map<std::string, int> causes;
+  int actions = 0;
+  int disagreements = 0;
+  for (const Json& r : records) {
+    ++ends[r.value("end", std::string("?"))];
+    const std::string ff = r.value("first_failure", std::string());
+    ++first[ff.empty() ? "none" : ff];
+    if (r.contains("actions")) {
+      for (const auto& a : r["actions"]) {
+        ++actions;
+        ++outcomes[a.value("outcome", std::string("?"))];
+        if (a.value("off_graph", false)) ++outcomes["off-graph (localised off the graph)"];
+      }
+    }
+    const bool ds = numberOr(r, "discrete", "success", 0.0) > 0.5;
+    const bool cs = numberOr(r, "continuous", "success", 0.0) > 0.5;
+    if (ds != cs) {
+      ++disagreements;
+      ++causes[ff.empty() ? "final-position" : ff];
+    }
+  }
+  const int n = static_cast<int>(records.size());
+  h += "<h3>Failure breakdown</h3>\n";
+  h += fmt::format(
+      "<p>Discrete and continuous success disagree in {} of {} episodes ({:.1f}%).</p>\n",
+      disagreements, n, n > 0 ? 100.0 * disagreements / n : 0.0);
+  if (!causes.empty()) h += countTable("disagreement cause", causes, disagreements);
+  h += countTable("action outcome", outcomes, actions);
+  h += countTable("episode end", ends, n);
+  h += countTable("first failure", first, n);
+
+  // Worst episodes: continuous failures first, then disagreements, then the largest
+  // continuous navigation error.
+  std::vector<std::size_t> order(records.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto key = [&](std::size_t i) {
+    const Json& r = records[i];
+    const double cs = numberOr(r, "continuous", "success", 0.0);
+    const double ds = numberOr(r, "discrete", "success", 0.0);
+    return std::make_tuple(cs, -(std::abs(cs - ds)),
+                           -numberOr(r, "continuous", "navigation_error", 0.0));
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  // Episodes with the same path and the same outcome (an R2R path's three instructions, for an
+  // oracle) are shown once.
+  std::vector<std::vector<std::size_t>> shown;
+  std::map<std::string, std::size_t> same;
+  for (std::size_t i : order) {
+    if (static_cast<int>(shown.size()) >= c.options.worst) break;
+    const Json& r = records[i];
+    const std::string sig =
+        r.value("scan", std::string()) + "|" + r.value("reference_path", Json::array()).dump() +
+        "|" + r.value("discrete_path", Json::array()).dump() + "|" + r.value("end", std::string());
+    auto it = same.find(sig);
+    if (it != same.end()) {
+      shown[it->second].push_back(i);
+      continue;
+    }
+    same.emplace(sig, shown.size());
+    shown.push_back({i});
+  }
+  h += fmt::format("<h3>Worst {} episodes</h3>\n", shown.size());
+  h += "<p class=\"muted\">Ordered by continuous success, then discrete/continuous "
+       "disagreement, then continuous navigation error; episodes with the same reference path, "
+       "localised path and end are shown once.</p>\n";
+  ProgressBar bar(shown.size(), "maps", c.options.quiet);
+  for (std::size_t k = 0; k < shown.size(); ++k) {
+    const Json& r = records[shown[k].front()];
+    const std::string id = r.value("instr_id", std::string());
+    const std::string scan = r.value("scan", std::string());
+    h += "<div class=\"episode\"><h3>" + htmlEscape(id) + " <span class=\"muted\">(" +
+         htmlEscape(scan) + ")</span></h3>\n";
+    h += fmt::format(
+        "<p>end {}, first failure {}, success discrete {} / continuous {}, navigation error "
+        "discrete {} m / continuous {} m, contacts {}</p>\n",
+        htmlEscape(r.value("end", std::string())),
+        htmlEscape(r.value("first_failure", std::string()).empty()
+                       ? std::string("none")
+                       : r.value("first_failure", std::string())),
+        fmtNumber(field(r, "discrete", "success")), fmtNumber(field(r, "continuous", "success")),
+        fmtNumber(field(r, "discrete", "navigation_error")),
+        fmtNumber(field(r, "continuous", "navigation_error")),
+        fmtNumber(r.value("contacts", Json(0))));
+    if (shown[k].size() > 1) {
+      std::string others;
+      for (std::size_t m = 1; m < shown[k].size(); ++m)
+        others +=
+            (m > 1 ? ", " : "") + htmlEscape(records[shown[k][m]].value("instr_id", std::string()));
+      h += "<p class=\"muted\">The same path and outcome: " + others + ".</p>\n";
+    }
+    const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
+    if (w == nullptr) {
+      h += "<p class=\"muted\">No map: the world of scan " + htmlEscape(scan) +
+           " is not known (summary.json names no world folder for it; give --world).</p>\n";
+    } else {
+      const std::string png = fmt::format("episode_{:02d}_{}.png", k + 1, fileName(id));
+      const MapEpisode e = parseMapEpisode(lines[shown[k].front()], jsonl + ": instr_id " + id);
+      writeEpisodeMap(*w, e, c.map_options, (c.images / png).string());
+      h += img("images/" + png, "map of episode " + id);
+    }
+    h += "</div>\n";
+    bar.update(k + 1);
+  }
+  bar.finish();
+
+  h += fmt::format("<h3>All episodes{}</h3>\n",
+                   n > c.options.max_rows ? fmt::format(" (first {})", c.options.max_rows) : "");
+  h += "<table><tr><th class=\"l\">instr_id</th><th class=\"l\">scan</th><th class=\"l\">end</th>"
+       "<th class=\"l\">first failure</th><th>SR disc.</th><th>SR cont.</th><th>NE disc.</th>"
+       "<th>NE cont.</th><th>nDTW cont.</th><th>contacts</th></tr>\n";
+  for (int i = 0; i < std::min(n, c.options.max_rows); ++i) {
+    const Json& r = records[static_cast<std::size_t>(i)];
+    const bool bad = numberOr(r, "continuous", "success", 0.0) < 0.5;
+    h += std::string(bad ? "<tr class=\"bad\">" : "<tr>") + "<td class=\"l\">" +
+         htmlEscape(r.value("instr_id", std::string())) + "</td><td class=\"l\">" +
+         htmlEscape(r.value("scan", std::string())) + "</td><td class=\"l\">" +
+         htmlEscape(r.value("end", std::string())) + "</td><td class=\"l\">" +
+         htmlEscape(r.value("first_failure", std::string())) + "</td><td>" +
+         fmtNumber(field(r, "discrete", "success")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "success")) + "</td><td>" +
+         fmtNumber(field(r, "discrete", "navigation_error")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "navigation_error")) + "</td><td>" +
+         fmtNumber(field(r, "continuous", "ndtw")) + "</td><td>" +
+         fmtNumber(r.value("contacts", Json(0))) + "</td></tr>\n";
+  }
+  h += "</table>\n";
+}
+
+std::optional<EdgeVerdict> verdictFromName(const std::string& name) {
+  for (EdgeVerdict v : allEdgeVerdicts()) {
+    if (name == edgeVerdictName(v)) return v;
+  }
+  return std::nullopt;
+}
+
+void validateSection(Context& c) {
+  const Json robots = c.summary["robots"].is_object() ? c.summary["robots"] : Json::object();
+  std::string& h = c.html;
+  h += "<h2>Validation</h2>\n<h3>Edge verdicts (share of edges)</h3>\n<table><tr>"
+       "<th class=\"l\">verdict</th>";
+  for (const auto& r : robots.items()) h += "<th>" + htmlEscape(r.key()) + "</th>";
+  h += "</tr>\n";
+  for (EdgeVerdict v : allEdgeVerdicts()) {
+    const std::string name = edgeVerdictName(v);
+    const Rgb col = verdictColour(v);
+    h += fmt::format(
+        "<tr><td class=\"l\"><span style=\"color:rgb({},{},{})\">&#9632;</span> {}"
+        "</td>",
+        col[0], col[1], col[2], name);
+    for (const auto& r : robots.items()) {
+      const Json e = r.value().is_object() ? r.value().value("edges", Json()) : Json();
+      h += "<td>" + fmtNumber(field(e, "shares", name.c_str())) + "</td>";
+    }
+    h += "</tr>\n";
+  }
+  h += "<tr><td class=\"l\">executable</td>";
+  for (const auto& r : robots.items())
+    h += "<td>" + fmtNumber(field(r.value(), "edges", "executable_share")) + "</td>";
+  h += "</tr>\n<tr><td class=\"l\">edges</td>";
+  for (const auto& r : robots.items())
+    h += "<td>" + fmtNumber(field(r.value(), "edges", "total")) + "</td>";
+  h += "</tr>\n";
+  std::set<std::string> groups;
+  for (const auto& r : robots.items()) {
+    if (r.value().is_object() && r.value().contains("episodes") &&
+        r.value()["episodes"].is_object()) {
+      for (const auto& g : r.value()["episodes"].items()) groups.insert(g.key());
+    }
+  }
+  for (const auto& g : groups) {
+    h += "<tr><td class=\"l\">episodes " + htmlEscape(g) + " (executable share)</td>";
+    for (const auto& r : robots.items()) {
+      const Json e = r.value().is_object() ? r.value().value("episodes", Json()) : Json();
+      h += "<td>" + fmtNumber(field(e, g.c_str(), "executable_share")) + "</td>";
+    }
+    h += "</tr>\n";
+  }
+  h += "</table>\n<h3>Graph maps, edges coloured by verdict</h3>\n";
+
+  // With the worlds known, the verdicts are drawn over the sliced mesh; else validate's PNGs.
+  std::map<std::pair<std::string, std::string>, std::vector<std::pair<std::string, EdgeVerdict>>>
+      by_map;  // (scan, robot) -> (from->to, verdict)
+  std::map<std::pair<std::string, std::string>, std::vector<std::array<std::string, 2>>> ends;
+  const std::string edges_path = (c.run / "edges.jsonl").string();
+  for (const Json& e : parseJsonLines(readFileText(edges_path), edges_path)) {
+    const auto v = verdictFromName(e.value("verdict", std::string()));
+    if (!v) continue;
+    const auto k = std::make_pair(e.value("scan", std::string()), e.value("robot", std::string()));
+    by_map[k].push_back({"", *v});
+    ends[k].push_back({e.value("from", std::string()), e.value("to", std::string())});
+  }
+  ProgressBar bar(by_map.size(), "maps", c.options.quiet);
+  std::vector<std::pair<std::string, Rgb>> legend;
+  for (EdgeVerdict v : allEdgeVerdicts()) legend.emplace_back(edgeVerdictName(v), verdictColour(v));
+  for (const auto& [k, edges] : by_map) {
+    const auto& [scan, robot] = k;
+    const std::string png = fileName(scan + "_" + robot) + ".png";
+    const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
+    h += "<h3>" + htmlEscape(scan) + ", " + htmlEscape(robot) + "</h3>\n";
+    if (w != nullptr) {
+      std::vector<MapEdgeColour> colours;
+      const auto& ft = ends.at(k);
+      for (std::size_t i = 0; i < edges.size(); ++i) {
+        const auto a = w->graph->find(ft[i][0]);
+        const auto b = w->graph->find(ft[i][1]);
+        if (a && b) colours.push_back({*a, *b, verdictColour(edges[i].second)});
+      }
+      MapOptions mo = c.map_options;
+      if (c.summary.contains("robot_files") && c.summary["robot_files"].contains(robot) &&
+          c.summary["robot_files"][robot].is_string() &&
+          fs::exists(c.summary["robot_files"][robot].get<std::string>())) {
+        mo = MapOptions::fromBody(
+            sim::loadBodySpec(c.summary["robot_files"][robot].get<std::string>()));
+        mo.px_per_m = c.map_options.px_per_m;
+      }
+      mo.title = scan + "  validate: " + robot;
+      TopDownMap map(*w, mo);
+      map.drawGraph(*w->graph, colours, legend);
+      map.writePng((c.images / png).string());
+      h += img("images/" + png, "verdicts of " + scan + " for " + robot);
+    } else if (fs::exists(c.run / (scan + "_" + robot + ".png"))) {
+      fs::copy_file(c.run / (scan + "_" + robot + ".png"), c.images / png,
+                    fs::copy_options::overwrite_existing);
+      h += img("images/" + png, "verdicts of " + scan + " for " + robot);
+    } else {
+      h += "<p class=\"muted\">No map for this scan.</p>\n";
+    }
+    bar.tick();
+  }
+  bar.finish();
+}
+
+void robustnessSection(Context& c) {
+  std::string& h = c.html;
+  h += "<h2>Robustness</h2>\n";
+  const fs::path csv = c.run / "robustness.csv";
+  if (fs::exists(csv)) {
+    const std::string text = readFileText(csv.string());
+    std::size_t start = 0;
+    bool header = true;
+    h += "<table>\n";
+    while (start < text.size()) {
+      std::size_t end = text.find('\n', start);
+      if (end == std::string::npos) end = text.size();
+      const std::string line = text.substr(start, end - start);
+      start = end + 1;
+      if (line.empty() || line == "\r") continue;
+      h += "<tr>";
+      for (const auto& cell : csvRow(line)) {
+        h += (header ? "<th>" : "<td>") + htmlEscape(cell) + (header ? "</th>" : "</td>");
+      }
+      h += "</tr>\n";
+      header = false;
+    }
+    h += "</table>\n";
+  }
+  const fs::path plots = c.run / "plots";
+  if (fs::is_directory(plots)) {
+    std::vector<fs::path> pngs;
+    for (const auto& entry : fs::directory_iterator(plots)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".png")
+        pngs.push_back(entry.path());
+    }
+    std::sort(pngs.begin(), pngs.end());
+    for (const auto& p : pngs) {
+      const std::string name = "robustness_" + fileName(p.filename().string());
+      fs::copy_file(p, c.images / name, fs::copy_options::overwrite_existing);
+      h += "<h3>" + htmlEscape(p.stem().string()) + "</h3>\n" +
+           img("images/" + name, p.stem().string());
+    }
+  }
+}
+
+bool isEval(const fs::path& run, const Json& summary) {
+  return fs::exists(run / "episodes.jsonl") && summary.is_object() && summary.contains("mode");
+}
+bool isValidate(const fs::path& run, const Json& summary) {
+  return fs::exists(run / "edges.jsonl") && summary.is_object() && summary.contains("robots");
+}
+bool isRobustness(const fs::path& run) {
+  return fs::exists(run / "robustness.json") || fs::exists(run / "robustness.csv") ||
+         fs::is_directory(run / "plots");
+}
+
+Json readSummary(const fs::path& run) {
+  const fs::path p = run / "summary.json";
+  if (!fs::exists(p)) return Json();
+  return parseJson(readFileText(p.string()), p.string());
+}
+
+}  // namespace
+
+std::string runKind(const std::string& run_dir) {
+  const fs::path run(run_dir);
+  if (!fs::is_directory(run)) throw InputError(run_dir, "", "not a folder");
+  const Json s = readSummary(run);
+  std::vector<std::string> kinds;
+  if (isEval(run, s)) kinds.push_back("eval");
+  if (isValidate(run, s)) kinds.push_back("validate");
+  if (isRobustness(run)) kinds.push_back("robustness");
+  if (kinds.empty()) {
+    throw InputError(run_dir, "",
+                     "not a run folder: expected an eval run (summary.json, episodes.jsonl), a "
+                     "validate run (summary.json, edges.jsonl) or a robustness run "
+                     "(robustness.json, robustness.csv, plots/)");
+  }
+  std::string out = kinds.front();
+  for (std::size_t i = 1; i < kinds.size(); ++i) out += "+" + kinds[i];
+  return out;
+}
+
+std::string writeReport(const std::string& run_dir, const ReportOptions& options) {
+  const std::string kind = runKind(run_dir);
+  Context c;
+  c.run = fs::path(run_dir);
+  c.out = c.run / "report";
+  c.images = c.out / "images";
+  c.options = options;
+  c.summary = readSummary(c.run);
+  // report/ is ours: pictures of an earlier report must not linger.
+  fs::remove_all(c.images);
+  fs::create_directories(c.images);
+
+  std::vector<std::string> world_dirs;
+  std::string robot = options.robot;
+  if (c.summary.is_object()) {
+    if (c.summary.contains("worlds") && c.summary["worlds"].is_array()) {
+      for (const auto& w : c.summary["worlds"]) {
+        if (w.is_string() && fs::exists(fs::path(w.get<std::string>()) / "world.yaml"))
+          world_dirs.push_back(w.get<std::string>());
+      }
+    }
+    if (robot.empty() && c.summary.contains("robot_file") && c.summary["robot_file"].is_string() &&
+        fs::exists(c.summary["robot_file"].get<std::string>()))
+      robot = c.summary["robot_file"].get<std::string>();
+  }
+  for (const auto& w : options.worlds) world_dirs.push_back(w);
+  // A world named twice (summary and --world) is indexed once, the later one winning.
+  c.worlds = std::make_unique<WorldIndex>(world_dirs);
+  if (!robot.empty()) c.map_options = MapOptions::fromBody(sim::loadBodySpec(robot));
+  c.map_options.px_per_m = 48.0;
+
+  c.html =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+      "navbridge report: " +
+      htmlEscape(c.run.filename().string()) + "</title>\n" + kStyle + "</head>\n<body>\n";
+  c.html += "<h1>navbridge report: " + htmlEscape(fs::absolute(c.run).lexically_normal().string()) +
+            "</h1>\n<p class=\"muted\">Run kind: " + htmlEscape(kind) + ".</p>\n";
+  if (isEval(c.run, c.summary)) evalSection(c);
+  if (isValidate(c.run, c.summary)) validateSection(c);
+  if (isRobustness(c.run)) robustnessSection(c);
+  c.html += "</body>\n</html>\n";
+  const std::string index = (c.out / "index.html").string();
+  std::ofstream f(index, std::ios::binary | std::ios::trunc);
+  f << c.html;
+  f.close();
+  if (!f) throw InputError(index, "", "cannot write the report");
+  return index;
+}
+
+}  // namespace navbridge::bridge

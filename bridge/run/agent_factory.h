@@ -1,0 +1,68 @@
+#pragma once
+
+// Agents by name, as `--agent` gives them to eval (and robustness): one parser, one place to
+// add an agent kind.
+//
+//   oracle        follows the reference path, then the shortest path to the goal;
+//   random        a uniformly chosen candidate (or STOP) at every step;
+//   noisy:P       the oracle, with a wrong move at probability P;
+//   replay:FILE   the trajectories of an R2R submission (one per episode);
+//   dagger        the DAgger expert of MARVAL (agent/dagger_expert.h; also `expert`);
+//   cmd:PROGRAM ARGS...    an external program over JSON lines (docs/agent-protocol.md),
+//                 started directly with argv split on spaces (no quoting, no shell);
+//   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30);
+//   marval:CHECKPOINT      the MARVAL transformer (agent/marval/, `navbridge train`), which
+//                 needs views: eval and robustness render them as it was trained.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "agent/agent.h"
+#include "agent/external_agent.h"
+#include "agent/graph_view.h"
+#include "agent/marval/config.h"
+#include "bridge/graph/episodes.h"
+
+namespace navbridge::agent::marval {
+struct Policy;
+}
+
+namespace navbridge::bridge {
+
+/// Makes one agent per episode from an `--agent` spec. Construction parses the spec and loads
+/// what it needs, and checks that every episode can be served, so bad input fails before any
+/// episode runs. `make` is const and thread-safe: workers call it concurrently.
+class AgentFactory {
+ public:
+  /// Throws InputError naming `--agent` (or the file) for a bad spec or missing data.
+  AgentFactory(const std::string& spec, const std::vector<Episode>& episodes);
+  ~AgentFactory();
+  AgentFactory(AgentFactory&&) noexcept;
+  AgentFactory& operator=(AgentFactory&&) noexcept;
+
+  /// A fresh agent for `episode`; `graph` (the episode's scan) must outlive it.
+  std::unique_ptr<agent::Agent> make(const Episode& episode, const agent::GraphView& graph) const;
+  const std::string& spec() const { return spec_; }
+
+  /// The views an agent spec needs rendered (marval:CHECKPOINT reads them from the
+  /// checkpoint), or nullopt when it needs none. InputError for an unreadable checkpoint.
+  static std::optional<agent::marval::FeatureSettings> viewsNeeded(const std::string& spec);
+
+  /// The accepted forms, for --help and error messages.
+  static const char* kHelp;
+
+ private:
+  enum class Kind { kOracle, kRandom, kNoisy, kReplay, kDagger, kExternal, kMarval };
+  std::string spec_;
+  Kind kind_ = Kind::kOracle;
+  double noise_ = 0.0;
+  std::unordered_map<std::string, std::vector<std::string>> replay_;
+  // External agents: idle processes, shared by every agent the factory makes (one per worker).
+  std::shared_ptr<agent::AgentProcessPool> pool_;
+  std::shared_ptr<const agent::marval::Policy> policy_;
+};
+
+}  // namespace navbridge::bridge

@@ -1,0 +1,427 @@
+#include "bridge/run/evaluation.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <unordered_map>
+
+#include "bridge/run/agent_factory.h"
+#include "bridge/run/nav_graph_view.h"
+#include "bridge/world/world.h"
+#include "sim/collision.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
+#include "sim/core/progress.h"
+#include "sim/physics.h"
+#include "sim/scene.h"
+
+namespace navbridge::bridge {
+namespace {
+
+namespace fs = std::filesystem;
+
+}  // namespace
+
+struct EvalWorlds::SceneData {
+  std::unique_ptr<sim::CollisionWorld> collision;
+  std::unique_ptr<sim::PhysicsScene> physics;
+};
+
+EvalWorlds::EvalWorlds() = default;
+EvalWorlds::~EvalWorlds() = default;
+EvalWorlds::EvalWorlds(EvalWorlds&&) noexcept = default;
+EvalWorlds& EvalWorlds::operator=(EvalWorlds&&) noexcept = default;
+
+void EvalWorlds::addScene(const std::string& scan, sim::Scene scene, const sim::BodySpec& body,
+                          bool need_physics) {
+  auto data = std::make_unique<SceneData>();
+  data->collision = std::make_unique<sim::CollisionWorld>(scene);
+  if (need_physics) data->physics = std::make_unique<sim::PhysicsScene>(scene);
+  auto w = std::make_unique<EmbodiedWorld>();
+  w->name = scan;
+  w->graph = &graphs_.scan(scan);
+  w->collision = data->collision.get();
+  w->physics = data->physics.get();
+  w->body = body;
+  scenes_[scan] = std::move(data);
+  worlds_[scan] = std::move(w);
+}
+
+EvalWorlds EvalWorlds::fromWorldDirs(const std::vector<std::string>& dirs,
+                                     const sim::BodySpec& body, bool need_scene,
+                                     bool need_physics) {
+  EvalWorlds out;
+  for (const auto& dir : dirs) {
+    WorldLoadOptions wo;
+    wo.load_mesh = need_scene;
+    World w = loadWorld(dir, wo);
+    addWorldGraph(out.graphs_, w);
+    if (need_scene) {
+      out.addScene(w.name(), std::move(*w.scene), body, need_physics);
+    } else {
+      auto ew = std::make_unique<EmbodiedWorld>();
+      ew->name = w.name();
+      ew->graph = &out.graphs_.scan(w.name());
+      ew->body = body;
+      out.worlds_[w.name()] = std::move(ew);
+    }
+  }
+  return out;
+}
+
+EvalWorlds EvalWorlds::fromConnectivity(const std::string& connectivity_dir,
+                                        const std::string& scenes_dir, const std::string& up_axis,
+                                        const std::vector<std::string>& scans,
+                                        const sim::BodySpec& body, bool need_scene,
+                                        bool need_physics) {
+  EvalWorlds out;
+  out.graphs_ = NavGraphSet::load(connectivity_dir);
+  sim::SceneLoadOptions so;
+  so.up_axis = sim::parseUpAxis(up_axis, "--scene-up", "");
+  for (const auto& scan : out.graphs_.scanIds()) {
+    const bool wanted = std::find(scans.begin(), scans.end(), scan) != scans.end();
+    if (need_scene && wanted) {
+      if (scenes_dir.empty()) throw InputError("--scenes", "", "this mode needs scene meshes");
+      std::string mesh;
+      for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
+        const fs::path p = fs::path(scenes_dir) / scan / (scan + ext);
+        if (fs::exists(p)) {
+          mesh = p.string();
+          break;
+        }
+      }
+      if (mesh.empty()) {
+        throw InputError(scenes_dir, "", "no mesh " + scan + "/" + scan + ".glb (or .obj, .ply)");
+      }
+      out.addScene(scan, sim::loadScene(mesh, so), body, need_physics);
+    } else {
+      auto ew = std::make_unique<EmbodiedWorld>();
+      ew->name = scan;
+      ew->graph = &out.graphs_.scan(scan);
+      ew->body = body;
+      out.worlds_[scan] = std::move(ew);
+    }
+  }
+  return out;
+}
+
+const EmbodiedWorld& EvalWorlds::world(const std::string& scan) const {
+  auto it = worlds_.find(scan);
+  if (it == worlds_.end()) throw InputError("worlds", "", "unknown scan " + scan);
+  return *it->second;
+}
+
+namespace {
+
+// Keeps the complete, parseable lines of an existing episodes.jsonl (a kill can leave a cut
+// line at the end) and returns the instruction ids they hold.
+std::set<std::string> recoverRun(const std::string& path) {
+  std::set<std::string> done;
+  if (!fs::exists(path)) return done;
+  const std::string text = readFileText(path);
+  std::string kept;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) break;  // no newline: cut short
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    try {
+      const Json j = Json::parse(line);
+      done.insert(j.at("instr_id").get<std::string>());
+      kept += line + "\n";
+    } catch (const std::exception&) {
+      break;
+    }
+  }
+  if (kept.size() != text.size()) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << kept;
+  }
+  return done;
+}
+
+}  // namespace
+
+namespace {
+
+// The complete lines of an episodes.jsonl keyed by instruction id (a later duplicate of an
+// identical line is dropped; a conflicting one is an error naming the file).
+void readRecordLines(const std::string& path, std::map<std::string, std::string>& lines) {
+  const std::string text = readFileText(path);
+  std::size_t start = 0;
+  int line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.empty()) continue;
+    std::string id;
+    try {
+      id = Json::parse(line).at("instr_id").get<std::string>();
+    } catch (const std::exception& e) {
+      throw InputError(path, "line " + std::to_string(line_no),
+                       std::string("not an episode record: ") + e.what());
+    }
+    auto [it, added] = lines.emplace(id, line);
+    if (!added && it->second != line) {
+      throw InputError(path, "line " + std::to_string(line_no),
+                       "episode " + id + " is already in the run with a different record");
+    }
+  }
+}
+
+// Rewrites `path` with `lines` in instruction-id order, atomically (write, then rename), so a
+// finished run's file does not depend on the number of threads, shards or restarts.
+void writeSortedRecords(const std::string& path, const std::map<std::string, std::string>& lines) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(tmp, "", "cannot open for writing");
+    for (const auto& [id, line] : lines) out << line << '\n';
+    out.flush();
+    if (!out) throw InputError(tmp, "", "write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+int resolveThreads(int threads) {
+  if (threads > 0) return threads;
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+}  // namespace
+
+EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
+                          const EvalOptions& options, const std::string& out_dir) {
+  validateEpisodes(episodes, worlds.graphs());
+  const AgentFactory agents(options.agent, episodes);
+  fs::create_directories(out_dir);
+  const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
+  std::set<std::string> done;
+  if (options.resume) {
+    done = recoverRun(jsonl);
+  } else if (fs::exists(jsonl)) {
+    throw InputError(jsonl, "",
+                     "exists already: use --resume to continue that run, or another --out");
+  }
+  std::ofstream out(jsonl, std::ios::binary | std::ios::app);
+  if (!out) throw InputError(jsonl, "", "cannot open for writing");
+
+  // This process's episodes: its shard, up to max_episodes of them, minus those already done.
+  std::vector<const Episode*> pending;
+  std::size_t total = 0;
+  for (const auto& e : episodes) {
+    if (!inShard(e.instr_id, options.shard)) continue;
+    if (options.max_episodes >= 0 && static_cast<int>(total) >= options.max_episodes) break;
+    ++total;
+    if (!done.count(e.instr_id)) pending.push_back(&e);
+  }
+  // One read-only graph view per scan, shared by the workers (NavGraph is thread-safe).
+  std::map<std::string, std::unique_ptr<NavGraphView>> views;
+  for (const Episode* e : pending) {
+    auto& view = views[e->scan];
+    if (!view) view = std::make_unique<NavGraphView>(*worlds.world(e->scan).graph);
+  }
+
+  std::atomic<std::size_t> next{0};
+  std::mutex out_mutex;
+  std::size_t finished = total - pending.size();
+  ProgressBar progress(total, "episodes", !options.progress);
+  progress.update(finished);
+  // A worker owns its runners (one dynamics world per scan) and takes episodes in turn. Every
+  // record depends only on the episode and the run seed, never on the worker that ran it.
+  auto work = [&] {
+    std::map<std::string, std::unique_ptr<EpisodeRunner>> runners;
+    for (std::size_t i = next++; i < pending.size(); i = next++) {
+      const Episode& e = *pending[i];
+      EpisodeRecord rec;
+      std::string agent_name = options.agent;
+      try {
+        const EmbodiedWorld& w = worlds.world(e.scan);
+        auto& runner = runners[e.scan];
+        if (!runner) runner = std::make_unique<EpisodeRunner>(w, options.bridge);
+        std::unique_ptr<agent::Agent> a = agents.make(e, *views.at(e.scan));
+        agent_name = a->name();
+        rec = runner->run(e, *a, episodeSeed(options.seed, e.instr_id));
+      } catch (const std::exception& ex) {
+        // A failure inside an episode is recorded, never dropped, and never ends the run.
+        rec = EpisodeRecord{};
+        rec.instr_id = e.instr_id;
+        rec.scan = e.scan;
+        rec.mode = bridgeModeName(options.bridge.mode);
+        rec.agent = agent_name;
+        rec.end = "error";
+        rec.error = ex.what();
+        rec.first_failure = "error";
+      }
+      const std::string line = episodeRecordJson(rec) + "\n";
+      std::lock_guard<std::mutex> lock(out_mutex);
+      out << line;
+      out.flush();
+      ++finished;
+      progress.update(finished);
+    }
+  };
+  const int threads = std::min<int>(resolveThreads(options.threads),
+                                    std::max<int>(1, static_cast<int>(pending.size())));
+  if (threads <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+    for (auto& t : pool) t.join();
+  }
+  progress.finish();
+  out.close();
+  std::map<std::string, std::string> lines;
+  readRecordLines(jsonl, lines);
+  writeSortedRecords(jsonl, lines);
+  EvalSummary summary = summarizeRun(jsonl);
+  writeSummary(out_dir, summary, options);
+  return summary;
+}
+
+EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::string& out_dir) {
+  if (run_dirs.empty()) throw InputError("merge", "", "no run folders given");
+  std::map<std::string, std::string> lines;
+  Json first;
+  std::string first_path;
+  for (const auto& dir : run_dirs) {
+    const std::string summary_path = (fs::path(dir) / "summary.json").string();
+    const std::string jsonl = (fs::path(dir) / "episodes.jsonl").string();
+    if (!fs::exists(jsonl)) throw InputError(jsonl, "", "missing: not a finished run folder");
+    if (!fs::exists(summary_path)) {
+      throw InputError(summary_path, "", "missing: the run has not finished (resume it first)");
+    }
+    const Json s = parseJson(readFileText(summary_path), summary_path);
+    if (first_path.empty()) {
+      first = s;
+      first_path = summary_path;
+    } else {
+      for (const char* key : {"mode", "agent", "robot", "seed", "noise"}) {
+        if (s.value(key, Json()) != first.value(key, Json())) {
+          throw InputError(summary_path, key,
+                           "differs from " + first_path +
+                               ": runs of different settings cannot "
+                               "be merged");
+        }
+      }
+    }
+    readRecordLines(jsonl, lines);
+  }
+  fs::create_directories(out_dir);
+  const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
+  writeSortedRecords(jsonl, lines);
+  EvalSummary summary = summarizeRun(jsonl);
+  EvalOptions options;
+  options.bridge.mode = parseBridgeMode(first.value("mode", "physics"), first_path);
+  options.agent = first.value("agent", "");
+  options.robot_name = first.value("robot", "");
+  options.seed = first.value("seed", std::uint64_t{1});
+  if (first.contains("worlds")) options.worlds = first["worlds"].get<std::vector<std::string>>();
+  options.robot_file = first.value("robot_file", "");
+  if (first.contains("noise")) {
+    const Json& n = first["noise"];
+    NoiseConfig& c = options.bridge.noise;
+    c.name = n.value("profile", "");
+    c.actuation = n.value("actuation", 0.0);
+    c.slip = n.value("slip", 0.0);
+    c.drift = n.value("drift", 0.0);
+    c.localisation = n.value("localisation", 0.0);
+    c.start = n.value("start", 0.0);
+  }
+  writeSummary(out_dir, summary, options);
+  return summary;
+}
+
+EvalSummary summarizeRun(const std::string& episodes_jsonl) {
+  EvalSummary s;
+  std::map<std::string, std::string> lines;
+  readRecordLines(episodes_jsonl, lines);
+  std::map<std::string, double> dsum;
+  std::map<std::string, double> csum;
+  std::map<std::string, int> dcount;
+  std::map<std::string, int> ccount;
+  for (const auto& [id, line] : lines) {
+    const Json j = Json::parse(line);
+    ++s.episodes;
+    for (const auto& [k, v] : j.at("discrete").items()) {
+      if (v.is_number()) {
+        dsum[k] += v.get<double>();
+        ++dcount[k];
+      }
+    }
+    for (const auto& [k, v] : j.at("continuous").items()) {
+      if (v.is_number() && !v.is_boolean()) {
+        csum[k] += v.get<double>();
+        ++ccount[k];
+      }
+    }
+    for (const auto& a : j.at("actions")) {
+      ++s.outcomes[a.at("outcome").get<std::string>()];
+      if (a.at("off_graph").get<bool>()) ++s.outcomes["off-graph"];
+    }
+    if (j.at("end") == "error") ++s.outcomes["episode-error"];
+    const bool ds = j["discrete"]["success"].get<double>() > 0.5;
+    const bool cs = j["continuous"]["success"].get<double>() > 0.5;
+    if (ds != cs) {
+      ++s.success_disagreements;
+      std::string cause = j.at("first_failure").get<std::string>();
+      if (cause.empty()) cause = "final-position";
+      ++s.disagreement_causes[cause];
+    }
+  }
+  for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
+  for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
+  return s;
+}
+
+void writeSummary(const std::string& out_dir, const EvalSummary& summary,
+                  const EvalOptions& options) {
+  const fs::path path = fs::path(out_dir) / "summary.json";
+  const fs::path tmp = fs::path(out_dir) / "summary.json.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << evalSummaryJson(summary, options);
+    if (!out) throw InputError(tmp.string(), "", "write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
+  Json o = Json::object();
+  o["episodes"] = s.episodes;
+  o["mode"] = bridgeModeName(options.bridge.mode);
+  o["agent"] = options.agent;
+  o["robot"] = options.robot_name;
+  o["seed"] = options.seed;
+  if (!options.worlds.empty()) o["worlds"] = options.worlds;
+  if (!options.robot_file.empty()) o["robot_file"] = options.robot_file;
+  const NoiseConfig& n = options.bridge.noise;
+  if (!n.off()) {
+    o["noise"] = {{"profile", n.name}, {"actuation", n.actuation},       {"slip", n.slip},
+                  {"drift", n.drift},  {"localisation", n.localisation}, {"start", n.start}};
+  }
+  o["discrete"] = s.discrete;
+  o["continuous"] = s.continuous;
+  o["outcomes"] = s.outcomes;
+  o["success_disagreements"] = {{"count", s.success_disagreements},
+                                {"by_cause", s.disagreement_causes}};
+  return o.dump(2) + "\n";
+}
+
+}  // namespace navbridge::bridge

@@ -1,0 +1,103 @@
+#pragma once
+
+// `navbridge eval`: runs an agent over episodes in worlds, in one bridge mode, and writes
+// RUN_DIR/episodes.jsonl (one line per episode, appended and flushed as each ends) and
+// RUN_DIR/summary.json. A run can be resumed: finished episodes are kept and skipped, a line
+// cut short by a kill is dropped, so a resumed run's file equals an uninterrupted run's.
+//
+// Episodes run on worker threads (one dynamics world per worker and scan, over the shared
+// read-only worlds); records are appended as they finish and, when the run ends, the file is
+// rewritten in instruction-id order, so a finished run's files do not depend on the number of
+// threads, on sharding (bridge/run/shard.h, merged by mergeRuns) or on restarts.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bridge/episode/runner.h"
+#include "bridge/graph/episodes.h"
+#include "bridge/graph/nav_graph.h"
+#include "bridge/run/shard.h"
+
+namespace navbridge::bridge {
+
+/// The worlds an evaluation runs in: graphs for every scan, and per scan the collision and
+/// physics structures when the mode needs them. Built once, shared read-only.
+class EvalWorlds {
+ public:
+  /// World folders (docs/worlds.md). Meshes are loaded only when `need_scene`.
+  static EvalWorlds fromWorldDirs(const std::vector<std::string>& dirs, const sim::BodySpec& body,
+                                  bool need_scene, bool need_physics);
+  /// Matterport3D-style data: a connectivity folder, and scene meshes at
+  /// `<scenes_dir>/<scan>/<scan>.glb` (or .obj/.ply) with the given up axis, loaded only for the
+  /// scans in `scans`.
+  static EvalWorlds fromConnectivity(const std::string& connectivity_dir,
+                                     const std::string& scenes_dir, const std::string& up_axis,
+                                     const std::vector<std::string>& scans,
+                                     const sim::BodySpec& body, bool need_scene, bool need_physics);
+  EvalWorlds();
+  ~EvalWorlds();
+  EvalWorlds(EvalWorlds&&) noexcept;
+  EvalWorlds& operator=(EvalWorlds&&) noexcept;
+
+  const NavGraphSet& graphs() const { return graphs_; }
+  /// The embodied world of a scan; throws InputError for an unknown scan.
+  const EmbodiedWorld& world(const std::string& scan) const;
+
+ private:
+  struct SceneData;
+  void addScene(const std::string& scan, sim::Scene scene, const sim::BodySpec& body,
+                bool need_physics);
+  NavGraphSet graphs_;
+  std::map<std::string, std::unique_ptr<SceneData>> scenes_;
+  std::map<std::string, std::unique_ptr<EmbodiedWorld>> worlds_;
+};
+
+struct EvalOptions {
+  BridgeConfig bridge;
+  std::string agent = "oracle";  ///< oracle | random | replay:FILE
+  std::uint64_t seed = 1;
+  bool resume = false;
+  int max_episodes = -1;  ///< < 0: all (of this shard).
+  int threads = 0;        ///< worker threads; 0: all cores. Records do not depend on it.
+  Shard shard;            ///< this process runs only its shard of the episodes.
+  bool progress = false;  ///< draw a progress bar on stderr.
+  std::string robot_name;
+  /// Recorded in summary.json for `navbridge report` (absolute paths; empty: not written).
+  std::vector<std::string> worlds;
+  std::string robot_file;
+};
+
+/// Means of a run, as written to summary.json.
+struct EvalSummary {
+  int episodes = 0;
+  std::map<std::string, double> discrete;
+  std::map<std::string, double> continuous;
+  std::map<std::string, int> outcomes;  ///< action outcome -> count over all actions.
+  int success_disagreements = 0;        ///< episodes with discrete success != continuous.
+  std::map<std::string, int> disagreement_causes;
+};
+
+/// Runs the evaluation into `out_dir` (created if needed). Throws InputError for bad input
+/// (found before any episode runs).
+EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
+                          const EvalOptions& options, const std::string& out_dir);
+
+/// Reads RUN_DIR/episodes.jsonl and computes the summary (also used by resume and merge).
+/// Records are summed in instruction-id order, so the summary does not depend on line order.
+EvalSummary summarizeRun(const std::string& episodes_jsonl);
+std::string evalSummaryJson(const EvalSummary& summary, const EvalOptions& options);
+/// Writes RUN_DIR/summary.json atomically (a kill leaves the old file or the new, never half).
+void writeSummary(const std::string& out_dir, const EvalSummary& summary,
+                  const EvalOptions& options);
+
+/// Merges finished runs of the same settings (shards, job-array parts, MPI ranks) into
+/// `out_dir`: the union of their records (an episode in several runs must have the same
+/// record), sorted by instruction id, and the summary. Throws InputError naming the run folder
+/// for a missing or unfinished run, conflicting records or different settings.
+EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::string& out_dir);
+
+}  // namespace navbridge::bridge

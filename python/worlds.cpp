@@ -1,0 +1,47 @@
+#include "python/worlds.h"
+
+#include <filesystem>
+#include <map>
+#include <mutex>
+
+#include "python/world_dirs.h"
+#include "sim/body_spec.h"
+#include "sim/core/error.h"
+
+namespace navbridge::python {
+
+namespace fs = std::filesystem;
+
+std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
+                                                       const std::string& scenes_dir,
+                                                       const std::string& robot_yaml,
+                                                       bool need_scene, bool need_physics) {
+  static std::mutex mutex;
+  static std::map<std::string, std::weak_ptr<const bridge::EvalWorlds>> cache;
+  const std::string key = path + "\n" + scenes_dir + "\n" + robot_yaml + "\n" +
+                          (need_scene ? "s" : "-") + (need_physics ? "p" : "-");
+  std::lock_guard<std::mutex> lock(mutex);
+  if (auto hit = cache[key].lock()) return hit;
+  sim::BodySpec body;
+  if (!robot_yaml.empty()) body = sim::loadBodySpec(robot_yaml);
+  const auto dirs = worldDirsOf(path);
+  std::shared_ptr<const bridge::EvalWorlds> worlds;
+  if (!dirs.empty()) {
+    worlds = std::make_shared<const bridge::EvalWorlds>(
+        bridge::EvalWorlds::fromWorldDirs(dirs, body, need_scene, need_physics));
+  } else {
+    if (!fs::exists(fs::path(path) / "scans.txt")) {
+      throw InputError(path, "",
+                       "not a connectivity folder (no scans.txt), a world folder (no world.yaml) "
+                       "or a folder of worlds");
+    }
+    std::vector<std::string> scans;
+    if (need_scene) scans = bridge::NavGraphSet::load(path).scanIds();
+    worlds = std::make_shared<const bridge::EvalWorlds>(bridge::EvalWorlds::fromConnectivity(
+        path, scenes_dir, "z", scans, body, need_scene, need_physics));
+  }
+  cache[key] = worlds;
+  return worlds;
+}
+
+}  // namespace navbridge::python

@@ -1,0 +1,198 @@
+#include "sim/core/json_input.h"
+
+#include <zlib.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "sim/core/error.h"
+
+namespace navbridge {
+namespace {
+
+bool endsWith(const std::string& s, std::string_view suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string readGzip(const std::string& path) {
+  gzFile f = gzopen(path.c_str(), "rb");
+  if (f == nullptr) throw InputError(path, "", "cannot open file");
+  std::string out;
+  char buf[1 << 16];
+  int n = 0;
+  while ((n = gzread(f, buf, sizeof(buf))) > 0) out.append(buf, static_cast<std::size_t>(n));
+  int err = 0;
+  const char* msg = gzerror(f, &err);
+  std::string what = (n < 0 || err < 0) ? std::string(msg) : std::string();
+  gzclose(f);
+  if (!what.empty()) throw InputError(path, "", "cannot decompress: " + what);
+  return out;
+}
+
+}  // namespace
+
+std::string readFileText(const std::string& path) {
+  if (endsWith(path, ".gz")) return readGzip(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path, "", "read error");
+  return ss.str();
+}
+
+Json parseJson(const std::string& text, const std::string& source) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    throw InputError(source, "", "empty file, expected a JSON document");
+  }
+  try {
+    return Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    std::size_t line = 1;
+    std::size_t col = 1;
+    const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+    for (std::size_t i = 0; i < end; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at ...".
+    const auto pos = what.find(": ");
+    if (pos != std::string::npos) what = what.substr(pos + 2);
+    throw InputError(source, "line " + std::to_string(line) + ", column " + std::to_string(col),
+                     "malformed JSON: " + what);
+  } catch (const Json::exception& e) {
+    // Other parser errors (a number too large for a double) carry no position.
+    std::string what = e.what();
+    const auto pos = what.find("] ");
+    if (pos != std::string::npos) what = what.substr(pos + 2);
+    throw InputError(source, "", "malformed JSON: " + what);
+  }
+}
+
+std::vector<Json> parseJsonLines(const std::string& text, const std::string& source) {
+  std::vector<Json> docs;
+  std::size_t start = 0;
+  std::size_t line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line_no;
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    try {
+      docs.push_back(Json::parse(line));
+    } catch (const Json::parse_error& e) {
+      std::string what = e.what();
+      const auto pos = what.find(": ");
+      if (pos != std::string::npos) what = what.substr(pos + 2);
+      throw InputError(source, "line " + std::to_string(line_no), "malformed JSON: " + what);
+    } catch (const Json::exception& e) {
+      std::string what = e.what();
+      const auto pos = what.find("] ");
+      if (pos != std::string::npos) what = what.substr(pos + 2);
+      throw InputError(source, "line " + std::to_string(line_no), "malformed JSON: " + what);
+    }
+  }
+  if (docs.empty()) throw InputError(source, "", "empty file, expected JSON lines");
+  return docs;
+}
+
+std::string jsonTypeName(const Json& value) {
+  switch (value.type()) {
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::object:
+      return "an object";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::boolean:
+      return "a boolean";
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned:
+    case Json::value_t::number_float:
+      return "a number";
+    default:
+      return "an unsupported value";
+  }
+}
+
+bool JsonCursor::has(std::string_view key) const {
+  return value_->is_object() && value_->find(key) != value_->end();
+}
+
+void JsonCursor::fail(const std::string& message) const {
+  throw InputError(*source_, path_.empty() ? std::string("(top level)") : path_, message);
+}
+
+void JsonCursor::expectObject() const {
+  if (!value_->is_object()) fail("expected an object, got " + jsonTypeName(*value_));
+}
+
+void JsonCursor::expectArray() const {
+  if (!value_->is_array()) fail("expected an array, got " + jsonTypeName(*value_));
+}
+
+JsonCursor JsonCursor::operator[](std::string_view key) const {
+  expectObject();
+  auto it = value_->find(key);
+  std::string child = path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  if (it == value_->end()) {
+    throw InputError(*source_, child, "missing field");
+  }
+  return JsonCursor(*it, *source_, std::move(child));
+}
+
+JsonCursor JsonCursor::operator[](std::size_t i) const {
+  expectArray();
+  if (i >= value_->size()) {
+    fail("index " + std::to_string(i) + " out of range for " + std::to_string(value_->size()) +
+         " elements");
+  }
+  return JsonCursor((*value_)[i], *source_, path_ + "[" + std::to_string(i) + "]");
+}
+
+std::size_t JsonCursor::arraySize() const {
+  expectArray();
+  return value_->size();
+}
+
+std::string JsonCursor::asString() const {
+  if (!value_->is_string()) fail("expected a string, got " + jsonTypeName(*value_));
+  return value_->get<std::string>();
+}
+
+double JsonCursor::asDouble() const {
+  if (!value_->is_number()) fail("expected a number, got " + jsonTypeName(*value_));
+  const double v = value_->get<double>();
+  if (!std::isfinite(v)) fail("expected a finite number");
+  return v;
+}
+
+std::int64_t JsonCursor::asInt() const {
+  if (value_->is_number_integer()) return value_->get<std::int64_t>();
+  if (value_->is_number_float()) {
+    const double v = value_->get<double>();
+    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9.0e15) {
+      return static_cast<std::int64_t>(v);
+    }
+    fail("expected an integer, got " + value_->dump());
+  }
+  fail("expected an integer, got " + jsonTypeName(*value_));
+}
+
+bool JsonCursor::asBool() const {
+  if (!value_->is_boolean()) fail("expected a boolean, got " + jsonTypeName(*value_));
+  return value_->get<bool>();
+}
+
+}  // namespace navbridge

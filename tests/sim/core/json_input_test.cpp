@@ -1,0 +1,73 @@
+#include "sim/core/json_input.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "sim/core/error.h"
+#include "tests/common/input_error.h"
+
+namespace navbridge {
+namespace {
+
+using ::testing::HasSubstr;
+
+using navbridge::testing::inputErrorOf;
+
+TEST(JsonInput, CursorNamesThePath) {
+  const std::string src = "f.json";
+  const Json doc = parseJson(R"({"a": [1, "x", {"b": 2.5}], "n": 3.0, "t": true})", src);
+  const JsonCursor c(doc, src);
+  EXPECT_EQ(c["a"][0].asInt(), 1);
+  EXPECT_EQ(c["a"][1].asString(), "x");
+  EXPECT_DOUBLE_EQ(c["a"][2]["b"].asDouble(), 2.5);
+  EXPECT_EQ(c["n"].asInt(), 3);
+  EXPECT_TRUE(c["t"].asBool());
+  EXPECT_EQ(c["a"].arraySize(), 3u);
+  EXPECT_THAT(inputErrorOf([&] { c["a"][1].asDouble(); }),
+              HasSubstr("f.json: a[1]: expected a number, got a string"));
+  EXPECT_THAT(inputErrorOf([&] { c["a"][2]["c"]; }), HasSubstr("f.json: a[2].c: missing field"));
+  EXPECT_THAT(inputErrorOf([&] { c["a"][7]; }),
+              HasSubstr("a: index 7 out of range for 3 elements"));
+  EXPECT_THAT(inputErrorOf([&] { c["a"][2]["b"].asInt(); }),
+              HasSubstr("expected an integer, got 2.5"));
+  EXPECT_THAT(inputErrorOf([&] { c["t"].arraySize(); }),
+              HasSubstr("t: expected an array, got a boolean"));
+}
+
+TEST(JsonInput, SyntaxErrorsGiveLineAndColumn) {
+  EXPECT_THAT(inputErrorOf([] { parseJson("[1,\n  2,,]", "f.json"); }),
+              HasSubstr("f.json: line 2, column 5: malformed JSON"));
+  EXPECT_THAT(inputErrorOf([] { parseJson("  \n", "f.json"); }), HasSubstr("f.json: empty file"));
+  EXPECT_THAT(inputErrorOf([] { parseJson("[NaN]", "f.json"); }), HasSubstr("malformed JSON"));
+  EXPECT_THAT(inputErrorOf([] { parseJsonLines("{}\n{\"a\":}\n", "f.jsonl"); }),
+              HasSubstr("f.jsonl: line 2: malformed JSON"));
+  EXPECT_EQ(parseJsonLines("{}\n\n{\"a\":1}\n", "f.jsonl").size(), 2u);
+  // Found by the fuzzer: a number beyond double range is an input error, not a crash.
+  const std::string huge = "[" + std::string(100, '5') + "1e222]";
+  EXPECT_THAT(inputErrorOf([&] { parseJson(huge, "f.json"); }),
+              HasSubstr("f.json: malformed JSON: number overflow"));
+  EXPECT_THAT(inputErrorOf([&] {
+                parseJsonLines("{\"a\": " + std::string(100, '5') + "1e222}\n", "f.jsonl");
+              }),
+              HasSubstr("f.jsonl: line 1: malformed JSON: number overflow"));
+}
+
+TEST(JsonInput, ReadsPlainAndGzipFiles) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string gz = (dir / "navbridge_json_input_test.json.gz").string();
+  gzFile f = gzopen(gz.c_str(), "wb");
+  ASSERT_NE(f, nullptr);
+  gzputs(f, "{\"k\": 42}\n");
+  gzclose(f);
+  EXPECT_EQ(parseJson(readFileText(gz), gz)["k"], 42);
+  std::remove(gz.c_str());
+  EXPECT_THAT(inputErrorOf([] { readFileText("/nonexistent/x.json"); }),
+              HasSubstr("/nonexistent/x.json: cannot open file"));
+}
+
+}  // namespace
+}  // namespace navbridge
