@@ -192,7 +192,7 @@ void drivePlanBench(benchmark::State& state, const DriveScene& d) {
       state.ResumeTiming();
     }
     const DriveResult r = drivePath(world, d.legs[leg++], controller, count);
-    reached += r.outcome == "reached" ? 1 : 0;
+    reached += r.outcome == ActionOutcome::kReached ? 1 : 0;
   }
   const double dt = world.config().dt_s;
   const auto n = static_cast<double>(steps);

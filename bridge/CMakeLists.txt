@@ -20,14 +20,15 @@ navbridge_library(navbridge_world
 
 # Planning (OMPL), control, localisation and noise for a body on a graph.
 navbridge_library(navbridge_motion
-  SOURCES motion/controller.cpp motion/localiser.cpp motion/noise.cpp motion/planner.cpp
+  SOURCES motion/controller.cpp motion/localiser.cpp motion/noise.cpp motion/outcome.cpp
+          motion/planner.cpp
   PUBLIC navbridge_graph navbridge_sim
   PRIVATE fmt::fmt ${OMPL_LIBRARIES})
 target_include_directories(navbridge_motion SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 
 # One episode: the runner, the observations it gives agents, the step-wise session.
 navbridge_library(navbridge_episode
-  SOURCES episode/observations.cpp episode/runner.cpp episode/session.cpp
+  SOURCES episode/observations.cpp episode/record.cpp episode/runner.cpp episode/session.cpp
   PUBLIC navbridge_motion navbridge_render navbridge_agent
   PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_dnn)
 

@@ -60,10 +60,10 @@ class SessionBatch : public Embodiment {
     out.pose[3] = pose.heading_rad;
     out.camera_height_m = s.world().body.camera_height_m;
     out.ended = s.done();
-    out.end = s.record().end;
+    out.end = episodeEndName(s.record().end);
     if (const bridge::ActionRecord* r = s.lastAction()) {
       out.acted = true;
-      out.outcome = r->outcome;
+      out.outcome = actionOutcomeName(r->outcome);
       out.reason = r->reason;
       out.off_graph = r->off_graph;
     }

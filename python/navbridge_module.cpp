@@ -91,7 +91,7 @@ py::dict actionDict(const bridge::ActionRecord& r) {
   d["step"] = r.step;
   d["target"] = r.target;
   d["plan"] = r.plan;
-  d["outcome"] = r.outcome;
+  d["outcome"] = std::string(bridge::actionOutcomeName(r.outcome));
   d["reason"] = r.reason;
   d["localised"] = r.localised;
   d["off_graph"] = r.off_graph;
@@ -148,7 +148,7 @@ class Session {
     const auto* r = session_->lastAction();
     return r ? py::object(actionDict(*r)) : py::object(py::none());
   }
-  py::object record() const { return parseJson(bridge::episodeRecordJson(session_->record())); }
+  py::object record() const { return parseJson(bridge::recordToJson(session_->record())); }
 
  private:
   std::shared_ptr<const bridge::EvalWorlds> worlds_;

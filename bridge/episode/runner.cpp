@@ -18,25 +18,6 @@
 
 namespace navbridge::bridge {
 
-BridgeMode parseBridgeMode(const std::string& text, const std::string& source) {
-  if (text == "teleport") return BridgeMode::kTeleport;
-  if (text == "kinematic") return BridgeMode::kKinematic;
-  if (text == "physics") return BridgeMode::kPhysics;
-  throw InputError(source, "", "expected teleport, kinematic or physics, got " + text);
-}
-
-const char* bridgeModeName(BridgeMode mode) {
-  switch (mode) {
-    case BridgeMode::kTeleport:
-      return "teleport";
-    case BridgeMode::kKinematic:
-      return "kinematic";
-    case BridgeMode::kPhysics:
-      return "physics";
-  }
-  return "unknown";
-}
-
 std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : instr_id) {
@@ -302,7 +283,7 @@ void EpisodeRunner::executeTeleport(State& s, int target, ActionRecord& rec) {
   const NavGraph& g = *world_.graph;
   const Eigen::Vector3d to = g.floorPoint(target);
   rec.plan = "teleport";
-  rec.outcome = "reached";
+  rec.outcome = ActionOutcome::kReached;
   const Eigen::Vector3d d = to - s.p_W;
   if (d.head<2>().norm() > 0.0) s.heading_rad = headingOf(d.x(), d.y());
   rec.path_length_m = d.norm();
@@ -320,7 +301,7 @@ std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, Action
   rec.blocking_cause = plan.blocking_cause;
   rec.planned_path = plan.path_W;
   if (plan.status == PlanStatus::kPlanned) return plan;
-  rec.outcome = rec.plan;
+  rec.outcome = planFailureOutcome(plan.status);
   rec.reason = plan.reason;
   return std::nullopt;
 }
@@ -363,7 +344,7 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, st
         b = probe.p_W;
         plan.path_W.resize(i + 1);
         plan.path_W[i] = b;
-        rec.outcome = "blocked";
+        rec.outcome = ActionOutcome::kBlocked;
         rec.reason = "the executed path (with noise) meets the scene";
         rec.blocking_object = object;
       }
@@ -385,7 +366,7 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, st
   s.p_W = plan.path_W.back();
   if (noise) s.heading_rad = wrapTwoPi(s.heading_rad + rec.motion_error.yaw_rad);
   s.on_node = (s.p_W - world_.graph->floorPoint(target)).head<2>().norm() < 1e-9;
-  if (rec.outcome != "blocked") rec.outcome = "reached";
+  if (rec.outcome != ActionOutcome::kBlocked) rec.outcome = ActionOutcome::kReached;
   record(s, true);
 }
 
@@ -422,7 +403,7 @@ void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std:
   const bool slipping = slip.linear_scale != 1.0 || slip.angular_scale != 1.0;
   DriveResult drive =
       drivePath(*physics_, path, config_.controller, on_step, slipping ? &slip : nullptr);
-  if (noise && drive.outcome == "reached" && rec.motion_error.yaw_rad != 0.0) {
+  if (noise && drive.outcome == ActionOutcome::kReached && rec.motion_error.yaw_rad != 0.0) {
     // The yaw part of the motion error: the body ends turned by it.
     const double goal = s.heading_rad + rec.motion_error.yaw_rad;
     const double w = world_.body.max_angular_velocity_radps;
@@ -443,7 +424,8 @@ void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std:
   rec.outcome = drive.outcome;
   rec.reason = drive.reason;
   if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
-  if (drive.outcome == "fell" || drive.outcome == "numerical-failure") s.fell = true;
+  if (drive.outcome == ActionOutcome::kFell || drive.outcome == ActionOutcome::kNumericalFailure)
+    s.fell = true;
   s.on_node = false;
   record(s, true);
 }
@@ -463,7 +445,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   out_ = EpisodeRecord{};
   out_.instr_id = episode.instr_id;
   out_.scan = episode.scan;
-  out_.mode = bridgeModeName(config_.mode);
+  out_.mode = config_.mode;
   out_.agent = agent_name;
   out_.noisy = noisy();
   out_.reference_path = episode.path;
@@ -512,7 +494,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   step_ = 0;
   done_ = false;
   if (config_.max_actions <= 0) {
-    finish("max-actions");
+    finish(EpisodeEnd::kMaxActions);
   } else {
     observe(0);
   }
@@ -548,11 +530,11 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
   const NavGraph& g = *world_.graph;
   State& s = *state_;
   if (action.stop) {
-    finish("stop");
+    finish(EpisodeEnd::kStop);
   } else if (action.candidate < 0 || action.candidate >= static_cast<int>(obs_.candidates.size())) {
     out_.error =
         fmt::format("agent chose candidate {} of {}", action.candidate, obs_.candidates.size());
-    finish("error");
+    finish(EpisodeEnd::kError);
   } else {
     const int target = g.neighbours(s.node)[static_cast<std::size_t>(action.candidate)];
     ActionRecord rec;
@@ -589,15 +571,16 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     }
     rec.localised = g.viewpointId(s.node);
     discrete_.push_back(s.node);
-    if (out_.first_failure.empty() && rec.outcome != "reached") out_.first_failure = rec.outcome;
+    if (out_.first_failure.empty() && rec.outcome != ActionOutcome::kReached)
+      out_.first_failure = actionOutcomeName(rec.outcome);
     if (out_.first_failure.empty() && rec.off_graph) out_.first_failure = "off-graph";
     out_.actions.push_back(std::move(rec));
     result.action = &out_.actions.back();
     ++step_;
     if (s.fell) {
-      finish("fell");
+      finish(EpisodeEnd::kFell);
     } else if (step_ >= config_.max_actions) {
-      finish("max-actions");
+      finish(EpisodeEnd::kMaxActions);
     } else {
       observe(step_);
       result.observation = &obs_;
@@ -608,7 +591,7 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
   return result;
 }
 
-void EpisodeRunner::finish(const char* end) {
+void EpisodeRunner::finish(EpisodeEnd end) {
   const NavGraph& g = *world_.graph;
   State& s = *state_;
   out_.end = end;
@@ -664,89 +647,6 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
   c.ndtw = euclideanNdtw(
       resample(traj.empty() ? std::vector<Eigen::Vector3d>{s.p_W} : traj, config_.ndtw_resample_m),
       resample(ref, config_.ndtw_resample_m), config_.success_distance_m);
-}
-
-std::string episodeRecordJson(const EpisodeRecord& r) {
-  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
-  Json o = Json::object();
-  o["instr_id"] = r.instr_id;
-  o["scan"] = r.scan;
-  o["mode"] = r.mode;
-  o["agent"] = r.agent;
-  o["end"] = r.end;
-  if (!r.error.empty()) o["error"] = r.error;
-  o["reference_path"] = r.reference_path;
-  o["discrete_path"] = r.discrete_path;
-  Json traj = Json::array();
-  for (const auto& p : r.trajectory) {
-    traj.push_back({p.t_s, p.p_W.x(), p.p_W.y(), p.p_W.z(), p.heading_rad});
-  }
-  o["trajectory"] = std::move(traj);  // [t_s, x, y, z, heading_rad] of the floor point
-  Json actions = Json::array();
-  for (const auto& a : r.actions) {
-    Json j = {{"step", a.step},
-              {"target", a.target},
-              {"plan", a.plan},
-              {"straight", a.straight},
-              {"outcome", a.outcome},
-              {"localised", a.localised},
-              {"off_graph", a.off_graph},
-              {"contacts", a.contacts},
-              {"path_length_m", a.path_length_m},
-              {"sim_time_s", a.sim_time_s},
-              {"localise_distance_m", a.localise_distance_m}};
-    if (!a.reason.empty()) j["reason"] = a.reason;
-    if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
-    if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
-    if (r.noisy) {
-      j["noise"] = {{"along_m", a.motion_error.along_m},
-                    {"across_m", a.motion_error.across_m},
-                    {"yaw_rad", a.motion_error.yaw_rad},
-                    {"slip_linear", a.slip_linear},
-                    {"slip_angular", a.slip_angular},
-                    {"localisation_error_m", a.localisation_error_m},
-                    {"localisation_error_rad", a.localisation_error_rad}};
-    }
-    if (!a.planned_path.empty()) {
-      Json plan = Json::array();
-      for (const auto& p : a.planned_path) plan.push_back({p.x(), p.y(), p.z()});
-      j["planned_path"] = std::move(plan);  // [x, y, z] waypoints
-    }
-    actions.push_back(std::move(j));
-  }
-  o["actions"] = std::move(actions);
-  o["contacts"] = r.contacts;
-  Json contact_points = Json::array();
-  for (const auto& c : r.contact_points) {
-    contact_points.push_back({{"t_s", c.t_s},
-                              {"p", {c.p_W.x(), c.p_W.y(), c.p_W.z()}},
-                              {"object_id", c.object_id >= 0 ? Json(c.object_id) : Json(nullptr)}});
-  }
-  o["contact_points"] = std::move(contact_points);
-  o["true_path_length_m"] = r.continuous.trajectory_length;
-  o["sim_time_s"] = r.sim_time_s;
-  o["first_failure"] = r.first_failure;
-  const EpisodeMetrics& d = r.discrete;
-  o["discrete"] = {{"trajectory_length", num(d.trajectory_length)},
-                   {"navigation_error", num(d.navigation_error)},
-                   {"oracle_error", num(d.oracle_error)},
-                   {"success", d.success},
-                   {"oracle_success", d.oracle_success},
-                   {"spl", d.spl},
-                   {"spl_ref_length", d.spl_ref_length},
-                   {"ndtw", d.ndtw},
-                   {"sdtw", d.sdtw},
-                   {"cls", d.cls},
-                   {"steps", d.steps}};
-  const ContinuousMetrics& c = r.continuous;
-  o["continuous"] = {{"trajectory_length", c.trajectory_length},
-                     {"navigation_error", num(c.navigation_error)},
-                     {"navigation_error_euclidean", c.navigation_error_euclidean},
-                     {"success", c.success},
-                     {"spl", c.spl},
-                     {"ndtw", c.ndtw},
-                     {"collisions", c.collisions}};
-  return o.dump();
 }
 
 }  // namespace navbridge::bridge

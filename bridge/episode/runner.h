@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "agent/agent.h"
+#include "bridge/episode/record.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/graph/nav_graph.h"
 #include "bridge/metrics/metrics.h"
@@ -39,12 +40,6 @@ namespace navbridge::bridge {
 class ObservationRendering;  // bridge/episode/observations.h
 class Localiser;             // bridge/motion/localiser.h
 class ViewObserver;
-
-enum class BridgeMode { kTeleport, kKinematic, kPhysics };
-
-/// "teleport", "kinematic" or "physics"; throws InputError naming `source` otherwise.
-BridgeMode parseBridgeMode(const std::string& text, const std::string& source = "--mode");
-const char* bridgeModeName(BridgeMode mode);
 
 struct BridgeConfig {
   BridgeMode mode = BridgeMode::kPhysics;
@@ -69,77 +64,6 @@ struct EmbodiedWorld {
   const sim::PhysicsScene* physics = nullptr;
   sim::BodySpec body;
   std::shared_ptr<PlanCache> plan_cache = std::make_shared<PlanCache>();
-};
-
-/// One sample of the body's true trajectory.
-struct PoseSample {
-  double t_s = 0.0;
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< floor point of the body.
-  double heading_rad = 0.0;
-};
-
-/// Where the body began touching the scene (physics mode; sim::ContactEvent).
-struct ContactRecord {
-  double t_s = 0.0;                               ///< simulated time of the episode.
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< contact point on the scene.
-  int object_id = -1;                             ///< objects.json id, -1 for structure/unknown.
-};
-
-/// What happened to one agent action.
-struct ActionRecord {
-  int step = 0;
-  std::string target;          ///< viewpoint id the agent chose.
-  std::string plan;            ///< planStatusName(), or "teleport".
-  bool straight = false;       ///< the straight segment was free.
-  std::string outcome;         ///< reached, no-plan, start-in-collision, goal-in-collision,
-                               ///< blocked, stuck, fell, timeout.
-  std::string reason;          ///< details of a failure.
-  int blocking_object = -1;    ///< object that blocked the plan's straight segment or the body.
-  std::string blocking_cause;  ///< why the straight segment failed: collision, step, no-floor.
-  std::string localised;       ///< node after the motion.
-  bool off_graph = false;
-  double localise_distance_m = 0.0;
-  int contacts = 0;
-  double path_length_m = 0.0;  ///< true distance travelled during the action.
-  double sim_time_s = 0.0;
-  // With noise on (recorded only then):
-  MotionError motion_error;                   ///< actuation + drift error applied to the motion.
-  double slip_linear = 1.0;                   ///< physics: achieved / commanded linear velocity.
-  double slip_angular = 1.0;                  ///< physics: achieved / commanded angular velocity.
-  double localisation_error_m = 0.0;          ///< believed minus true position, after the action.
-  double localisation_error_rad = 0.0;        ///< believed minus true heading, after the action.
-  std::vector<Eigen::Vector3d> planned_path;  ///< the plan's waypoints (floor points), if any.
-};
-
-struct ContinuousMetrics {
-  double navigation_error = 0.0;  ///< free-space distance for the body to the goal floor point.
-  bool navigation_error_euclidean = false;  ///< no path existed: straight-line distance instead.
-  double success = 0.0;
-  double spl = 0.0;
-  double ndtw = 0.0;
-  double trajectory_length = 0.0;  ///< length of the true trajectory.
-  int collisions = 0;
-};
-
-struct EpisodeRecord {
-  std::string instr_id;
-  std::string scan;
-  std::string mode;
-  std::string agent;
-  std::vector<std::string> reference_path;  ///< the episode's reference viewpoints.
-  std::vector<std::string> discrete_path;   ///< localised nodes, start first, one per action.
-  std::vector<PoseSample> trajectory;
-  std::vector<ActionRecord> actions;
-  std::string end;    ///< stop, max-actions, fell, error.
-  std::string error;  ///< set when end == "error".
-  int contacts = 0;
-  std::vector<ContactRecord> contact_points;  ///< every contact event, in order (physics mode).
-  double sim_time_s = 0.0;
-  EpisodeMetrics discrete;
-  ContinuousMetrics continuous;
-  /// The first action outcome other than "reached" (or "off-graph"), empty when none.
-  std::string first_failure;
-  bool noisy = false;  ///< noise was on: actions carry their noise draws.
 };
 
 /// What one step() did.
@@ -194,7 +118,7 @@ class EpisodeRunner {
   /// The observation of step `step` from the current pose, into obs_.
   void observe(int step);
   /// Ends the episode with `end`: the last pose sample, the paths and the metrics.
-  void finish(const char* end);
+  void finish(EpisodeEnd end);
   void executeTeleport(State& s, int target, ActionRecord& rec);
   void executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed);
   void executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed);
@@ -236,15 +160,12 @@ class EpisodeRunner {
   EpisodeRecord out_;
 };
 
-/// The episode record as one JSON line (the format of RUN_DIR/episodes.jsonl, docs/eval.md).
 /// Fills `obs` with the candidates of `node` (its neighbours, in the graph's order) seen from a
 /// camera at `p_W_camera` with heading `heading_rad` and elevation 0: angles from the camera to
 /// each neighbour's camera centre and their direction bins; sets step, viewpoint and heading.
 /// Reuses the storage of `obs`. (What the runner gives agents; MARVAL's trainer uses it too.)
 void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
                        double heading_rad, int step, agent::Observation& obs);
-
-std::string episodeRecordJson(const EpisodeRecord& record);
 
 /// A per-episode seed from the run seed and the instruction id (FNV-1a of the id, mixed).
 std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id);

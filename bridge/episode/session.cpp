@@ -12,9 +12,9 @@ void EmbodiedSession::fail(const Episode& episode, const std::string& agent_name
   EpisodeRecord rec;
   rec.instr_id = episode.instr_id;
   rec.scan = episode.scan;
-  rec.mode = bridgeModeName(runner_.config().mode);
+  rec.mode = runner_.config().mode;
   rec.agent = agent_name;
-  rec.end = "error";
+  rec.end = EpisodeEnd::kError;
   rec.error = what;
   rec.first_failure = "error";
   error_ = std::move(rec);

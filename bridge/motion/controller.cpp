@@ -149,7 +149,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
     if (arrived) {
       // Brake to rest where we are.
       if (s.v_W_mps.head<2>().norm() < 0.02 && std::abs(s.heading_rate_radps) < 0.05) {
-        result.outcome = "reached";
+        result.outcome = ActionOutcome::kReached;
         return result;
       }
     } else {
@@ -168,7 +168,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
         cmd.forward_mps = std::min(body.max_linear_velocity_mps, stop_v) * std::cos(error);
       }
       if (s.pose.z_m < prog.z - config.fall_drop_m && !s.grounded) {
-        result.outcome = "fell";
+        result.outcome = ActionOutcome::kFell;
         result.reason = fmt::format("dropped to z {:.2f} m, {:.2f} m below the path", s.pose.z_m,
                                     prog.z - s.pose.z_m);
         return result;
@@ -203,17 +203,17 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
     for (; contact_events < events.size(); ++contact_events)
       last_object = events[contact_events].object_id;
     if (status == sim::StepStatus::kOutOfWorld) {
-      result.outcome = "fell";
+      result.outcome = ActionOutcome::kFell;
       result.reason = "fell out of the world";
       return result;
     }
     if (status == sim::StepStatus::kNumericalFailure) {
-      result.outcome = "numerical-failure";
+      result.outcome = ActionOutcome::kNumericalFailure;
       result.reason = "non-finite body state";
       return result;
     }
     if (status == sim::StepStatus::kStuck && !arrived) {
-      result.outcome = "stuck";
+      result.outcome = ActionOutcome::kStuck;
       result.reason = "no motion despite commands";
       result.blocking_object = last_object;
       return result;
@@ -225,7 +225,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       last_progress_t = after.time_s;
     }
     if (!arrived && after.in_contact && after.time_s - last_progress_t > config.blocked_time_s) {
-      result.outcome = "blocked";
+      result.outcome = ActionOutcome::kBlocked;
       result.reason =
           fmt::format("in contact without progress for {:.1f} s, {:.2f} m from the goal",
                       config.blocked_time_s, d_goal);
@@ -233,7 +233,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       return result;
     }
     if (after.time_s - t_start > config.action_timeout_s) {
-      result.outcome = arrived ? "reached" : "timeout";
+      result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
       if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", config.action_timeout_s);
       return result;
     }

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "bridge/motion/outcome.h"
 #include "sim/physics.h"
 
 namespace navbridge::bridge {
@@ -34,7 +35,8 @@ struct ControllerConfig {
 ControllerConfig loadControllerConfig(const std::string& path);
 
 struct DriveResult {
-  std::string outcome;  ///< reached, blocked, stuck, fell, timeout, numerical-failure.
+  ActionOutcome outcome = ActionOutcome::kTimeout;  ///< reached, blocked, stuck, fell, timeout,
+                                                    ///< numerical-failure.
   std::string reason;
   int blocking_object = -1;  ///< object of the last contact when blocked or stuck.
 };

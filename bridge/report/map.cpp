@@ -50,15 +50,6 @@ std::vector<Eigen::Vector3d> clipZ(std::vector<Eigen::Vector3d> poly, double lo,
   return poly;
 }
 
-std::vector<Eigen::Vector3d> points3(const JsonCursor& c) {
-  std::vector<Eigen::Vector3d> out;
-  for (std::size_t i = 0; i < c.arraySize(); ++i) {
-    const JsonCursor p = c[i];
-    out.emplace_back(p[0].asDouble(), p[1].asDouble(), p[2].asDouble());
-  }
-  return out;
-}
-
 }  // namespace
 
 MapOptions MapOptions::fromBody(const sim::BodySpec& body) {
@@ -100,32 +91,22 @@ std::vector<MapLevel> worldLevels(const World& world) {
   return out;
 }
 
-MapEpisode parseMapEpisode(const std::string& json_line, const std::string& source) {
-  const Json j = parseJson(json_line, source);
-  const JsonCursor c(j, source);
+MapEpisode mapEpisode(const EpisodeRecord& r) {
   MapEpisode e;
-  e.instr_id = c["instr_id"].asString();
-  e.scan = c["scan"].asString();
-  if (c.has("reference_path")) {
-    for (std::size_t i = 0; i < c["reference_path"].arraySize(); ++i)
-      e.reference_path.push_back(c["reference_path"][i].asString());
-  }
-  for (std::size_t i = 0; i < c["discrete_path"].arraySize(); ++i)
-    e.discrete_path.push_back(c["discrete_path"][i].asString());
-  const JsonCursor traj = c["trajectory"];
-  for (std::size_t i = 0; i < traj.arraySize(); ++i) {
-    const JsonCursor p = traj[i];
-    e.trajectory_W.emplace_back(p[1].asDouble(), p[2].asDouble(), p[3].asDouble());
-  }
+  e.instr_id = r.instr_id;
+  e.scan = r.scan;
+  e.reference_path = r.reference_path;
+  e.discrete_path = r.discrete_path;
   std::vector<double> times;
-  for (std::size_t i = 0; i < traj.arraySize(); ++i) times.push_back(traj[i][0].asDouble());
-  const JsonCursor actions = c["actions"];
+  for (const PoseSample& p : r.trajectory) {
+    e.trajectory_W.push_back(p.p_W);
+    times.push_back(p.t_s);
+  }
   double t_end = 0.0;
-  for (std::size_t i = 0; i < actions.arraySize(); ++i) {
-    if (actions[i].has("planned_path"))
-      e.planned_paths.push_back(points3(actions[i]["planned_path"]));
-    t_end += actions[i]["sim_time_s"].asDouble();
-    if (actions[i]["off_graph"].asBool() && !times.empty()) {
+  for (const ActionRecord& a : r.actions) {
+    if (!a.planned_path.empty()) e.planned_paths.push_back(a.planned_path);
+    t_end += a.sim_time_s;
+    if (a.off_graph && !times.empty()) {
       // The sample recorded at the action's end: the last one at or before its end time.
       const auto it = std::upper_bound(times.begin(), times.end(), t_end + 1e-6);
       const std::size_t k =
@@ -133,32 +114,22 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
       e.off_graph_W.push_back(e.trajectory_W[k]);
     }
   }
-  if (c.has("contact_points")) {
-    const JsonCursor cp = c["contact_points"];
-    for (std::size_t i = 0; i < cp.arraySize(); ++i) {
-      ContactRecord r;
-      r.t_s = cp[i]["t_s"].asDouble();
-      const JsonCursor p = cp[i]["p"];
-      r.p_W = Eigen::Vector3d(p[0].asDouble(), p[1].asDouble(), p[2].asDouble());
-      const JsonCursor id = cp[i]["object_id"];
-      r.object_id = id.json().is_null() ? -1 : static_cast<int>(id.asInt());
-      e.contacts.push_back(r);
-    }
-  }
-  const auto num = [&](const char* group, const char* key) {
-    const JsonCursor g = c[group];
-    return g.has(key) && g[key].json().is_number() ? fmt::format("{:.3g}", g[key].asDouble())
-                                                   : std::string("-");
+  e.contacts = r.contact_points;
+  const auto num = [](double v) {
+    return std::isfinite(v) ? fmt::format("{:.3g}", v) : std::string("-");
   };
-  e.summary.push_back("end: " + c["end"].asString());
-  if (c.has("first_failure") && !c["first_failure"].asString().empty())
-    e.summary.push_back("first failure: " + c["first_failure"].asString());
-  e.summary.push_back("success: discrete " + num("discrete", "success") + ", continuous " +
-                      num("continuous", "success"));
-  e.summary.push_back("nav. error: discrete " + num("discrete", "navigation_error") + " m,");
-  e.summary.push_back("    continuous " + num("continuous", "navigation_error") + " m");
-  e.summary.push_back(fmt::format("contacts: {}", c["contacts"].asInt()));
+  e.summary.push_back("end: " + std::string(episodeEndName(r.end)));
+  if (!r.first_failure.empty()) e.summary.push_back("first failure: " + r.first_failure);
+  e.summary.push_back("success: discrete " + num(r.discrete.success) + ", continuous " +
+                      num(r.continuous.success));
+  e.summary.push_back("nav. error: discrete " + num(r.discrete.navigation_error) + " m,");
+  e.summary.push_back("    continuous " + num(r.continuous.navigation_error) + " m");
+  e.summary.push_back(fmt::format("contacts: {}", r.contacts));
   return e;
+}
+
+MapEpisode parseMapEpisode(const std::string& json_line, const std::string& source) {
+  return mapEpisode(recordFromJson(json_line, source));
 }
 
 MapEpisode loadMapEpisode(const std::string& episodes_jsonl, const std::string& instr_id) {

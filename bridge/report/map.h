@@ -98,6 +98,8 @@ struct MapEpisode {
   std::vector<std::string> summary;
 };
 
+/// What `record` puts on a map.
+MapEpisode mapEpisode(const EpisodeRecord& record);
 /// Reads an episode from one record of episodes.jsonl (the JSON text of one line). Throws
 /// InputError naming `source` for a malformed record.
 MapEpisode parseMapEpisode(const std::string& json_line, const std::string& source);

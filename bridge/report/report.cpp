@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -88,13 +89,6 @@ Json field(const Json& j, const char* group, const char* key) {
   if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
     return Json();
   return j[group][key];
-}
-
-double numberOr(const Json& j, const char* group, const char* key, double fallback) {
-  if (!j.is_object() || !j.contains(group) || !j[group].is_object() || !j[group].contains(key))
-    return fallback;
-  const Json& v = j[group][key];
-  return v.is_number() ? v.get<double>() : fallback;
 }
 
 // A table of counts with their shares of `total`.
@@ -223,40 +217,26 @@ void evalSection(Context& c) {
 
   // Per-episode facts.
   const std::string jsonl = (c.run / "episodes.jsonl").string();
-  const std::string text = readFileText(jsonl);
-  std::vector<Json> records;
-  std::vector<std::string> lines;
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    ++line_no;
-    std::string line = text.substr(start, end - start);
-    start = end + 1;
-    if (line.empty()) continue;
-    records.push_back(parseJson(line, jsonl + ": line " + std::to_string(line_no)));
-    lines.push_back(std::move(line));
-  }
+  const std::vector<EpisodeRecord> records = readRecordFile(jsonl);
+  // A metric as the tables show it: null (written for a non-finite value) as "-".
+  const auto metric = [](double v) { return std::isfinite(v) ? Json(v) : Json(); };
   std::map<std::string, int> outcomes;
   std::map<std::string, int> ends;
   std::map<std::string, int> first;
   std::map<std::string, int> causes;
   int actions = 0;
   int disagreements = 0;
-  for (const Json& r : records) {
-    ++ends[r.value("end", std::string("?"))];
-    const std::string ff = r.value("first_failure", std::string());
+  for (const EpisodeRecord& r : records) {
+    ++ends[std::string(episodeEndName(r.end))];
+    const std::string& ff = r.first_failure;
     ++first[ff.empty() ? "none" : ff];
-    if (r.contains("actions")) {
-      for (const auto& a : r["actions"]) {
-        ++actions;
-        ++outcomes[a.value("outcome", std::string("?"))];
-        if (a.value("off_graph", false)) ++outcomes["off-graph (localised off the graph)"];
-      }
+    for (const ActionRecord& a : r.actions) {
+      ++actions;
+      ++outcomes[std::string(actionOutcomeName(a.outcome))];
+      if (a.off_graph) ++outcomes["off-graph (localised off the graph)"];
     }
-    const bool ds = numberOr(r, "discrete", "success", 0.0) > 0.5;
-    const bool cs = numberOr(r, "continuous", "success", 0.0) > 0.5;
+    const bool ds = r.discrete.success > 0.5;
+    const bool cs = r.continuous.success > 0.5;
     if (ds != cs) {
       ++disagreements;
       ++causes[ff.empty() ? "final-position" : ff];
@@ -277,11 +257,11 @@ void evalSection(Context& c) {
   std::vector<std::size_t> order(records.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   auto key = [&](std::size_t i) {
-    const Json& r = records[i];
-    const double cs = numberOr(r, "continuous", "success", 0.0);
-    const double ds = numberOr(r, "discrete", "success", 0.0);
-    return std::make_tuple(cs, -(std::abs(cs - ds)),
-                           -numberOr(r, "continuous", "navigation_error", 0.0));
+    const EpisodeRecord& r = records[i];
+    const double cs = r.continuous.success;
+    const double ds = r.discrete.success;
+    const double ne = r.continuous.navigation_error;
+    return std::make_tuple(cs, -(std::abs(cs - ds)), -(std::isfinite(ne) ? ne : 0.0));
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
@@ -291,10 +271,9 @@ void evalSection(Context& c) {
   std::map<std::string, std::size_t> same;
   for (std::size_t i : order) {
     if (static_cast<int>(shown.size()) >= c.options.worst) break;
-    const Json& r = records[i];
-    const std::string sig =
-        r.value("scan", std::string()) + "|" + r.value("reference_path", Json::array()).dump() +
-        "|" + r.value("discrete_path", Json::array()).dump() + "|" + r.value("end", std::string());
+    const EpisodeRecord& r = records[i];
+    const std::string sig = r.scan + "|" + Json(r.reference_path).dump() + "|" +
+                            Json(r.discrete_path).dump() + "|" + std::string(episodeEndName(r.end));
     auto it = same.find(sig);
     if (it != same.end()) {
       shown[it->second].push_back(i);
@@ -309,27 +288,23 @@ void evalSection(Context& c) {
        "localised path and end are shown once.</p>\n";
   ProgressBar bar(shown.size(), "maps", c.options.quiet);
   for (std::size_t k = 0; k < shown.size(); ++k) {
-    const Json& r = records[shown[k].front()];
-    const std::string id = r.value("instr_id", std::string());
-    const std::string scan = r.value("scan", std::string());
+    const EpisodeRecord& r = records[shown[k].front()];
+    const std::string& id = r.instr_id;
+    const std::string& scan = r.scan;
     h += "<div class=\"episode\"><h3>" + htmlEscape(id) + " <span class=\"muted\">(" +
          htmlEscape(scan) + ")</span></h3>\n";
     h += fmt::format(
         "<p>end {}, first failure {}, success discrete {} / continuous {}, navigation error "
         "discrete {} m / continuous {} m, contacts {}</p>\n",
-        htmlEscape(r.value("end", std::string())),
-        htmlEscape(r.value("first_failure", std::string()).empty()
-                       ? std::string("none")
-                       : r.value("first_failure", std::string())),
-        fmtNumber(field(r, "discrete", "success")), fmtNumber(field(r, "continuous", "success")),
-        fmtNumber(field(r, "discrete", "navigation_error")),
-        fmtNumber(field(r, "continuous", "navigation_error")),
-        fmtNumber(r.value("contacts", Json(0))));
+        htmlEscape(std::string(episodeEndName(r.end))),
+        htmlEscape(r.first_failure.empty() ? std::string("none") : r.first_failure),
+        fmtNumber(metric(r.discrete.success)), fmtNumber(metric(r.continuous.success)),
+        fmtNumber(metric(r.discrete.navigation_error)),
+        fmtNumber(metric(r.continuous.navigation_error)), fmtNumber(Json(r.contacts)));
     if (shown[k].size() > 1) {
       std::string others;
       for (std::size_t m = 1; m < shown[k].size(); ++m)
-        others +=
-            (m > 1 ? ", " : "") + htmlEscape(records[shown[k][m]].value("instr_id", std::string()));
+        others += (m > 1 ? ", " : "") + htmlEscape(records[shown[k][m]].instr_id);
       h += "<p class=\"muted\">The same path and outcome: " + others + ".</p>\n";
     }
     const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
@@ -338,7 +313,7 @@ void evalSection(Context& c) {
            " is not known (summary.json names no world folder for it; give --world).</p>\n";
     } else {
       const std::string png = fmt::format("episode_{:02d}_{}.png", k + 1, fileName(id));
-      const MapEpisode e = parseMapEpisode(lines[shown[k].front()], jsonl + ": instr_id " + id);
+      const MapEpisode e = mapEpisode(r);
       writeEpisodeMap(*w, e, c.map_options, (c.images / png).string());
       h += img("images/" + png, "map of episode " + id);
     }
@@ -353,19 +328,18 @@ void evalSection(Context& c) {
        "<th class=\"l\">first failure</th><th>SR disc.</th><th>SR cont.</th><th>NE disc.</th>"
        "<th>NE cont.</th><th>nDTW cont.</th><th>contacts</th></tr>\n";
   for (int i = 0; i < std::min(n, c.options.max_rows); ++i) {
-    const Json& r = records[static_cast<std::size_t>(i)];
-    const bool bad = numberOr(r, "continuous", "success", 0.0) < 0.5;
+    const EpisodeRecord& r = records[static_cast<std::size_t>(i)];
+    const bool bad = r.continuous.success < 0.5;
     h += std::string(bad ? "<tr class=\"bad\">" : "<tr>") + "<td class=\"l\">" +
-         htmlEscape(r.value("instr_id", std::string())) + "</td><td class=\"l\">" +
-         htmlEscape(r.value("scan", std::string())) + "</td><td class=\"l\">" +
-         htmlEscape(r.value("end", std::string())) + "</td><td class=\"l\">" +
-         htmlEscape(r.value("first_failure", std::string())) + "</td><td>" +
-         fmtNumber(field(r, "discrete", "success")) + "</td><td>" +
-         fmtNumber(field(r, "continuous", "success")) + "</td><td>" +
-         fmtNumber(field(r, "discrete", "navigation_error")) + "</td><td>" +
-         fmtNumber(field(r, "continuous", "navigation_error")) + "</td><td>" +
-         fmtNumber(field(r, "continuous", "ndtw")) + "</td><td>" +
-         fmtNumber(r.value("contacts", Json(0))) + "</td></tr>\n";
+         htmlEscape(r.instr_id) + "</td><td class=\"l\">" + htmlEscape(r.scan) +
+         "</td><td class=\"l\">" + htmlEscape(std::string(episodeEndName(r.end))) +
+         "</td><td class=\"l\">" + htmlEscape(r.first_failure) + "</td><td>" +
+         fmtNumber(metric(r.discrete.success)) + "</td><td>" +
+         fmtNumber(metric(r.continuous.success)) + "</td><td>" +
+         fmtNumber(metric(r.discrete.navigation_error)) + "</td><td>" +
+         fmtNumber(metric(r.continuous.navigation_error)) + "</td><td>" +
+         fmtNumber(metric(r.continuous.ndtw)) + "</td><td>" + fmtNumber(Json(r.contacts)) +
+         "</td></tr>\n";
   }
   h += "</table>\n";
 }

@@ -137,8 +137,7 @@ std::set<std::string> recoverRun(const std::string& path) {
     const std::string line = text.substr(start, end - start);
     start = end + 1;
     try {
-      const Json j = Json::parse(line);
-      done.insert(j.at("instr_id").get<std::string>());
+      done.insert(recordFromJson(line, path).instr_id);
       kept += line + "\n";
     } catch (const std::exception&) {
       break;
@@ -168,13 +167,8 @@ void readRecordLines(const std::string& path, std::map<std::string, std::string>
     start = end + 1;
     ++line_no;
     if (line.empty()) continue;
-    std::string id;
-    try {
-      id = Json::parse(line).at("instr_id").get<std::string>();
-    } catch (const std::exception& e) {
-      throw InputError(path, "line " + std::to_string(line_no),
-                       std::string("not an episode record: ") + e.what());
-    }
+    const std::string id =
+        recordFromJson(line, path + ": line " + std::to_string(line_no)).instr_id;
     auto [it, added] = lines.emplace(id, line);
     if (!added && it->second != line) {
       throw InputError(path, "line " + std::to_string(line_no),
@@ -262,13 +256,13 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
         rec = EpisodeRecord{};
         rec.instr_id = e.instr_id;
         rec.scan = e.scan;
-        rec.mode = bridgeModeName(options.bridge.mode);
+        rec.mode = options.bridge.mode;
         rec.agent = agent_name;
-        rec.end = "error";
+        rec.end = EpisodeEnd::kError;
         rec.error = ex.what();
         rec.first_failure = "error";
       }
-      const std::string line = episodeRecordJson(rec) + "\n";
+      const std::string line = recordToJson(rec) + "\n";
       std::lock_guard<std::mutex> lock(out_mutex);
       out << line;
       out.flush();
@@ -357,32 +351,31 @@ EvalSummary summarizeRun(const std::string& episodes_jsonl) {
   std::map<std::string, int> dcount;
   std::map<std::string, int> ccount;
   for (const auto& [id, line] : lines) {
-    const Json j = Json::parse(line);
+    const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": " + id);
     ++s.episodes;
-    for (const auto& [k, v] : j.at("discrete").items()) {
-      if (v.is_number()) {
-        dsum[k] += v.get<double>();
+    // Null metrics (non-finite: an unreachable goal) are left out of the means.
+    for (const auto& [k, v] : metricValues(r.discrete)) {
+      if (std::isfinite(v)) {
+        dsum[k] += v;
         ++dcount[k];
       }
     }
-    for (const auto& [k, v] : j.at("continuous").items()) {
-      if (v.is_number() && !v.is_boolean()) {
-        csum[k] += v.get<double>();
+    for (const auto& [k, v] : metricValues(r.continuous)) {
+      if (std::isfinite(v)) {
+        csum[k] += v;
         ++ccount[k];
       }
     }
-    for (const auto& a : j.at("actions")) {
-      ++s.outcomes[a.at("outcome").get<std::string>()];
-      if (a.at("off_graph").get<bool>()) ++s.outcomes["off-graph"];
+    for (const auto& a : r.actions) {
+      ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
+      if (a.off_graph) ++s.outcomes["off-graph"];
     }
-    if (j.at("end") == "error") ++s.outcomes["episode-error"];
-    const bool ds = j["discrete"]["success"].get<double>() > 0.5;
-    const bool cs = j["continuous"]["success"].get<double>() > 0.5;
+    if (r.end == EpisodeEnd::kError) ++s.outcomes["episode-error"];
+    const bool ds = r.discrete.success > 0.5;
+    const bool cs = r.continuous.success > 0.5;
     if (ds != cs) {
       ++s.success_disagreements;
-      std::string cause = j.at("first_failure").get<std::string>();
-      if (cause.empty()) cause = "final-position";
-      ++s.disagreement_causes[cause];
+      ++s.disagreement_causes[r.first_failure.empty() ? "final-position" : r.first_failure];
     }
   }
   for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];

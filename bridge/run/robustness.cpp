@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bridge/episode/record.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 
@@ -66,12 +67,15 @@ const std::vector<std::string>& robustnessMetrics() {
 
 namespace {
 
-double metricOf(const Json& record, const std::string& metric) {
+// The value of one of robustnessMetrics() in a record; NaN when the record has none.
+double metricOf(const EpisodeRecord& record, const std::string& metric) {
   const bool discrete = metric.rfind("discrete_", 0) == 0;
   const std::string key = discrete ? metric.substr(9) : metric;
-  const Json& family = record.at(discrete ? "discrete" : "continuous");
-  const Json& v = family.at(key);
-  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+  for (const auto& [name, v] :
+       discrete ? metricValues(record.discrete) : metricValues(record.continuous)) {
+    if (name == key) return v;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
@@ -85,8 +89,8 @@ RobustnessRow aggregateLevel(const std::vector<std::string>& run_dirs, int resam
   std::map<std::string, std::vector<std::pair<double, int>>> per_episode;
   for (const auto& dir : run_dirs) {
     const std::string path = (fs::path(dir) / "episodes.jsonl").string();
-    for (const Json& r : parseJsonLines(readFileText(path), path)) {
-      auto& acc = per_episode[r.at("instr_id").get<std::string>()];
+    for (const EpisodeRecord& r : readRecordFile(path)) {
+      auto& acc = per_episode[r.instr_id];
       acc.resize(metrics.size(), {0.0, 0});
       for (std::size_t m = 0; m < metrics.size(); ++m) {
         const double v = metricOf(r, metrics[m]);

@@ -166,7 +166,7 @@ TEST(DaggerExpertWorld, PlaysTheReferenceOnABundledWorld) {
   for (const auto& e : episodes) {
     DaggerExpertAgent expert(view, e.path);
     const auto rec = runner.run(e, expert, 1);
-    EXPECT_EQ(rec.end, "stop");
+    EXPECT_EQ(rec.end, bridge::EpisodeEnd::kStop);
     EXPECT_EQ(rec.discrete.success, 1.0) << e.instr_id;
     EXPECT_EQ(rec.discrete_path, e.path) << e.instr_id;
   }

@@ -44,9 +44,9 @@ TEST_P(EmbodiedModes, OracleReachesTheGoal) {
   const EmbodiedWorld w = house.world();
   const Episode e = episode({0, 1, 3}, 1.0);
   const EpisodeRecord r = runOracle(w, GetParam(), e);
-  EXPECT_EQ(r.end, "stop");
+  EXPECT_EQ(r.end, EpisodeEnd::kStop);
   ASSERT_EQ(r.actions.size(), 2u);
-  for (const auto& a : r.actions) EXPECT_EQ(a.outcome, "reached") << a.reason;
+  for (const auto& a : r.actions) EXPECT_EQ(a.outcome, ActionOutcome::kReached) << a.reason;
   EXPECT_EQ(r.discrete_path, (std::vector<std::string>{fx::vpId(0), fx::vpId(1), fx::vpId(3)}));
   EXPECT_EQ(r.discrete.success, 1.0);
   EXPECT_EQ(r.discrete.ndtw, 1.0);
@@ -70,8 +70,7 @@ TEST_P(EmbodiedModes, SameSeedSameRecord) {
   const HouseWorld house;
   const EmbodiedWorld w = house.world();
   const Episode e = episode({0, 1, 2, 3}, 2.0);
-  EXPECT_EQ(episodeRecordJson(runOracle(w, GetParam(), e)),
-            episodeRecordJson(runOracle(w, GetParam(), e)));
+  EXPECT_EQ(recordToJson(runOracle(w, GetParam(), e)), recordToJson(runOracle(w, GetParam(), e)));
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, EmbodiedModes,
@@ -85,7 +84,7 @@ TEST(Embodied, WideBodyCannotPassTheDoorway) {
   const EmbodiedWorld w = house.world(0.5, 1.2);
   const EpisodeRecord r = runOracle(w, BridgeMode::kPhysics, episode({0, 1, 3}));
   ASSERT_FALSE(r.actions.empty());
-  EXPECT_EQ(r.actions[0].outcome, "no-plan");
+  EXPECT_EQ(r.actions[0].outcome, ActionOutcome::kNoPlan);
   EXPECT_EQ(r.discrete.success, 0.0);
   EXPECT_EQ(r.continuous.success, 0.0);
   EXPECT_EQ(r.first_failure, "no-plan");
@@ -114,7 +113,7 @@ TEST(Embodied, CandidatesAreRelativeToTheTruePose) {
   EXPECT_NEAR(probe.seen.candidates[0].rel_heading_rad, kPi / 2, 1e-9);
   // Camera 1.25 m above the floor, node camera 1.5 m: it looks slightly up at 2 m.
   EXPECT_NEAR(probe.seen.candidates[0].rel_elevation_rad, std::atan2(0.25, 2.0), 1e-9);
-  EXPECT_EQ(r.end, "stop");
+  EXPECT_EQ(r.end, EpisodeEnd::kStop);
   EXPECT_EQ(r.continuous.success, 1.0);  // 2 m from the goal
 }
 
@@ -128,7 +127,7 @@ TEST(Embodied, ReplayOffTheGraphStops) {
   const EpisodeRecord r = runner.run(episode({0, 1, 2}), replay, 1);
   EXPECT_TRUE(replay.diverged());
   EXPECT_TRUE(r.actions.empty());
-  EXPECT_EQ(r.end, "stop");
+  EXPECT_EQ(r.end, EpisodeEnd::kStop);
   EXPECT_EQ(r.discrete.success, 0.0);
 }
 

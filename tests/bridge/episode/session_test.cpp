@@ -55,7 +55,7 @@ TEST_P(SessionModes, StepByStepEqualsRun) {
       }
       ++steps;
     }
-    EXPECT_EQ(episodeRecordJson(session.record()), episodeRecordJson(expected));
+    EXPECT_EQ(recordToJson(session.record()), recordToJson(expected));
     EXPECT_EQ(session.pose().p_W, expected.trajectory.back().p_W);
     EXPECT_FALSE(session.step(agent::Action::MoveTo(0)));  // ignored after the end
   }
@@ -85,7 +85,7 @@ TEST(EmbodiedSession, ResetDuringAnEpisodeEndsItAndDestructionMidEpisodeIsClean)
   EXPECT_TRUE(session.step(agent::Action::MoveTo(1)));
   // Bad action: the episode ends with an error, as in run().
   EXPECT_FALSE(session.step(agent::Action::MoveTo(7)));
-  EXPECT_EQ(session.record().end, "error");
+  EXPECT_EQ(session.record().end, EpisodeEnd::kError);
   session.reset(episode({0, 1}), 2);
   EXPECT_TRUE(session.step(agent::Action::MoveTo(0)));
   // Destroyed here, mid-episode.

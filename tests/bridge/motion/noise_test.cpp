@@ -126,7 +126,7 @@ std::string runJson(const HouseWorld& h, BridgeMode mode, const NoiseConfig& noi
   agent::OracleAgent oracle(view, episode().path);
   EpisodeRecord r = runner.run(episode(), oracle, seed);
   if (out) *out = r;
-  return episodeRecordJson(r);
+  return recordToJson(r);
 }
 
 NoiseConfig only(const std::string& model, double level) {

@@ -14,6 +14,7 @@
 #include "bridge/run/nav_graph_view.h"
 #include "sim/collision.h"
 #include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "sim/physics.h"
 #include "tests/common/temp_dir_test.h"
 #include "tests/common/test_data.h"
@@ -146,7 +147,7 @@ TEST(EpisodeRecord, ContactPointsAreRecordedAndWrittenToTheJsonLine) {
       EXPECT_EQ(run.world.findObject(c.object_id)->label, "bed");
     }
     EXPECT_EQ(r.reference_path.front(), r.discrete_path.front());
-    const MapEpisode e = parseMapEpisode(episodeRecordJson(r), "record");
+    const MapEpisode e = parseMapEpisode(recordToJson(r), "record");
     ASSERT_EQ(e.contacts.size(), r.contact_points.size());
     for (std::size_t i = 0; i < e.contacts.size(); ++i) {
       EXPECT_EQ(e.contacts[i].p_W, r.contact_points[i].p_W);
@@ -163,12 +164,24 @@ TEST(EpisodeRecord, ContactPointsAreRecordedAndWrittenToTheJsonLine) {
 
 TEST(MapEpisode, OffGraphActionEndsAreTheSamplesAtThoseEnds) {
   // Two actions of 1.0 s and 0.5 s; the second ends off the graph, at the sample of t = 1.5 s.
-  const std::string line =
-      R"({"instr_id":"1_0","scan":"s","end":"stop","first_failure":"off-graph","contacts":0,)"
-      R"("discrete_path":["a","b","c"],"trajectory":[[0,0,0,0,0],[1.0,1,0,0,0],[1.25,1.5,0,0,0],)"
-      R"([1.5,2,0.5,0,0]],"actions":[{"sim_time_s":1.0,"off_graph":false,)"
-      R"("planned_path":[[0,0,0],[1,0,0]]},{"sim_time_s":0.5,"off_graph":true}],)"
-      R"("discrete":{"success":0},"continuous":{"success":1}})";
+  EpisodeRecord r;
+  r.instr_id = "1_0";
+  r.scan = "s";
+  r.end = EpisodeEnd::kStop;
+  r.first_failure = "off-graph";
+  r.discrete_path = {"a", "b", "c"};
+  r.trajectory = {
+      {0, {0, 0, 0}, 0}, {1.0, {1, 0, 0}, 0}, {1.25, {1.5, 0, 0}, 0}, {1.5, {2, 0.5, 0}, 0}};
+  r.actions.resize(2);
+  r.actions[0].sim_time_s = 1.0;
+  r.actions[0].planned_path = {{0, 0, 0}, {1, 0, 0}};
+  r.actions[1].sim_time_s = 0.5;
+  r.actions[1].off_graph = true;
+  r.continuous.success = 1.0;
+  // A record of a run from before reference_path was written.
+  Json j = Json::parse(recordToJson(r));
+  j.erase("reference_path");
+  const std::string line = j.dump();
   const MapEpisode e = parseMapEpisode(line, "record");
   ASSERT_EQ(e.off_graph_W.size(), 1u);
   EXPECT_EQ(e.off_graph_W[0], Eigen::Vector3d(2.0, 0.5, 0.0));
@@ -185,7 +198,7 @@ class EpisodeMap : public navbridge::testing::TempDirTest {};
 TEST_F(EpisodeMap, ContactsArePaintedAtTheirRecordedPositions) {
   const FetchRun& run = fetchRun();
   const EpisodeRecord& r = run.records.front();
-  const MapEpisode e = parseMapEpisode(episodeRecordJson(r), "record");
+  const MapEpisode e = parseMapEpisode(recordToJson(r), "record");
   ASSERT_FALSE(e.contacts.empty());
 
   MapOptions o = MapOptions::fromBody(
@@ -240,7 +253,7 @@ TEST_F(EpisodeMap, LoadMapEpisodeFindsTheRecordOrNamesTheFile) {
   const FetchRun& run = fetchRun();
   {
     std::ofstream f(path("episodes.jsonl"));
-    for (const auto& r : run.records) f << episodeRecordJson(r) << "\n";
+    for (const auto& r : run.records) f << recordToJson(r) << "\n";
   }
   const MapEpisode e = loadMapEpisode(path("episodes.jsonl"), run.records.back().instr_id);
   EXPECT_EQ(e.instr_id, run.records.back().instr_id);

@@ -338,9 +338,10 @@ int physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim:
     ep.heading_rad = graph.headingBetween(e.from, e.to);
     agent::OracleAgent oracle(view, ep.path);
     const EpisodeRecord r = runner.run(ep, oracle, 7);
-    bool reached = !r.actions.empty() && r.actions[0].outcome == "reached" &&
+    bool reached = !r.actions.empty() && r.actions[0].outcome == ActionOutcome::kReached &&
                    r.actions[0].localised == ep.path[1];
-    std::string how = r.actions.empty() ? "no action" : r.actions[0].outcome;
+    std::string how =
+        r.actions.empty() ? "no action" : std::string(actionOutcomeName(r.actions[0].outcome));
     if (!edgeExecutable(e.verdict) && !reached) {
       const Eigen::Vector3d a = graph.floorPoint(e.from);
       const Eigen::Vector3d z = graph.floorPoint(e.to);
@@ -349,8 +350,8 @@ int physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim:
         straight.reset(sim::PlanarPose{start->x(), start->y(), start->z(), 0.0});
         const DriveResult d =
             drivePath(straight, {*start, z}, cfg.controller, [](const sim::BodyState&) {});
-        reached = d.outcome == "reached";
-        how = "straight drive " + d.outcome;
+        reached = d.outcome == ActionOutcome::kReached;
+        how = "straight drive " + std::string(actionOutcomeName(d.outcome));
       }
     }
     if (reached == edgeExecutable(e.verdict)) {

@@ -176,8 +176,8 @@ ChainDrive driveChain(const LoadedWorld& w, const sim::BodySpec& body,
       break;
     }
     const DriveResult drive = drivePath(physics, plan.path_W, controller, on_step);
-    out.drives.push_back(drive.outcome);
-    out.completed = drive.outcome == "reached";
+    out.drives.emplace_back(actionOutcomeName(drive.outcome));
+    out.completed = drive.outcome == ActionOutcome::kReached;
   }
   // Come to rest where the drive ended.
   for (int i = 0; i < 60; ++i) {
@@ -281,7 +281,7 @@ TEST_P(Staircase, BodyWithA5cmStepCannotClimbIt) {
   const DriveResult drive = drivePath(physics, path_W, controller, [&](const sim::BodyState& s) {
     max_z = std::max(max_z, s.pose.z_m);
   });
-  EXPECT_TRUE(drive.outcome == "blocked" || drive.outcome == "stuck")
+  EXPECT_TRUE(drive.outcome == ActionOutcome::kBlocked || drive.outcome == ActionOutcome::kStuck)
       << drive.outcome << ": " << drive.reason;
   EXPECT_LT(max_z, lower_z + low.max_step_height_m);
   EXPECT_NEAR(physics.state().pose.z_m, lower_z, 0.01);

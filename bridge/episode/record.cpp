@@ -1,0 +1,294 @@
+#include "bridge/episode/record.h"
+
+#include <cmath>
+#include <limits>
+#include <ostream>
+
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
+
+namespace navbridge::bridge {
+
+BridgeMode parseBridgeMode(const std::string& text, const std::string& source) {
+  for (const auto& [mode, name] : kBridgeModeNames) {
+    if (name == text) return mode;
+  }
+  throw InputError(source, "", "expected teleport, kinematic or physics, got " + text);
+}
+
+const char* bridgeModeName(BridgeMode mode) {
+  for (const auto& [m, name] : kBridgeModeNames) {
+    if (m == mode) return name.data();
+  }
+  NAVBRIDGE_CHECK(false, "BridgeMode without a name");
+  return "";
+}
+
+std::string_view episodeEndName(EpisodeEnd end) {
+  for (const auto& [e, name] : kEpisodeEndNames) {
+    if (e == end) return name;
+  }
+  NAVBRIDGE_CHECK(false, "EpisodeEnd without a name");
+  return {};
+}
+
+std::ostream& operator<<(std::ostream& os, EpisodeEnd end) { return os << episodeEndName(end); }
+
+std::ostream& operator<<(std::ostream& os, BridgeMode mode) { return os << bridgeModeName(mode); }
+
+std::optional<EpisodeEnd> parseEpisodeEnd(std::string_view name) {
+  for (const auto& [e, n] : kEpisodeEndNames) {
+    if (n == name) return e;
+  }
+  return std::nullopt;
+}
+
+std::string recordToJson(const EpisodeRecord& r) {
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  Json o = Json::object();
+  o["instr_id"] = r.instr_id;
+  o["scan"] = r.scan;
+  o["mode"] = bridgeModeName(r.mode);
+  o["agent"] = r.agent;
+  o["end"] = episodeEndName(r.end);
+  if (!r.error.empty()) o["error"] = r.error;
+  o["reference_path"] = r.reference_path;
+  o["discrete_path"] = r.discrete_path;
+  Json traj = Json::array();
+  for (const auto& p : r.trajectory) {
+    traj.push_back({p.t_s, p.p_W.x(), p.p_W.y(), p.p_W.z(), p.heading_rad});
+  }
+  o["trajectory"] = std::move(traj);  // [t_s, x, y, z, heading_rad] of the floor point
+  Json actions = Json::array();
+  for (const auto& a : r.actions) {
+    Json j = {{"step", a.step},
+              {"target", a.target},
+              {"plan", a.plan},
+              {"straight", a.straight},
+              {"outcome", actionOutcomeName(a.outcome)},
+              {"localised", a.localised},
+              {"off_graph", a.off_graph},
+              {"contacts", a.contacts},
+              {"path_length_m", a.path_length_m},
+              {"sim_time_s", a.sim_time_s},
+              {"localise_distance_m", a.localise_distance_m}};
+    if (!a.reason.empty()) j["reason"] = a.reason;
+    if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
+    if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
+    if (r.noisy) {
+      j["noise"] = {{"along_m", a.motion_error.along_m},
+                    {"across_m", a.motion_error.across_m},
+                    {"yaw_rad", a.motion_error.yaw_rad},
+                    {"slip_linear", a.slip_linear},
+                    {"slip_angular", a.slip_angular},
+                    {"localisation_error_m", a.localisation_error_m},
+                    {"localisation_error_rad", a.localisation_error_rad}};
+    }
+    if (!a.planned_path.empty()) {
+      Json plan = Json::array();
+      for (const auto& p : a.planned_path) plan.push_back({p.x(), p.y(), p.z()});
+      j["planned_path"] = std::move(plan);  // [x, y, z] waypoints
+    }
+    actions.push_back(std::move(j));
+  }
+  o["actions"] = std::move(actions);
+  o["contacts"] = r.contacts;
+  Json contact_points = Json::array();
+  for (const auto& c : r.contact_points) {
+    contact_points.push_back({{"t_s", c.t_s},
+                              {"p", {c.p_W.x(), c.p_W.y(), c.p_W.z()}},
+                              {"object_id", c.object_id >= 0 ? Json(c.object_id) : Json(nullptr)}});
+  }
+  o["contact_points"] = std::move(contact_points);
+  o["true_path_length_m"] = r.continuous.trajectory_length;
+  o["sim_time_s"] = r.sim_time_s;
+  o["first_failure"] = r.first_failure;
+  const EpisodeMetrics& d = r.discrete;
+  o["discrete"] = {{"trajectory_length", num(d.trajectory_length)},
+                   {"navigation_error", num(d.navigation_error)},
+                   {"oracle_error", num(d.oracle_error)},
+                   {"success", d.success},
+                   {"oracle_success", d.oracle_success},
+                   {"spl", d.spl},
+                   {"spl_ref_length", d.spl_ref_length},
+                   {"ndtw", d.ndtw},
+                   {"sdtw", d.sdtw},
+                   {"cls", d.cls},
+                   {"steps", d.steps}};
+  const ContinuousMetrics& c = r.continuous;
+  o["continuous"] = {{"trajectory_length", c.trajectory_length},
+                     {"navigation_error", num(c.navigation_error)},
+                     {"navigation_error_euclidean", c.navigation_error_euclidean},
+                     {"success", c.success},
+                     {"spl", c.spl},
+                     {"ndtw", c.ndtw},
+                     {"collisions", c.collisions}};
+  return o.dump();
+}
+
+namespace {
+
+// A metric that may be null (written for a non-finite value).
+double metric(const JsonCursor& c) {
+  return c.json().is_null() ? std::numeric_limits<double>::infinity() : c.asDouble();
+}
+
+Eigen::Vector3d point3(const JsonCursor& c, std::size_t first = 0) {
+  return {c[first].asDouble(), c[first + 1].asDouble(), c[first + 2].asDouble()};
+}
+
+std::vector<std::string> strings(const JsonCursor& c) {
+  std::vector<std::string> out;
+  out.reserve(c.arraySize());
+  for (std::size_t i = 0; i < c.arraySize(); ++i) out.push_back(c[i].asString());
+  return out;
+}
+
+}  // namespace
+
+EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
+  const Json j = parseJson(std::string(line), source);
+  const JsonCursor c(j, source);
+  c.expectObject();
+  EpisodeRecord r;
+  r.instr_id = c["instr_id"].asString();
+  r.scan = c["scan"].asString();
+  r.mode = parseBridgeMode(c["mode"].asString(), source + ": mode");
+  r.agent = c["agent"].asString();
+  const JsonCursor end = c["end"];
+  if (const auto e = parseEpisodeEnd(end.asString())) {
+    r.end = *e;
+  } else {
+    end.fail("expected stop, max-actions, fell or error, got " + end.asString());
+  }
+  if (c.has("error")) r.error = c["error"].asString();
+  // Written by every version since the field was added; older runs have none.
+  if (c.has("reference_path")) r.reference_path = strings(c["reference_path"]);
+  r.discrete_path = strings(c["discrete_path"]);
+  const JsonCursor traj = c["trajectory"];
+  r.trajectory.reserve(traj.arraySize());
+  for (std::size_t i = 0; i < traj.arraySize(); ++i) {
+    const JsonCursor p = traj[i];
+    r.trajectory.push_back({p[0].asDouble(), point3(p, 1), p[4].asDouble()});
+  }
+  const JsonCursor actions = c["actions"];
+  r.actions.reserve(actions.arraySize());
+  for (std::size_t i = 0; i < actions.arraySize(); ++i) {
+    const JsonCursor a = actions[i];
+    ActionRecord rec;
+    rec.step = static_cast<int>(a["step"].asInt());
+    rec.target = a["target"].asString();
+    rec.plan = a["plan"].asString();
+    rec.straight = a["straight"].asBool();
+    const JsonCursor outcome = a["outcome"];
+    if (const auto o = parseActionOutcome(outcome.asString())) {
+      rec.outcome = *o;
+    } else {
+      outcome.fail("expected an action outcome (docs/eval.md), got " + outcome.asString());
+    }
+    rec.localised = a["localised"].asString();
+    rec.off_graph = a["off_graph"].asBool();
+    rec.contacts = static_cast<int>(a["contacts"].asInt());
+    rec.path_length_m = a["path_length_m"].asDouble();
+    rec.sim_time_s = a["sim_time_s"].asDouble();
+    rec.localise_distance_m = a["localise_distance_m"].asDouble();
+    if (a.has("reason")) rec.reason = a["reason"].asString();
+    if (a.has("blocking_object"))
+      rec.blocking_object = static_cast<int>(a["blocking_object"].asInt());
+    if (a.has("blocking_cause")) rec.blocking_cause = a["blocking_cause"].asString();
+    if (a.has("noise")) {
+      const JsonCursor n = a["noise"];
+      r.noisy = true;
+      rec.motion_error.along_m = n["along_m"].asDouble();
+      rec.motion_error.across_m = n["across_m"].asDouble();
+      rec.motion_error.yaw_rad = n["yaw_rad"].asDouble();
+      rec.slip_linear = n["slip_linear"].asDouble();
+      rec.slip_angular = n["slip_angular"].asDouble();
+      rec.localisation_error_m = n["localisation_error_m"].asDouble();
+      rec.localisation_error_rad = n["localisation_error_rad"].asDouble();
+    }
+    if (a.has("planned_path")) {
+      const JsonCursor plan = a["planned_path"];
+      for (std::size_t k = 0; k < plan.arraySize(); ++k)
+        rec.planned_path.push_back(point3(plan[k]));
+    }
+    r.actions.push_back(std::move(rec));
+  }
+  r.contacts = static_cast<int>(c["contacts"].asInt());
+  if (c.has("contact_points")) {
+    const JsonCursor cp = c["contact_points"];
+    for (std::size_t i = 0; i < cp.arraySize(); ++i) {
+      ContactRecord contact;
+      contact.t_s = cp[i]["t_s"].asDouble();
+      contact.p_W = point3(cp[i]["p"]);
+      const JsonCursor id = cp[i]["object_id"];
+      contact.object_id = id.json().is_null() ? -1 : static_cast<int>(id.asInt());
+      r.contact_points.push_back(contact);
+    }
+  }
+  r.sim_time_s = c["sim_time_s"].asDouble();
+  r.first_failure = c["first_failure"].asString();
+  const JsonCursor d = c["discrete"];
+  r.discrete.trajectory_length = metric(d["trajectory_length"]);
+  r.discrete.navigation_error = metric(d["navigation_error"]);
+  r.discrete.oracle_error = metric(d["oracle_error"]);
+  r.discrete.success = d["success"].asDouble();
+  r.discrete.oracle_success = d["oracle_success"].asDouble();
+  r.discrete.spl = d["spl"].asDouble();
+  r.discrete.spl_ref_length = d["spl_ref_length"].asDouble();
+  r.discrete.ndtw = d["ndtw"].asDouble();
+  r.discrete.sdtw = d["sdtw"].asDouble();
+  r.discrete.cls = d["cls"].asDouble();
+  r.discrete.steps = static_cast<int>(d["steps"].asInt());
+  const JsonCursor k = c["continuous"];
+  r.continuous.trajectory_length = k["trajectory_length"].asDouble();
+  r.continuous.navigation_error = metric(k["navigation_error"]);
+  r.continuous.navigation_error_euclidean = k["navigation_error_euclidean"].asBool();
+  r.continuous.success = k["success"].asDouble();
+  r.continuous.spl = k["spl"].asDouble();
+  r.continuous.ndtw = k["ndtw"].asDouble();
+  r.continuous.collisions = static_cast<int>(k["collisions"].asInt());
+  return r;
+}
+
+std::vector<EpisodeRecord> readRecordFile(const std::string& path) {
+  const std::string text = readFileText(path);
+  std::vector<EpisodeRecord> out;
+  std::size_t start = 0;
+  int line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view line(text.data() + start, end - start);
+    start = end + 1;
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+    out.push_back(recordFromJson(line, path + ": line " + std::to_string(line_no)));
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> metricValues(const EpisodeMetrics& d) {
+  return {{"trajectory_length", d.trajectory_length},
+          {"navigation_error", d.navigation_error},
+          {"oracle_error", d.oracle_error},
+          {"success", d.success},
+          {"oracle_success", d.oracle_success},
+          {"spl", d.spl},
+          {"spl_ref_length", d.spl_ref_length},
+          {"ndtw", d.ndtw},
+          {"sdtw", d.sdtw},
+          {"cls", d.cls},
+          {"steps", static_cast<double>(d.steps)}};
+}
+
+std::vector<std::pair<std::string, double>> metricValues(const ContinuousMetrics& c) {
+  return {{"trajectory_length", c.trajectory_length},
+          {"navigation_error", c.navigation_error},
+          {"success", c.success},
+          {"spl", c.spl},
+          {"ndtw", c.ndtw},
+          {"collisions", static_cast<double>(c.collisions)}};
+}
+
+}  // namespace navbridge::bridge
