@@ -71,6 +71,7 @@ function(navbridge_library name)
   target_link_libraries(${name} PUBLIC ${L_PUBLIC} PRIVATE ${L_PRIVATE})
   # Calls inside a library bind to it (no PLT detour, inlining kept), as in a static build.
   target_compile_options(${name} PRIVATE -fno-semantic-interposition)
+  target_link_options(${name} PRIVATE -Wl,-Bsymbolic-functions)
   if(NOT NAVBRIDGE_SANITIZE AND NOT NAVBRIDGE_FUZZ)
     # Every library names everything it uses: a missing dependency fails at link time.
     target_link_options(${name} PRIVATE -Wl,--no-undefined)

@@ -133,8 +133,35 @@ double metric(const JsonCursor& c) {
   return c.json().is_null() ? std::numeric_limits<double>::infinity() : c.asDouble();
 }
 
-Eigen::Vector3d point3(const JsonCursor& c, std::size_t first = 0) {
-  return {c[first].asDouble(), c[first + 1].asDouble(), c[first + 2].asDouble()};
+Eigen::Vector3d point3(const JsonCursor& c) {
+  return {c[0].asDouble(), c[1].asDouble(), c[2].asDouble()};
+}
+
+// Whether `a` is an array of `size` finite numbers. Records hold thousands of samples: they are
+// read straight from the JSON, and only a malformed one goes through a cursor (for its message).
+bool finiteNumbers(const Json& a, std::size_t size) {
+  if (!a.is_array() || a.size() != size) return false;
+  for (const Json& v : a) {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
+  }
+  return true;
+}
+
+// Calls f on each element of `c`, an array of arrays of `size` finite numbers; InputError for
+// the first malformed one, which should have been `expected`.
+template <typename F>
+void forEachSample(const JsonCursor& c, std::size_t size, const char* expected, F&& f) {
+  const std::size_t n = c.arraySize();
+  const Json& a = c.json();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Json& p = a[i];
+    if (!finiteNumbers(p, size)) {
+      const JsonCursor bad = c[i];
+      if (bad.arraySize() != size) bad.fail(std::string("expected ") + expected);
+      for (std::size_t k = 0; k < size; ++k) bad[k].asDouble();  // throws for the bad number
+    }
+    f(p);
+  }
 }
 
 std::vector<std::string> strings(const JsonCursor& c) {
@@ -167,10 +194,11 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
   r.discrete_path = strings(c["discrete_path"]);
   const JsonCursor traj = c["trajectory"];
   r.trajectory.reserve(traj.arraySize());
-  for (std::size_t i = 0; i < traj.arraySize(); ++i) {
-    const JsonCursor p = traj[i];
-    r.trajectory.push_back({p[0].asDouble(), point3(p, 1), p[4].asDouble()});
-  }
+  forEachSample(traj, 5, "[t_s, x, y, z, heading_rad]", [&](const Json& p) {
+    r.trajectory.push_back({p[0].get<double>(),
+                            {p[1].get<double>(), p[2].get<double>(), p[3].get<double>()},
+                            p[4].get<double>()});
+  });
   const JsonCursor actions = c["actions"];
   r.actions.reserve(actions.arraySize());
   for (std::size_t i = 0; i < actions.arraySize(); ++i) {
@@ -208,9 +236,9 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
       rec.localisation_error_rad = n["localisation_error_rad"].asDouble();
     }
     if (a.has("planned_path")) {
-      const JsonCursor plan = a["planned_path"];
-      for (std::size_t k = 0; k < plan.arraySize(); ++k)
-        rec.planned_path.push_back(point3(plan[k]));
+      forEachSample(a["planned_path"], 3, "[x, y, z]", [&](const Json& p) {
+        rec.planned_path.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+      });
     }
     r.actions.push_back(std::move(rec));
   }

@@ -167,8 +167,14 @@ void readRecordLines(const std::string& path, std::map<std::string, std::string>
     start = end + 1;
     ++line_no;
     if (line.empty()) continue;
-    const std::string id =
-        recordFromJson(line, path + ": line " + std::to_string(line_no)).instr_id;
+    // The id alone: summarizeLines reads every record whole (and names a bad one).
+    std::string id;
+    try {
+      id = Json::parse(line).at("instr_id").get<std::string>();
+    } catch (const std::exception& e) {
+      throw InputError(path, "line " + std::to_string(line_no),
+                       std::string("not an episode record: ") + e.what());
+    }
     auto [it, added] = lines.emplace(id, line);
     if (!added && it->second != line) {
       throw InputError(path, "line " + std::to_string(line_no),
@@ -189,6 +195,47 @@ void writeSortedRecords(const std::string& path, const std::map<std::string, std
     if (!out) throw InputError(tmp, "", "write failed");
   }
   fs::rename(tmp, path);
+}
+
+// The summary of a run's records (readRecordLines), read from `episodes_jsonl`.
+EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
+                           const std::string& episodes_jsonl) {
+  EvalSummary s;
+  std::map<std::string, double> dsum;
+  std::map<std::string, double> csum;
+  std::map<std::string, int> dcount;
+  std::map<std::string, int> ccount;
+  for (const auto& [id, line] : lines) {
+    const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": episode " + id);
+    ++s.episodes;
+    // Null metrics (non-finite: an unreachable goal) are left out of the means.
+    for (const auto& [k, v] : metricValues(r.discrete)) {
+      if (std::isfinite(v)) {
+        dsum[k] += v;
+        ++dcount[k];
+      }
+    }
+    for (const auto& [k, v] : metricValues(r.continuous)) {
+      if (std::isfinite(v)) {
+        csum[k] += v;
+        ++ccount[k];
+      }
+    }
+    for (const auto& a : r.actions) {
+      ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
+      if (a.off_graph) ++s.outcomes["off-graph"];
+    }
+    if (r.end == EpisodeEnd::kError) ++s.outcomes["episode-error"];
+    const bool ds = r.discrete.success > 0.5;
+    const bool cs = r.continuous.success > 0.5;
+    if (ds != cs) {
+      ++s.success_disagreements;
+      ++s.disagreement_causes[r.first_failure.empty() ? "final-position" : r.first_failure];
+    }
+  }
+  for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
+  for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
+  return s;
 }
 
 int resolveThreads(int threads) {
@@ -284,7 +331,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   std::map<std::string, std::string> lines;
   readRecordLines(jsonl, lines);
   writeSortedRecords(jsonl, lines);
-  EvalSummary summary = summarizeRun(jsonl);
+  EvalSummary summary = summarizeLines(lines, jsonl);
   writeSummary(out_dir, summary, options);
   return summary;
 }
@@ -320,7 +367,7 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
   fs::create_directories(out_dir);
   const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
   writeSortedRecords(jsonl, lines);
-  EvalSummary summary = summarizeRun(jsonl);
+  EvalSummary summary = summarizeLines(lines, jsonl);
   EvalOptions options;
   options.bridge.mode = parseBridgeMode(first.value("mode", "physics"), first_path);
   options.agent = first.value("agent", "");
@@ -343,44 +390,9 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
 }
 
 EvalSummary summarizeRun(const std::string& episodes_jsonl) {
-  EvalSummary s;
   std::map<std::string, std::string> lines;
   readRecordLines(episodes_jsonl, lines);
-  std::map<std::string, double> dsum;
-  std::map<std::string, double> csum;
-  std::map<std::string, int> dcount;
-  std::map<std::string, int> ccount;
-  for (const auto& [id, line] : lines) {
-    const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": " + id);
-    ++s.episodes;
-    // Null metrics (non-finite: an unreachable goal) are left out of the means.
-    for (const auto& [k, v] : metricValues(r.discrete)) {
-      if (std::isfinite(v)) {
-        dsum[k] += v;
-        ++dcount[k];
-      }
-    }
-    for (const auto& [k, v] : metricValues(r.continuous)) {
-      if (std::isfinite(v)) {
-        csum[k] += v;
-        ++ccount[k];
-      }
-    }
-    for (const auto& a : r.actions) {
-      ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
-      if (a.off_graph) ++s.outcomes["off-graph"];
-    }
-    if (r.end == EpisodeEnd::kError) ++s.outcomes["episode-error"];
-    const bool ds = r.discrete.success > 0.5;
-    const bool cs = r.continuous.success > 0.5;
-    if (ds != cs) {
-      ++s.success_disagreements;
-      ++s.disagreement_causes[r.first_failure.empty() ? "final-position" : r.first_failure];
-    }
-  }
-  for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
-  for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
-  return s;
+  return summarizeLines(lines, episodes_jsonl);
 }
 
 void writeSummary(const std::string& out_dir, const EvalSummary& summary,

@@ -135,6 +135,14 @@ TEST(Record, BadRecordsNameTheSourceAndTheField) {
   EXPECT_THAT(fx::inputErrorOf([&] { recordFromJson(j.dump(), "f"); }),
               HasSubstr("expected stop, max-actions, fell or error, got done"));
   EXPECT_THAT(fx::inputErrorOf([&] { recordFromJson("{\"instr_id\": ", "f"); }), HasSubstr("f"));
+  j = Json::parse(line);
+  ASSERT_GE(j["trajectory"].size(), 2u);
+  j["trajectory"][1][2] = "x";
+  EXPECT_THAT(fx::inputErrorOf([&] { recordFromJson(j.dump(), "f"); }),
+              HasSubstr("trajectory[1][2]"));
+  j["trajectory"][1] = {1.0, 2.0};
+  EXPECT_THAT(fx::inputErrorOf([&] { recordFromJson(j.dump(), "f"); }),
+              HasSubstr("expected [t_s, x, y, z, heading_rad]"));
 }
 
 class RecordFile : public fx::TempDirTest {};
