@@ -48,6 +48,11 @@ int main(int argc, char** argv) {
   if (argc >= 2 && navbridge::tools::findCommand(argv[1]) != nullptr) {
     runProgram(argv[1], argc, argv);
   }
+  if (argc >= 2 && argv[1][0] != '-') {
+    std::fprintf(stderr, "navbridge: error: unknown command '%s' (navbridge --help lists them)\n",
+                 argv[1]);
+    return 2;
+  }
   // No command given (or an unknown one): the overview, or CLI11's message for the mistake.
   CLI::App app{
       "navbridge: evaluate Matterport3D-graph navigation agents (R2R, RxR, MARVAL) on the\n"
