@@ -46,7 +46,8 @@ navbridge_library(navbridge_authoring
 
 # Many episodes: evaluation, shards, validation, robustness sweeps, agents by name.
 navbridge_library(navbridge_run
-  SOURCES run/agent_factory.cpp run/evaluation.cpp run/robustness.cpp run/shard.cpp
+  SOURCES run/agent_factory.cpp run/eval_setup.cpp run/evaluation.cpp run/robustness.cpp
+          run/shard.cpp
           run/validation.cpp
   PUBLIC navbridge_episode navbridge_world
   PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)

@@ -12,10 +12,12 @@
 #include "bridge/episode/session.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/metrics/metrics.h"
+#include "bridge/run/eval_setup.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/run/nav_graph_view.h"
 #include "bridge/world/world.h"
 #include "python/common.h"
+#include "python/world_dirs.h"
 #include "python/worlds.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
@@ -35,6 +37,7 @@ py::object parseJson(const std::string& text) {
 struct Worlds {
   std::shared_ptr<const bridge::EvalWorlds> worlds;
   std::string path;
+  std::string scenes;
   std::string robot;
   BridgeMode mode = BridgeMode::kTeleport;
 
@@ -50,6 +53,7 @@ Worlds loadWorlds(const std::string& path, const std::string& mode, const std::s
   if (w.mode != BridgeMode::kTeleport && robot.empty())
     throw InputError("robot", "", "required in " + mode + " mode");
   w.path = path;
+  w.scenes = scenes;
   w.robot = robot;
   w.worlds = sharedWorlds(path, scenes, robot, w.mode != BridgeMode::kTeleport,
                           w.mode == BridgeMode::kPhysics);
@@ -164,17 +168,44 @@ struct Expert {
   agent::DaggerExpert expert;
 };
 
+// A path argument that may be None (empty) or a str / os.PathLike.
+std::string optionalPath(const py::object& p) {
+  return p.is_none() ? std::string() : py::str(p).cast<std::string>();
+}
+
+// The settings of `navbridge eval` (bridge/run/eval_setup.h), so that run_eval takes every
+// option the command line does, with the same checks and messages.
 py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes,
                    const std::string& agent, const std::string& out_dir, std::uint64_t seed,
-                   int max_episodes, int max_actions, bool resume) {
-  bridge::EvalOptions o;
-  o.bridge.mode = w.mode;
-  o.bridge.max_actions = max_actions;
-  o.agent = agent;
-  o.seed = seed;
+                   int max_episodes, int max_actions, bool resume, const py::object& planner,
+                   const py::object& controller, const py::object& noise, int threads,
+                   const std::string& shard, bool render, const py::object& render_config,
+                   const std::string& features) {
+  bridge::EvalSettings settings;
+  settings.worlds = worldDirsOf(w.path);
+  if (settings.worlds.empty()) {
+    settings.connectivity = w.path;
+    settings.scenes = w.scenes;
+  }
+  settings.agent = agent;
+  settings.mode = bridge::bridgeModeName(w.mode);
+  settings.robot = w.robot;
+  settings.planner = optionalPath(planner);
+  settings.controller = optionalPath(controller);
+  settings.noise = optionalPath(noise);
+  settings.seed = seed;
+  settings.max_episodes = max_episodes;
+  settings.max_actions = max_actions;
+  settings.threads = threads;
+  settings.shard = shard;
+  settings.quiet = true;
+  settings.render = render;
+  settings.render_config = optionalPath(render_config);
+  settings.features = features;
+  sim::BodySpec body;
+  bridge::EvalOptions o = bridge::evalOptions(settings, body);
   o.resume = resume;
-  o.max_episodes = max_episodes;
-  if (!w.robot.empty()) o.robot_name = sim::loadBodySpec(w.robot).name;
+  o.bridge.rendering = bridge::observationRendering(settings, episodes, body);
   bridge::EvalSummary s;
   {
     py::gil_scoped_release release;
@@ -314,8 +345,14 @@ PYBIND11_MODULE(navbridge, m) {
 
   m.def("run_eval", &runEval, py::arg("worlds"), py::arg("episodes"), py::arg("agent") = "oracle",
         py::arg("out"), py::arg("seed") = 1, py::arg("max_episodes") = -1,
-        py::arg("max_actions") = 30, py::arg("resume") = false,
-        "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.");
+        py::arg("max_actions") = 30, py::arg("resume") = false, py::arg("planner") = py::none(),
+        py::arg("controller") = py::none(), py::arg("noise") = py::none(), py::arg("threads") = 0,
+        py::arg("shard") = "", py::arg("render") = false, py::arg("render_config") = py::none(),
+        py::arg("features") = "builtin",
+        "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
+        "The worlds give the mode and robot; the other settings are eval's options of the same\n"
+        "names (planner, controller, noise: settings files; shard 'i/K'; render, render_config,\n"
+        "features: rendered observations). docs/python.md.");
   m.def(
       "read_results",
       [](const std::string& run_dir) {

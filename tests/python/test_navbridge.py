@@ -76,6 +76,32 @@ def main():
         assert summary["discrete"]["success"] == 1.0, summary
         recs = navbridge.read_results(os.path.join(out, "run"))
         assert len(recs) == len(episodes) and recs[0]["agent"] == "dagger-expert"
+
+        # Every option of `navbridge eval` (bridge/run/eval_setup.h): noise, planner, threads,
+        # shards and rendered views, with the command line's checks.
+        noise = os.path.join(L.SOURCE, "configs", "noise", "locobot.yaml")
+        kin = navbridge.Worlds(world, mode="kinematic",
+                               robot=os.path.join(L.SOURCE, "configs", "robots", "vlnce.yaml"))
+        noisy = navbridge.run_eval(kin, episodes, out=os.path.join(out, "noisy"), noise=noise,
+                                   planner=os.path.join(L.SOURCE, "configs", "planner",
+                                                        "rrtconnect.yaml"),
+                                   threads=1, max_episodes=4)
+        assert noisy["noise"]["profile"] == "locobot" and noisy["episodes"] == 4, noisy
+        assert noisy["worlds"] == [os.path.abspath(world)], noisy
+        assert all("noise" in a for r in navbridge.read_results(os.path.join(out, "noisy"))
+                   for a in r["actions"])
+        half = navbridge.run_eval(worlds, episodes, out=os.path.join(out, "half"), shard="0/2")
+        assert 0 < half["episodes"] < len(episodes), half
+        for bad, message in ((dict(noise=noise), "--noise"), (dict(shard="3"), "--shard"),
+                             (dict(render_config=noise), "--render-config")):
+            try:
+                navbridge.run_eval(worlds, episodes, out=os.path.join(out, "bad"), **bad)
+                sys.exit("run_eval accepted %r" % (bad,))
+            except ValueError as e:
+                assert message in str(e), (bad, str(e))
+        seen = navbridge.run_eval(worlds, episodes[:1], out=os.path.join(out, "render"),
+                                  render=True)
+        assert seen["episodes"] == 1
     finally:
         shutil.rmtree(out)
     print("OK")

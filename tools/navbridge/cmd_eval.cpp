@@ -53,9 +53,6 @@ Command addEval(CLI::App& app) {
   struct Options : EvalSetupOptions {
     std::string out;
     bool resume = false;
-    bool render = false;
-    std::string render_config;
-    std::string features = "builtin";
   };
   auto o = std::make_shared<Options>();
   addEvalSetupOptions(app, *o);
@@ -76,17 +73,9 @@ Command addEval(CLI::App& app) {
       "(docs/eval.md). Episodes run on --threads workers; --shard i/K or --mpi split a run\n"
       "over processes or machines and `navbridge merge` joins the parts (docs/scale.md).");
   return [o] {
-    EvalSetup setup = loadEvalSetup(*o);
+    bridge::EvalSetup setup = bridge::loadEvalSetup(*o);
     setup.options.resume = o->resume;
-    if (o->render) {
-      bridge::ObservationConfig config;
-      if (!o->render_config.empty()) config.render = sim::loadRenderConfig(o->render_config);
-      config.features = o->features;
-      setup.options.bridge.rendering = makeRendering(*o, setup.episodes, config);
-    } else if (!o->render_config.empty()) {
-      throw InputError("--render-config", "", "needs --render");
-    }
-    if (!o->render) renderForAgent(*o, setup);
+    setup.options.bridge.rendering = bridge::observationRendering(*o, setup.episodes, setup.body);
     std::unique_ptr<MpiSession> mpi;
     if (o->mpi) mpi = std::make_unique<MpiSession>();
     const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());

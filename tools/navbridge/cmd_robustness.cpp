@@ -82,8 +82,9 @@ Command addRobustness(CLI::App& app) {
         eo.mode = mode;
         eo.robot = robot;
         eo.noise.clear();
-        EvalSetup setup = loadEvalSetup(eo);
-        renderForAgent(eo, setup);
+        bridge::EvalSetup setup = bridge::loadEvalSetup(eo);
+        setup.options.bridge.rendering =
+            bridge::observationRendering(eo, setup.episodes, setup.body);
         const std::string curve = mode + "/" + setup.body.name;
         const fs::path curve_dir = fs::path(o->out) / "runs" / (mode + "-" + setup.body.name);
         std::map<std::string, std::vector<std::string>> level_runs;

@@ -67,7 +67,7 @@ Command addValidate(CLI::App& app) {
       "Edge verdicts: free, detour, blocked, headroom, step, slope, no-floor (docs/validate.md).\n"
       "An episode or predicted trajectory is executable when all its edges are free or detour.");
   return [o] {
-    checkWorldSource(*o);
+    bridge::checkWorldSource(*o);
     if (!o->connectivity.empty() && o->scenes.empty())
       throw InputError("--scenes", "", "required with --connectivity");
     bridge::ValidationConfig config;

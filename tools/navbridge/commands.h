@@ -13,6 +13,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bridge/world/world_source.h"
+
 namespace navbridge::tools {
 
 using Command = std::function<int()>;
@@ -65,19 +67,11 @@ inline const CommandInfo* findCommand(const char* name) {
 /// 1 a run-time failure, 2 bad input).
 int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, char** argv);
 
-/// Where the scenes and graphs come from, for commands that need worlds (eval, validate):
-/// world folders, or a Matterport3D-style connectivity folder with scene meshes.
-struct WorldSourceOptions {
-  std::vector<std::string> worlds;
-  std::string connectivity;
-  std::string scenes;
-  std::string scene_up = "y";
-};
+/// Where the scenes and graphs come from, for commands that need worlds (eval, validate).
+using WorldSourceOptions = bridge::WorldSource;
 
 /// Registers --world, --connectivity, --scenes and --scene-up on `app`.
 void addWorldSourceOptions(CLI::App& app, WorldSourceOptions& options);
-/// Throws InputError unless exactly one of --world and --connectivity was given.
-void checkWorldSource(const WorldSourceOptions& options);
 
 /// Records in a run's summary.json what `navbridge report` needs to draw maps: "worlds" (the
 /// world folders, absolute; empty with --connectivity) and the robot files: `robot_files` with

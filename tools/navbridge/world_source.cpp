@@ -12,11 +12,4 @@ void addWorldSourceOptions(CLI::App& app, WorldSourceOptions& o) {
   app.add_option("--scene-up", o.scene_up, "Up axis of the --scenes meshes: y (default) or z");
 }
 
-void checkWorldSource(const WorldSourceOptions& o) {
-  if (o.worlds.empty() == o.connectivity.empty()) {
-    throw InputError("--world/--connectivity", "",
-                     "give either --world DIR... or --connectivity DIR");
-  }
-}
-
 }  // namespace navbridge::tools
