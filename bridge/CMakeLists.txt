@@ -8,7 +8,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 # Graphs, episodes, the teleport simulator, graph statistics; metrics and scoring.
 navbridge_library(navbridge_graph
   SOURCES graph/episodes.cpp graph/graph_sim.cpp graph/graph_stats.cpp graph/nav_graph.cpp
-          metrics/metrics.cpp metrics/scoring.cpp
+          metrics/continuous.cpp metrics/metrics.cpp metrics/scoring.cpp
   PUBLIC navbridge_core Eigen3::Eigen
   PRIVATE fmt::fmt)
 
