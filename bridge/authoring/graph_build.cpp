@@ -693,9 +693,9 @@ std::vector<ViewpointRecord> graphRecords(const sim::CollisionWorld& world,
   return records;
 }
 
-GraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
-                      const std::vector<std::pair<int, int>>& edges) {
-  GraphStats s;
+BuiltGraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
+                           const std::vector<std::pair<int, int>>& edges) {
+  BuiltGraphStats s;
   s.nodes = static_cast<int>(cameras.size());
   s.edges = static_cast<int>(edges.size());
   if (s.nodes == 0) return s;

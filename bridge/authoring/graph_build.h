@@ -252,7 +252,7 @@ struct EdgeFit {
 EdgeFit compareEdges(const std::vector<std::pair<int, int>>& predicted,
                      const std::vector<std::pair<int, int>>& reference);
 
-struct GraphStats {
+struct BuiltGraphStats {
   int nodes = 0;
   int edges = 0;
   int components = 0;
@@ -269,7 +269,7 @@ struct BuiltGraph {
   std::vector<Eigen::Vector3d> cameras;    ///< camera centres, record order.
   std::vector<std::pair<int, int>> edges;  ///< i < j, sorted.
   EdgeSelection selection;
-  GraphStats stats;
+  BuiltGraphStats stats;
   double walkable_area_m2 = 0.0;
   double dropped_area_m2 = 0.0;
   int sampled_nodes = 0;  ///< before dropping nodes outside the largest component.
@@ -301,7 +301,7 @@ std::vector<ViewpointRecord> graphRecords(const sim::CollisionWorld& world,
                                           const GraphBuildProgress& progress = {});
 
 /// Statistics of a graph given by camera centres and edges.
-GraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
-                      const std::vector<std::pair<int, int>>& edges);
+BuiltGraphStats graphStats(const std::vector<Eigen::Vector3d>& cameras,
+                           const std::vector<std::pair<int, int>>& edges);
 
 }  // namespace navbridge::bridge

@@ -96,7 +96,7 @@ BuiltSceneGraph buildSceneGraph(const std::string& scene_path, const std::string
 }
 
 std::string graphSummary(const bridge::BuiltGraph& g) {
-  const bridge::GraphStats& s = g.stats;
+  const bridge::BuiltGraphStats& s = g.stats;
   return fmt::format(
       "{} nodes, {} edges, {} component(s); edge length mean {:.2f} m, median {:.2f} m; degree "
       "mean {:.2f}, median {:.1f}, min {}, max {}\n"
