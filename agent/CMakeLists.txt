@@ -4,6 +4,5 @@
 navbridge_library(navbridge_agent
   SOURCES dagger_expert.cpp external_agent.cpp marval_loader.cpp oracle_agent.cpp
           replay_agent.cpp
-  PUBLIC navbridge_core nlohmann_json::nlohmann_json
-  PRIVATE ${CMAKE_DL_LIBS})
+  PUBLIC navbridge_core nlohmann_json::nlohmann_json)
 add_subdirectory(marval)

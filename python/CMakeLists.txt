@@ -40,7 +40,7 @@ navbridge_warnings(navbridge_python)
 pybind11_add_module(mattersim_python MODULE mattersim_module.cpp embodiment_loader.cpp)
 set_target_properties(mattersim_python PROPERTIES OUTPUT_NAME MatterSim
                       LIBRARY_OUTPUT_DIRECTORY ${NAVBRIDGE_PYTHON_DIR})
-target_link_libraries(mattersim_python PRIVATE navbridge_pycommon navbridge_graph ${CMAKE_DL_LIBS})
+target_link_libraries(mattersim_python PRIVATE navbridge_pycommon navbridge_graph)
 add_dependencies(mattersim_python navbridge_python_embodiment)
 navbridge_warnings(mattersim_python)
 

@@ -1,7 +1,7 @@
 # The simulator's libraries, from the bottom of the data flow up (docs/architecture.md):
 #
 #   navbridge_core    sim/core/    errors, angles, strict JSON/YAML input, random numbers, seeds,
-#                                  progress; nothing of ours below it
+#                                  progress, loading libraries on demand; nothing of ours below it
 #   navbridge_sim     sim/         scenes (assimp), robot bodies, FCL collision, Bullet physics,
 #                                  mesh export
 #   navbridge_render  sim/render/  the OSMesa renderer (cameras, panoramas, image output)
@@ -15,9 +15,10 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 navbridge_library(navbridge_core
-  SOURCES core/error.cpp core/json_input.cpp core/progress.cpp core/rng.cpp core/yaml_config.cpp
+  SOURCES core/error.cpp core/json_input.cpp core/library.cpp core/progress.cpp core/rng.cpp
+          core/yaml_config.cpp
   PUBLIC nlohmann_json::nlohmann_json yaml-cpp
-  PRIVATE fmt::fmt ZLIB::ZLIB)
+  PRIVATE fmt::fmt ZLIB::ZLIB ${CMAKE_DL_LIBS})
 
 navbridge_library(navbridge_sim
   SOURCES body_spec.cpp collision.cpp mesh_export.cpp physics.cpp scene.cpp
