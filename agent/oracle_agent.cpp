@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "sim/core/rng.h"
+
 namespace navbridge::agent {
 
 void OracleAgent::reset(const EpisodeStart&) { target_.clear(); }
@@ -36,10 +38,11 @@ void NoisyOracleAgent::reset(const EpisodeStart& start) {
 
 Action NoisyOracleAgent::act(const Observation& obs) {
   const Action best = oracle_.act(obs);
-  const double u = static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
+  const double u = random::fraction53(rng_);
   if (u >= error_probability_ || obs.candidates.size() < 2) return best;
   // Any candidate but the oracle's own choice (a stop becomes a move too).
   const std::size_t n = obs.candidates.size() - (best.stop ? 0 : 1);
+  // A plain remainder (its bias is below 2^-58 for n < 64); kept so that records stay as made.
   std::size_t pick = static_cast<std::size_t>(rng_() % n);
   if (!best.stop && pick >= static_cast<std::size_t>(best.candidate)) ++pick;
   return Action::MoveTo(static_cast<int>(pick));

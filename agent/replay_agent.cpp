@@ -1,5 +1,7 @@
 #include "agent/replay_agent.h"
 
+#include "sim/core/rng.h"
+
 namespace navbridge::agent {
 
 void ReplayAgent::reset(const EpisodeStart& start) {
@@ -23,10 +25,8 @@ Action ReplayAgent::act(const Observation& obs) {
 }
 
 Action RandomAgent::act(const Observation& obs) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  if (obs.candidates.empty() || u(rng_) < stop_probability_) return Action::Stop();
-  std::uniform_int_distribution<std::size_t> pick(0, obs.candidates.size() - 1);
-  return Action::MoveTo(static_cast<int>(pick(rng_)));
+  if (obs.candidates.empty() || random::canonical(rng_) < stop_probability_) return Action::Stop();
+  return Action::MoveTo(static_cast<int>(random::uniformIndex(rng_, obs.candidates.size())));
 }
 
 }  // namespace navbridge::agent

@@ -9,6 +9,7 @@
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/yaml_config.h"
 
 namespace navbridge::sim {
 namespace {
@@ -43,41 +44,6 @@ std::string acceptedKeys() {
   for (const NumberKey& k : numberKeys()) out += std::string(", ") + k.key;
   out += ", drive";
   return out;
-}
-
-std::string kindOf(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null:
-      return "nothing";
-    case YAML::NodeType::Scalar:
-      return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a mapping";
-    case YAML::NodeType::Undefined:
-      break;
-  }
-  return "nothing";
-}
-
-// A plain (unquoted) scalar that reads completely as a finite number.
-double readNumber(const YAML::Node& node, const std::string& source, const std::string& key) {
-  double value = 0.0;
-  // A quoted scalar carries the tag "!": it is a string even when its text looks numeric.
-  const bool plain_scalar = node.IsScalar() && node.Tag() != "!";
-  if (!plain_scalar || !YAML::convert<double>::decode(node, value)) {
-    throw InputError(source, key, "expected a number, got " + kindOf(node));
-  }
-  if (!std::isfinite(value)) {
-    throw InputError(source, key, "expected a finite number, got " + node.Scalar());
-  }
-  return value;
-}
-
-std::string readString(const YAML::Node& node, const std::string& source, const std::string& key) {
-  if (!node.IsScalar()) throw InputError(source, key, "expected a string, got " + kindOf(node));
-  return node.Scalar();
 }
 
 std::string numberText(double value) {
@@ -146,34 +112,18 @@ void validateBodySpec(const BodySpec& s, const std::string& source) {
 }
 
 BodySpec parseBodySpec(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(
-        source,
-        "line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1),
-        "malformed YAML: " + e.msg);
-  }
-  if (!root.IsMap()) {
-    throw InputError(source, "", "expected a mapping of body-spec keys, got " + kindOf(root));
-  }
-
+  const YAML::Node root = yaml::parseMapping(yaml_text, source, "body-spec keys");
   BodySpec spec;
   std::set<std::string> seen;
-  for (const auto& entry : root) {
-    if (!entry.first.IsScalar()) {
-      throw InputError(source, "", "expected keys to be names, got " + kindOf(entry.first));
-    }
-    const std::string key = entry.first.Scalar();
-    if (!seen.insert(key).second) throw InputError(source, key, "key given more than once");
-    const YAML::Node& value = entry.second;
+  for (const yaml::Entry& entry : yaml::entries(root, source)) {
+    const std::string& key = entry.key;
+    seen.insert(key);
     if (key == "name") {
-      spec.name = readString(value, source, key);
+      spec.name = yaml::string(entry.value, source, key);
       continue;
     }
     if (key == "drive") {
-      const std::string text = readString(value, source, key);
+      const std::string text = yaml::string(entry.value, source, key);
       if (text == "differential") {
         spec.drive = DriveType::kDifferential;
       } else if (text == "holonomic") {
@@ -186,7 +136,7 @@ BodySpec parseBodySpec(const std::string& yaml_text, const std::string& source) 
     bool known = false;
     for (const NumberKey& k : numberKeys()) {
       if (key == k.key) {
-        spec.*(k.member) = readNumber(value, source, key) * k.to_si;
+        spec.*(k.member) = yaml::number(entry.value, source, key) * k.to_si;
         known = true;
         break;
       }

@@ -7,6 +7,7 @@
 
 #include "agent/directions.h"
 #include "sim/core/error.h"
+#include "sim/core/rng.h"
 
 namespace navbridge::agent::marval {
 namespace F = torch::nn::functional;
@@ -112,14 +113,13 @@ Batch collate(const std::vector<const StepSample*>& samples, const ModelConfig& 
   const auto b = static_cast<std::int64_t>(samples.size());
   // Masked tokens first (they set the text length).
   std::vector<std::vector<int>> text(samples.size()), mlm_target(samples.size());
-  std::uniform_real_distribution<double> u(0.0, 1.0);
   std::int64_t t_len = 1, h_len = 0, k_len = 1;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const StepSample& s = *samples[i];
     NAVBRIDGE_CHECK(s.tokens && s.pano, "a sample needs tokens and a panorama");
     if (mlm.probability > 0.0 && mlm.rng) {
-      text[i] =
-          maskSpans(*s.tokens, mlm.probability, 3, mlm_target[i], [&] { return u(*mlm.rng); });
+      text[i] = maskSpans(*s.tokens, mlm.probability, 3, mlm_target[i],
+                          [&] { return random::canonical(*mlm.rng); });
     } else {
       text[i] = *s.tokens;
       mlm_target[i].assign(text[i].size(), -1);

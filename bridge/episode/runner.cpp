@@ -15,21 +15,13 @@
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/rng.h"
 #include "sim/pose.h"
 
 namespace navbridge::bridge {
 
 std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : instr_id) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  // splitmix64 of the combination.
-  std::uint64_t z = h ^ (run_seed + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2));
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return textSeed(run_seed, instr_id);
 }
 
 // Everything an episode mutates.
@@ -423,9 +415,8 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
     if (noise.drift > 0.0) s.drift_sign = (s.rng() & 1u) ? 1.0 : -1.0;
     if (noise.start > 0.0 && (noise.start_radius_m > 0.0 || noise.start_yaw_sigma_rad > 0.0)) {
       // Uniform in the disc of the start radius; the body stops short of anything in the way.
-      std::uniform_real_distribution<double> u(0.0, 1.0);
-      const double r = noise.start * noise.start_radius_m * std::sqrt(u(s.rng));
-      const double a = 2.0 * 3.141592653589793 * u(s.rng);
+      const double r = noise.start * noise.start_radius_m * std::sqrt(random::canonical(s.rng));
+      const double a = 2.0 * 3.141592653589793 * random::canonical(s.rng);
       const Eigen::Vector3d to = s.p_W + Eigen::Vector3d(r * std::sin(a), r * std::cos(a), 0.0);
       const Eigen::Vector3d node_floor = s.p_W;
       walkClamped(s, to, planner_->surfaceTop(s.p_W.z(), s.p_W.z()), nullptr);

@@ -64,14 +64,14 @@ PathProgress track(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector
 }  // namespace
 
 ControllerConfig loadControllerConfig(const std::string& path) {
-  const YAML::Node root = internal::loadYamlMapping(path, "controller settings");
+  const YAML::Node root = yaml::loadMapping(path, "controller settings");
   ControllerConfig c;
   auto number = [&](const YAML::Node& v, const std::string& key, double lo) {
-    return internal::yamlNumber(v, path, key, lo);
+    return yaml::number(v, path, key, lo);
   };
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
+  for (const yaml::Entry& entry : yaml::entries(root, path)) {
+    const std::string& key = entry.key;
+    const YAML::Node& v = entry.value;
     if (key == "goal_tolerance_m")
       c.goal_tolerance_m = number(v, key, 0.01);
     else if (key == "lookahead_m")
@@ -89,22 +89,17 @@ ControllerConfig loadControllerConfig(const std::string& path) {
     else if (key == "fall_drop_m")
       c.fall_drop_m = number(v, key, 0.05);
     else if (key == "physics") {
-      if (!v.IsMap()) throw InputError(path, key, "expected a mapping");
-      for (const auto& p : v) {
-        const std::string k = p.first.as<std::string>();
-        const std::string field = "physics." + k;
+      for (const yaml::Entry& p : yaml::entries(v, path, key)) {
+        const std::string& k = p.key;
+        const std::string& field = p.field;
         if (k == "dt_s")
-          c.physics.dt_s = number(p.second, field, 1e-5);
+          c.physics.dt_s = number(p.value, field, 1e-5);
         else if (k == "friction")
-          c.physics.friction = number(p.second, field, 0.0);
+          c.physics.friction = number(p.value, field, 0.0);
         else if (k == "stuck_time_s")
-          c.physics.stuck_time_s = number(p.second, field, 0.01);
+          c.physics.stuck_time_s = number(p.value, field, 0.01);
         else if (k == "allow_sliding") {
-          try {
-            c.physics.allow_sliding = p.second.as<bool>();
-          } catch (const YAML::Exception&) {
-            throw InputError(path, field, "expected true or false");
-          }
+          c.physics.allow_sliding = yaml::boolean(p.value, path, field);
         } else {
           throw InputError(path, field,
                            "unknown key (accepted: dt_s, friction, stuck_time_s, allow_sliding)");

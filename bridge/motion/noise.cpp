@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "sim/core/error.h"
+#include "sim/core/rng.h"
 #include "sim/core/yaml_config.h"
 
 namespace navbridge::bridge {
@@ -55,13 +56,13 @@ GaussianError gaussian(const YAML::Node& node, const std::string& path, const st
   if (!node.IsMap()) throw InputError(path, key, "expected a mapping with mean and sigma");
   GaussianError g;
   const double scale = degrees ? kDegToRad : 1.0;
-  for (const auto& kv : node) {
-    const std::string k = kv.first.as<std::string>();
-    const std::string field = key + "." + k;
+  for (const yaml::Entry& e : yaml::entries(node, path, key)) {
+    const std::string& k = e.key;
+    const std::string& field = e.field;
     if (k == "mean") {
-      g.mean = internal::yamlNumber(kv.second, path, field, -1e9) * scale;
+      g.mean = yaml::number(e.value, path, field, -1e9) * scale;
     } else if (k == "sigma") {
-      g.sigma = internal::yamlNumber(kv.second, path, field, 0.0) * scale;
+      g.sigma = yaml::number(e.value, path, field, 0.0) * scale;
     } else {
       throw InputError(path, field, "unknown key (accepted: mean, sigma)");
     }
@@ -72,31 +73,30 @@ GaussianError gaussian(const YAML::Node& node, const std::string& path, const st
 }  // namespace
 
 NoiseConfig loadNoiseConfig(const std::string& path) {
-  const YAML::Node root = internal::loadYamlMapping(path, "noise profile");
+  const YAML::Node root = yaml::loadMapping(path, "noise profile");
   NoiseConfig c;
   // A profile gives magnitudes; every model it names is on at multiplier 1, unless it says
   // otherwise.
   auto section = [&](const YAML::Node& node, const std::string& key, auto&& handle) {
-    if (!node.IsMap()) throw InputError(path, key, "expected a mapping");
-    for (const auto& kv : node) handle(kv.first.as<std::string>(), kv.second);
+    for (const yaml::Entry& e : yaml::entries(node, path, key)) handle(e.key, e.value);
   };
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
+  for (const yaml::Entry& entry : yaml::entries(root, path)) {
+    const std::string& key = entry.key;
+    const YAML::Node& v = entry.value;
     if (key == "name") {
-      c.name = v.as<std::string>();
+      c.name = yaml::string(v, path, key);
     } else if (key == "truncate_sigma") {
-      c.truncate_sigma = internal::yamlNumber(v, path, key, 0.1);
+      c.truncate_sigma = yaml::number(v, path, key, 0.1);
     } else if (key == "actuation") {
       c.actuation = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.actuation = internal::yamlNumber(x, path, f, 0.0);
+          c.actuation = yaml::number(x, path, f, 0.0);
         else if (k == "step_m")
-          c.step_m = internal::yamlNumber(x, path, f, 0.01);
+          c.step_m = yaml::number(x, path, f, 0.01);
         else if (k == "turn_step_deg")
-          c.turn_step_rad = internal::yamlNumber(x, path, f, 0.1) * kDegToRad;
+          c.turn_step_rad = yaml::number(x, path, f, 0.1) * kDegToRad;
         else if (k == "along_m")
           c.along_m = gaussian(x, path, f, false);
         else if (k == "across_m")
@@ -115,11 +115,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.slip = internal::yamlNumber(x, path, f, 0.0);
+          c.slip = yaml::number(x, path, f, 0.0);
         else if (k == "linear_sigma")
-          c.slip_linear_sigma = internal::yamlNumber(x, path, f, 0.0);
+          c.slip_linear_sigma = yaml::number(x, path, f, 0.0);
         else if (k == "angular_sigma")
-          c.slip_angular_sigma = internal::yamlNumber(x, path, f, 0.0);
+          c.slip_angular_sigma = yaml::number(x, path, f, 0.0);
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, linear_sigma, angular_sigma)");
@@ -129,9 +129,9 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.drift = internal::yamlNumber(x, path, f, 0.0);
+          c.drift = yaml::number(x, path, f, 0.0);
         else if (k == "deg_per_m")
-          c.drift_rad_per_m = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+          c.drift_rad_per_m = yaml::number(x, path, f, 0.0) * kDegToRad;
         else
           throw InputError(path, f, "unknown key (accepted: multiplier, deg_per_m)");
       });
@@ -140,11 +140,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.localisation = internal::yamlNumber(x, path, f, 0.0);
+          c.localisation = yaml::number(x, path, f, 0.0);
         else if (k == "position_sigma_m")
-          c.localisation_position_sigma_m = internal::yamlNumber(x, path, f, 0.0);
+          c.localisation_position_sigma_m = yaml::number(x, path, f, 0.0);
         else if (k == "yaw_sigma_deg")
-          c.localisation_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+          c.localisation_yaw_sigma_rad = yaml::number(x, path, f, 0.0) * kDegToRad;
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, position_sigma_m, yaw_sigma_deg)");
@@ -154,11 +154,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.start = internal::yamlNumber(x, path, f, 0.0);
+          c.start = yaml::number(x, path, f, 0.0);
         else if (k == "radius_m")
-          c.start_radius_m = internal::yamlNumber(x, path, f, 0.0);
+          c.start_radius_m = yaml::number(x, path, f, 0.0);
         else if (k == "yaw_sigma_deg")
-          c.start_yaw_sigma_rad = internal::yamlNumber(x, path, f, 0.0) * kDegToRad;
+          c.start_yaw_sigma_rad = yaml::number(x, path, f, 0.0) * kDegToRad;
         else
           throw InputError(path, f, "unknown key (accepted: multiplier, radius_m, yaw_sigma_deg)");
       });
@@ -177,7 +177,7 @@ std::mt19937_64 noiseGenerator(std::uint64_t episode_seed) {
 
 double truncatedGaussian(std::mt19937_64& rng, double mean, double sigma, double truncate_sigma) {
   if (sigma <= 0.0) return mean;
-  std::normal_distribution<double> n(0.0, 1.0);
+  random::Normal n;
   for (int i = 0; i < 1000; ++i) {
     const double z = n(rng);
     if (std::abs(z) <= truncate_sigma) return mean + sigma * z;

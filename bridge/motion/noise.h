@@ -1,26 +1,10 @@
 #pragma once
 
-// Noise models of the embodied bridge (docs/robustness.md), for robustness sweeps.
-//
-//   actuation     per executed motion: an error along and across the direction of travel and in
-//                 yaw, as PyRobot's LoCoBot model (Habitat): per 0.25 m "step" of the motion a
-//                 truncated Gaussian (mean, sigma, cut at truncate_sigma) whose sign follows the
-//                 motion; n steps add up (mean * n, sigma * sqrt(n)). Turns likewise per 30°.
-//   slip          physics mode: the achieved wheel velocity is the commanded one times
-//                 (1 + e), e drawn per motion, for linear and for angular velocity; the
-//                 controller tracks on wheel odometry, so slip leaves the body off the path end.
-//   drift         a yaw bias per metre travelled (RobustNav's motion drift), its sign drawn per
-//                 episode: a motion of length L turns by rate * L and ends rate * L^2 / 2 to the
-//                 side.
-//   localisation  the pose the bridge believes (to localise onto the graph, to give the agent its
-//                 candidates and to plan from) is the true pose plus a Gaussian error, drawn anew
-//                 after every motion; the body executes the plan made in the believed frame.
-//   start         the body starts uniformly within start_radius_m of the start node, with a
-//                 Gaussian yaw error.
-//
+// Noise models of the embodied bridge: actuation (PyRobot LoCoBot), wheel slip, drift
+// (RobustNav), localisation and start pose; what each does and its sources: docs/robustness.md.
 // Every model has a magnitude multiplier; with every multiplier 0 no draw is made and a run is
-// exactly the noise-free run. Draws come only from the episode seed. Teleport mode has no body
-// and ignores noise.
+// exactly the noise-free run. Draws come only from the episode seed (noiseGenerator). Teleport
+// mode has no body and ignores noise. Lengths in metres, angles in radians.
 
 #include <cstdint>
 #include <random>

@@ -21,6 +21,7 @@
 #include <random>
 
 #include "sim/core/error.h"
+#include "sim/core/rng.h"
 #include "sim/core/yaml_config.h"
 #include "sim/pose.h"
 
@@ -40,10 +41,6 @@ void initOmplOnce() {
   });
 }
 
-double uniform01(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
-}
-
 // Uniform and near samples of (x, y) in a box from the query's own generator.
 class SeededSampler : public ob::StateSampler {
  public:
@@ -52,19 +49,19 @@ class SeededSampler : public ob::StateSampler {
       : ob::StateSampler(space), lo_(lo), hi_(hi), rng_(seed) {}
 
   void sampleUniform(ob::State* state) override {
-    set(state, lo_.x() + uniform01(rng_) * (hi_.x() - lo_.x()),
-        lo_.y() + uniform01(rng_) * (hi_.y() - lo_.y()));
+    set(state, lo_.x() + random::fraction53(rng_) * (hi_.x() - lo_.x()),
+        lo_.y() + random::fraction53(rng_) * (hi_.y() - lo_.y()));
   }
   void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
     const auto* n = near->as<ob::RealVectorStateSpace::StateType>();
-    set(state, n->values[0] + (2.0 * uniform01(rng_) - 1.0) * distance,
-        n->values[1] + (2.0 * uniform01(rng_) - 1.0) * distance);
+    set(state, n->values[0] + (2.0 * random::fraction53(rng_) - 1.0) * distance,
+        n->values[1] + (2.0 * random::fraction53(rng_) - 1.0) * distance);
   }
   void sampleGaussian(ob::State* state, const ob::State* mean, double std_dev) override {
     const auto* m = mean->as<ob::RealVectorStateSpace::StateType>();
     // Box-Muller from our own uniform draws (std::normal_distribution is not portable).
-    const double u1 = std::max(uniform01(rng_), 1e-300);
-    const double u2 = uniform01(rng_);
+    const double u1 = std::max(random::fraction53(rng_), 1e-300);
+    const double u2 = random::fraction53(rng_);
     const double r = std::sqrt(-2.0 * std::log(u1)) * std_dev;
     set(state, m->values[0] + r * std::cos(kTwoPi * u2), m->values[1] + r * std::sin(kTwoPi * u2));
   }
@@ -162,20 +159,44 @@ const char* planStatusName(PlanStatus status) {
   return "unknown";
 }
 
+namespace {
+constexpr PlannerAlgorithm kPlannerAlgorithms[] = {
+    PlannerAlgorithm::kRrtConnect, PlannerAlgorithm::kPrmStar, PlannerAlgorithm::kBitStar};
+}  // namespace
+
+const char* plannerAlgorithmName(PlannerAlgorithm algorithm) {
+  switch (algorithm) {
+    case PlannerAlgorithm::kPrmStar:
+      return "prmstar";
+    case PlannerAlgorithm::kBitStar:
+      return "bitstar";
+    case PlannerAlgorithm::kRrtConnect:
+      break;
+  }
+  return "rrtconnect";
+}
+
 PlannerConfig loadPlannerConfig(const std::string& path) {
-  const YAML::Node root = internal::loadYamlMapping(path, "planner settings");
+  const YAML::Node root = yaml::loadMapping(path, "planner settings");
   PlannerConfig c;
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
-    auto number = [&](double lo) { return internal::yamlNumber(v, path, key, lo); };
+  for (const yaml::Entry& entry : yaml::entries(root, path)) {
+    const std::string& key = entry.key;
+    const YAML::Node& v = entry.value;
+    auto number = [&](double lo) { return yaml::number(v, path, key, lo); };
     if (key == "algorithm") {
-      c.algorithm = v.as<std::string>();
-      if (c.algorithm != "rrtconnect" && c.algorithm != "prmstar" && c.algorithm != "bitstar") {
-        throw InputError(path, key, "expected rrtconnect, prmstar or bitstar, got " + c.algorithm);
+      const std::string name = yaml::string(v, path, key);
+      bool known = false;
+      for (PlannerAlgorithm a : kPlannerAlgorithms) {
+        if (name == plannerAlgorithmName(a)) {
+          c.algorithm = a;
+          known = true;
+        }
+      }
+      if (!known) {
+        throw InputError(path, key, "expected rrtconnect, prmstar or bitstar, got " + name);
       }
     } else if (key == "max_iterations") {
-      c.max_iterations = static_cast<int>(number(1.0));
+      c.max_iterations = static_cast<int>(yaml::integer(v, path, key, 1, 1000000000));
     } else if (key == "max_time_s") {
       c.max_time_s = number(0.0);
     } else if (key == "resolution_m") {
@@ -375,9 +396,9 @@ PlanResult Planner::plan(const Eigen::Vector3d& p_W_start, const Eigen::Vector3d
 
   const auto planner_seed = static_cast<std::uint32_t>((seed ^ (seed >> 32)) & 0xffffffffu);
   ob::PlannerPtr planner;
-  if (config_.algorithm == "prmstar") {
+  if (config_.algorithm == PlannerAlgorithm::kPrmStar) {
     planner = std::make_shared<SeededPRMstar>(si, planner_seed);
-  } else if (config_.algorithm == "bitstar") {
+  } else if (config_.algorithm == PlannerAlgorithm::kBitStar) {
     planner = std::make_shared<og::BITstar>(si);
   } else {
     auto rrt = std::make_shared<SeededRRTConnect>(si, planner_seed);
@@ -393,8 +414,8 @@ PlanResult Planner::plan(const Eigen::Vector3d& p_W_start, const Eigen::Vector3d
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.status = PlanStatus::kNoPlan;
     result.reason = fmt::format(
-        "{} found no path in {} iterations (straight segment: {}{})", config_.algorithm,
-        iterations.getTimesCalled(), straight.cause,
+        "{} found no path in {} iterations (straight segment: {}{})",
+        plannerAlgorithmName(config_.algorithm), iterations.getTimesCalled(), straight.cause,
         straight.object_id >= 0 ? fmt::format(", object {}", straight.object_id) : std::string());
     return result;
   }

@@ -33,10 +33,16 @@
 
 namespace navbridge::bridge {
 
+/// The OMPL planner of a query.
+enum class PlannerAlgorithm { kRrtConnect, kPrmStar, kBitStar };
+
+/// rrtconnect, prmstar, bitstar (the names in planner settings files).
+const char* plannerAlgorithmName(PlannerAlgorithm algorithm);
+
 /// Settings of the planner (configs/planner/*.yaml).
 struct PlannerConfig {
-  std::string algorithm = "rrtconnect";  ///< rrtconnect | prmstar | bitstar
-  int max_iterations = 1000;             ///< OMPL planner iterations per query.
+  PlannerAlgorithm algorithm = PlannerAlgorithm::kRrtConnect;
+  int max_iterations = 1000;  ///< OMPL planner iterations per query.
   /// Wall-clock guard on top of the iteration budget; set well above what the iterations take,
   /// so that the (deterministic) iteration budget ends every query in practice.
   double max_time_s = 5.0;

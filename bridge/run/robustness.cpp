@@ -17,6 +17,7 @@
 #include "bridge/episode/record.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/rng.h"
 
 namespace navbridge::bridge {
 
@@ -112,12 +113,11 @@ RobustnessRow aggregateLevel(const std::vector<std::string>& run_dirs, int resam
   }
   const std::size_t n = per_episode.size();
   std::mt19937_64 rng(bootstrap_seed);
-  std::uniform_int_distribution<std::size_t> pick(0, n == 0 ? 0 : n - 1);
   // One set of resampled episode indices, shared by every metric.
   std::vector<std::vector<std::size_t>> samples(static_cast<std::size_t>(std::max(0, resamples)));
   for (auto& s : samples) {
     s.resize(n);
-    for (auto& i : s) i = pick(rng);
+    for (auto& i : s) i = random::uniformIndex(rng, n);
   }
   auto meanOf = [](const std::vector<double>& v, const std::vector<std::size_t>* idx) {
     double sum = 0.0;

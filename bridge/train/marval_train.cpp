@@ -27,6 +27,7 @@
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
 #include "sim/core/progress.h"
+#include "sim/core/rng.h"
 #include "sim/core/yaml_config.h"
 
 namespace navbridge::bridge {
@@ -52,9 +53,8 @@ class Keys {
   /// Throws for keys not read.
   void finish() const {
     if (!present(node_)) return;
-    for (const auto& kv : node_) {
-      const std::string k = kv.first.as<std::string>();
-      if (!seen_.count(k)) throw InputError(path_, key(k), "unknown key");
+    for (const yaml::Entry& e : yaml::entries(node_, path_, prefix_)) {
+      if (!seen_.count(e.key)) throw InputError(path_, e.field, "unknown key");
     }
   }
   YAML::Node get(const std::string& k) {
@@ -68,34 +68,27 @@ class Keys {
   void number(const std::string& k, double& v, double lo, double hi = 1e300) {
     const YAML::Node n = get(k);
     if (!present(n)) return;
-    v = internal::yamlNumber(n, path_, key(k), lo);
-    if (v > hi) throw InputError(path_, key(k), fmt::format("must be <= {}", hi));
+    v = yaml::number(n, path_, key(k), lo, hi);
   }
   void integer(const std::string& k, int& v, int lo, int hi = 1 << 30) {
-    double d = v;
-    number(k, d, lo, hi);
-    if (d != static_cast<double>(static_cast<long long>(d))) {
-      throw InputError(path_, key(k), "expected an integer");
-    }
-    v = static_cast<int>(d);
+    const YAML::Node n = get(k);
+    if (!present(n)) return;
+    v = static_cast<int>(yaml::integer(n, path_, key(k), lo, hi));
   }
   void seed(const std::string& k, std::uint64_t& v) {
-    double d = static_cast<double>(v);
-    number(k, d, 0, 1e15);
-    v = static_cast<std::uint64_t>(d);
+    const YAML::Node n = get(k);
+    if (!present(n)) return;
+    v = static_cast<std::uint64_t>(yaml::integer(n, path_, key(k), 0, 1000000000000000));
   }
   void text(const std::string& k, std::string& v) {
     const YAML::Node n = get(k);
     if (!present(n)) return;
-    if (!n.IsScalar()) throw InputError(path_, key(k), "expected a string");
-    v = n.as<std::string>();
+    v = yaml::string(n, path_, key(k));
   }
   void texts(const std::string& k, std::vector<std::string>& v) {
     const YAML::Node n = get(k);
     if (!present(n)) return;
-    if (!n.IsSequence()) throw InputError(path_, key(k), "expected a list of strings");
-    v.clear();
-    for (const auto& e : n) v.push_back(e.as<std::string>());
+    v = yaml::strings(n, path_, key(k));
   }
   const std::string& path() const { return path_; }
 
@@ -206,14 +199,6 @@ int neighbourIndex(const NavGraph& g, int node, int next) {
   return -1;
 }
 
-std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
-  std::uint64_t x = a ^ (b + 0x9E3779B97F4A7C15ull + (a << 6) + (a >> 2));
-  x ^= x >> 31;
-  x *= 0xBF58476D1CE4E5B9ull;
-  x ^= x >> 27;
-  return x;
-}
-
 std::string fnv(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
   for (const char c : text) {
@@ -226,7 +211,7 @@ std::string fnv(const std::string& text) {
 }  // namespace
 
 MarvalTrainConfig loadMarvalTrainConfig(const std::string& path) {
-  const YAML::Node root = internal::loadYamlMapping(path, "MARVAL training settings");
+  const YAML::Node root = yaml::loadMapping(path, "MARVAL training settings");
   MarvalTrainConfig c;
   c.source = path;
   Keys top(root, path, "");
@@ -495,12 +480,11 @@ MarvalBatchSampler::MarvalBatchSampler(const std::vector<MarvalTrajectory>& traj
 std::vector<std::size_t> MarvalBatchSampler::draw(int episodes, std::mt19937_64& rng) const {
   std::vector<std::size_t> out;
   if (bucket_of_.empty() || episodes <= 0) return out;
-  std::uniform_int_distribution<std::size_t> pick(0, bucket_of_.size() - 1);
-  out.push_back(pick(rng));
+  out.push_back(random::uniformIndex(rng, bucket_of_.size()));
   // With bucket_tokens 0 the one bucket is every trajectory in order: a uniform draw, as before.
   const std::vector<std::size_t>& bucket = buckets_[bucket_of_[out.front()]];
-  std::uniform_int_distribution<std::size_t> pick_in_bucket(0, bucket.size() - 1);
-  while (static_cast<int>(out.size()) < episodes) out.push_back(bucket[pick_in_bucket(rng)]);
+  while (static_cast<int>(out.size()) < episodes)
+    out.push_back(bucket[random::uniformIndex(rng, bucket.size())]);
   return out;
 }
 
@@ -539,9 +523,9 @@ void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& wo
   }
   const MarvalBatchSampler sampler(trajectories, stage.bucket_tokens);
   for (int step = first_step; step < stage.steps; ++step) {
-    std::mt19937_64 rng(mix(mix(seed, static_cast<std::uint64_t>(stage_index) + 1),
-                            static_cast<std::uint64_t>(step)));
-    torch::manual_seed(mix(seed, rng()));
+    std::mt19937_64 rng(combineSeed(combineSeed(seed, static_cast<std::uint64_t>(stage_index) + 1),
+                                    static_cast<std::uint64_t>(step)));
+    torch::manual_seed(combineSeed(seed, rng()));
     std::vector<marval::StepSample> samples;
     for (const std::size_t e : sampler.draw(stage.episodes_per_batch, rng)) {
       const MarvalTrajectory& t = trajectories[e];
@@ -552,7 +536,7 @@ void trainMarvalStage(marval::Policy& policy, const std::vector<MarvalWorld>& wo
     }
     if (samples.empty()) continue;
     if (static_cast<int>(samples.size()) > stage.max_samples_per_batch) {
-      std::shuffle(samples.begin(), samples.end(), rng);
+      random::shuffle(samples, rng);
       samples.resize(static_cast<std::size_t>(stage.max_samples_per_batch));
     }
     std::vector<const marval::StepSample*> ptrs;
@@ -699,7 +683,7 @@ double successRate(marval::Policy& policy, const std::vector<MarvalWorld>& world
 std::vector<MarvalTrajectory> pickSome(std::vector<MarvalTrajectory> all, std::size_t n,
                                        std::uint64_t seed) {
   std::mt19937_64 rng(seed);
-  std::shuffle(all.begin(), all.end(), rng);
+  random::shuffle(all, rng);
   if (all.size() > n) all.resize(n);
   return all;
 }
@@ -919,12 +903,11 @@ std::vector<std::string> trainMarval(const MarvalTrainConfig& c, const MarvalTra
     } else {
       torch::NoGradGuard no_grad;
       policy.model->eval();
-      std::mt19937_64 rng(mix(c.seed, 0xDA66E5ull + static_cast<std::uint64_t>(it)));
-      std::uniform_int_distribution<std::size_t> pick(0, source.size() - 1);
+      std::mt19937_64 rng(combineSeed(c.seed, 0xDA66E5ull + static_cast<std::uint64_t>(it)));
       saved = nlohmann::json::array();
       ProgressBar bar(static_cast<std::size_t>(c.dagger_episodes), "DAgger roll-outs", quiet);
       for (int e = 0; e < c.dagger_episodes; ++e) {
-        const std::size_t k = pick(rng);
+        const std::size_t k = random::uniformIndex(rng, source.size());
         const auto t = rollout(policy, lw.worlds[static_cast<std::size_t>(source[k].world)],
                                source[k], c.max_actions, true, nullptr);
         saved.push_back(trajectoryJson(t, k));

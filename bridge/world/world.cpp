@@ -16,6 +16,7 @@
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/yaml_config.h"
 
 namespace navbridge::bridge {
 namespace {
@@ -30,69 +31,12 @@ std::string joinPath(const std::string& dir, const std::string& rel) {
   return (fs::path(dir) / fs::path(rel)).string();
 }
 
-std::string yamlKind(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null:
-      return "null";
-    case YAML::NodeType::Scalar:
-      return node.Tag() == "!" ? "the string \"" + node.Scalar() + "\"" : node.Scalar();
-    case YAML::NodeType::Sequence:
-      return "a list";
-    case YAML::NodeType::Map:
-      return "a map";
-    default:
-      return "nothing";
-  }
-}
-
-std::string yamlString(const YAML::Node& node, const std::string& source,
-                       const std::string& field) {
-  if (!node.IsScalar()) throw InputError(source, field, "expected a string, got " + yamlKind(node));
-  return node.Scalar();
-}
-
-std::string yamlNonEmpty(const YAML::Node& node, const std::string& source,
-                         const std::string& field) {
-  std::string s = yamlString(node, source, field);
-  if (s.empty()) throw InputError(source, field, "expected a non-empty string");
-  return s;
-}
-
-double yamlNumber(const YAML::Node& node, const std::string& source, const std::string& field) {
-  // A quoted scalar is a string in YAML, whatever it spells.
-  if (!node.IsScalar() || node.Tag() == "!") {
-    throw InputError(source, field, "expected a number, got " + yamlKind(node));
-  }
-  const std::string& s = node.Scalar();
-  const char* first = s.data();
-  const char* last = s.data() + s.size();
-  if (first != last && *first == '+') ++first;
-  double v = 0.0;
-  const auto [end, ec] = std::from_chars(first, last, v);
-  if (ec != std::errc() || end != last || first == last || !std::isfinite(v)) {
-    throw InputError(source, field, "expected a finite number, got " + s);
-  }
-  return v;
-}
-
-// Reads a map of strings (episodes, provenance), rejecting duplicate keys.
+// Reads a map of strings (episodes, provenance); `paths`: the values are file names.
 std::map<std::string, std::string> yamlStringMap(const YAML::Node& node, const std::string& source,
                                                  const std::string& field, bool paths) {
-  if (!node.IsMap()) {
-    throw InputError(source, field,
-                     std::string("expected a map of ") + (paths ? "name: file" : "key: string") +
-                         ", got " + yamlKind(node));
-  }
   std::map<std::string, std::string> out;
-  for (const auto& kv : node) {
-    if (!kv.first.IsScalar() || kv.first.Scalar().empty()) {
-      throw InputError(source, field, "expected non-empty keys, got " + yamlKind(kv.first));
-    }
-    const std::string key = kv.first.Scalar();
-    const std::string sub = field + "." + key;
-    std::string value =
-        paths ? yamlNonEmpty(kv.second, source, sub) : yamlString(kv.second, source, sub);
-    if (!out.emplace(key, std::move(value)).second) throw InputError(source, sub, "duplicate key");
+  for (const yaml::Entry& e : yaml::entries(node, source, field)) {
+    out.emplace(e.key, yaml::string(e.value, source, e.field, paths));
   }
   return out;
 }
@@ -221,50 +165,37 @@ std::string World::episodesPath(const std::string& set_name) const {
 }
 
 WorldSpec parseWorldYaml(const std::string& text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
-                     "malformed YAML: " + e.msg);
-  }
-  if (!root.IsMap()) {
-    throw InputError(source, "(top level)",
-                     fmt::format("expected a map with the keys {}, got {}", kWorldKeys,
-                                 root.IsDefined() ? yamlKind(root) : "nothing"));
-  }
+  const YAML::Node root =
+      yaml::parseMapping(text, source, fmt::format("world keys ({})", kWorldKeys));
   WorldSpec spec;
   std::set<std::string> seen;
-  for (const auto& kv : root) {
-    if (!kv.first.IsScalar()) {
-      throw InputError(source, "(top level)", "expected string keys, got " + yamlKind(kv.first));
-    }
-    const std::string key = kv.first.Scalar();
-    const YAML::Node& v = kv.second;
-    if (!seen.insert(key).second) throw InputError(source, key, "duplicate key");
+  for (const yaml::Entry& entry : yaml::entries(root, source)) {
+    const std::string& key = entry.key;
+    const YAML::Node& v = entry.value;
+    seen.insert(key);
     if (key == "name") {
-      spec.name = yamlNonEmpty(v, source, key);
+      spec.name = yaml::string(v, source, key, true);
       if (spec.name.find_first_of(" \t\r\n/\\") != std::string::npos) {
         throw InputError(source, key,
                          "expected a name without spaces or slashes (it is the scan id), got \"" +
                              spec.name + "\"");
       }
     } else if (key == "units") {
-      const std::string units = yamlString(v, source, key);
+      const std::string units = yaml::string(v, source, key);
       if (units != "metres") throw InputError(source, key, "expected metres, got " + units);
     } else if (key == "up_axis") {
-      spec.up_axis = sim::parseUpAxis(yamlString(v, source, key), source, key);
+      spec.up_axis = sim::parseUpAxis(yaml::string(v, source, key), source, key);
     } else if (key == "scale") {
-      spec.scale = yamlNumber(v, source, key);
+      spec.scale = yaml::number(v, source, key);
       if (!(spec.scale > 0.0)) {
         throw InputError(source, key, "expected a number > 0, got " + v.Scalar());
       }
     } else if (key == "mesh") {
-      spec.mesh = yamlNonEmpty(v, source, key);
+      spec.mesh = yaml::string(v, source, key, true);
     } else if (key == "connectivity") {
-      spec.connectivity = yamlNonEmpty(v, source, key);
+      spec.connectivity = yaml::string(v, source, key, true);
     } else if (key == "objects") {
-      spec.objects = yamlNonEmpty(v, source, key);
+      spec.objects = yaml::string(v, source, key, true);
     } else if (key == "episodes") {
       spec.episodes = yamlStringMap(v, source, key, true);
     } else if (key == "provenance") {

@@ -6,6 +6,7 @@
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/yaml_config.h"
 #include "sim/render/render.h"
 
 namespace navbridge::sim {
@@ -15,26 +16,8 @@ constexpr const char* kKeys =
     "width, height, vfov_deg, near_m, far_m, panorama, cube_face_px, equirect_width, "
     "cull_back_faces, textures";
 
-double readNumber(const YAML::Node& node, const std::string& source, const std::string& key) {
-  double value = 0.0;
-  if (!node.IsScalar() || !YAML::convert<double>::decode(node, value) || !std::isfinite(value)) {
-    throw InputError(source, key, "expected a number");
-  }
-  return value;
-}
-
 int readInt(const YAML::Node& node, const std::string& source, const std::string& key) {
-  const double v = readNumber(node, source, key);
-  if (v != std::floor(v) || std::abs(v) > 1e6) throw InputError(source, key, "expected an integer");
-  return static_cast<int>(v);
-}
-
-bool readBool(const YAML::Node& node, const std::string& source, const std::string& key) {
-  bool value = false;
-  if (!node.IsScalar() || !YAML::convert<bool>::decode(node, value)) {
-    throw InputError(source, key, "expected true or false");
-  }
-  return value;
+  return static_cast<int>(yaml::integer(node, source, key, -1000000, 1000000));
 }
 
 }  // namespace
@@ -71,41 +54,31 @@ void validateRenderConfig(const RenderConfig& c, const std::string& source) {
 }
 
 RenderConfig parseRenderConfig(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(source, "line " + std::to_string(e.mark.line + 1), "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = yaml::parseMapping(yaml_text, source, "render settings", true);
   RenderConfig c;
-  if (root.IsNull()) return c;
-  if (!root.IsMap()) throw InputError(source, "", "expected a mapping of render settings");
-  std::set<std::string> seen;
-  for (const auto& entry : root) {
-    if (!entry.first.IsScalar()) throw InputError(source, "", "expected keys to be names");
-    const std::string key = entry.first.Scalar();
-    if (!seen.insert(key).second) throw InputError(source, key, "key given more than once");
-    const YAML::Node& v = entry.second;
+  for (const yaml::Entry& entry : yaml::entries(root, source)) {
+    const std::string& key = entry.key;
+    const YAML::Node& v = entry.value;
     if (key == "width") {
       c.width = readInt(v, source, key);
     } else if (key == "height") {
       c.height = readInt(v, source, key);
     } else if (key == "vfov_deg") {
-      c.vfov_deg = readNumber(v, source, key);
+      c.vfov_deg = yaml::number(v, source, key);
     } else if (key == "near_m") {
-      c.near_m = readNumber(v, source, key);
+      c.near_m = yaml::number(v, source, key);
     } else if (key == "far_m") {
-      c.far_m = readNumber(v, source, key);
+      c.far_m = yaml::number(v, source, key);
     } else if (key == "cube_face_px") {
       c.cube_face_px = readInt(v, source, key);
     } else if (key == "equirect_width") {
       c.equirect_width = readInt(v, source, key);
     } else if (key == "cull_back_faces") {
-      c.cull_back_faces = readBool(v, source, key);
+      c.cull_back_faces = yaml::boolean(v, source, key);
     } else if (key == "textures") {
-      c.textures = readBool(v, source, key);
+      c.textures = yaml::boolean(v, source, key);
     } else if (key == "panorama") {
-      const std::string text = v.IsScalar() ? v.Scalar() : std::string();
+      const std::string text = yaml::string(v, source, key);
       if (text == "cube_map") {
         c.panorama = PanoramaMethod::kCubeMap;
       } else if (text == "per_view") {

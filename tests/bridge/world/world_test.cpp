@@ -390,12 +390,11 @@ TEST(WorldYaml, StrictErrors) {
   EXPECT_EQ(yamlError(m + "colour: red\n"),
             "world.yaml: colour: unknown key (expected name, units, up_axis, scale, mesh, "
             "connectivity, objects, episodes, provenance)");
-  EXPECT_EQ(yamlError(m + "mesh: other.glb\n"), "world.yaml: mesh: duplicate key");
+  EXPECT_EQ(yamlError(m + "mesh: other.glb\n"), "world.yaml: mesh: key given more than once");
   EXPECT_EQ(yamlError("name: w\nconnectivity: c.json\n"), "world.yaml: mesh: missing key");
   EXPECT_EQ(yamlError("mesh: m\nconnectivity: c.json\n"), "world.yaml: name: missing key");
-  EXPECT_EQ(yamlError(m + "scale: abc\n"), "world.yaml: scale: expected a finite number, got abc");
-  EXPECT_EQ(yamlError(m + "scale: \"2\"\n"),
-            "world.yaml: scale: expected a number, got the string \"2\"");
+  EXPECT_EQ(yamlError(m + "scale: abc\n"), "world.yaml: scale: expected a number, got 'abc'");
+  EXPECT_EQ(yamlError(m + "scale: \"2\"\n"), "world.yaml: scale: expected a number, got '2'");
   EXPECT_EQ(yamlError(m + "scale: .inf\n"),
             "world.yaml: scale: expected a finite number, got .inf");
   EXPECT_EQ(yamlError(m + "scale: 0\n"), "world.yaml: scale: expected a number > 0, got 0");
@@ -406,21 +405,21 @@ TEST(WorldYaml, StrictErrors) {
             "world.yaml: name: expected a name without spaces or slashes (it is the scan id), got "
             "\"my house\"");
   EXPECT_EQ(yamlError("name: w\nmesh:\nconnectivity: c\n"),
-            "world.yaml: mesh: expected a string, got null");
+            "world.yaml: mesh: expected a string, got nothing");
   EXPECT_EQ(yamlError("name: w\nmesh: \"\"\nconnectivity: c\n"),
             "world.yaml: mesh: expected a non-empty string");
   EXPECT_EQ(yamlError(m + "episodes: [a.json]\n"),
-            "world.yaml: episodes: expected a map of name: file, got a list");
+            "world.yaml: episodes: expected a mapping, got a list");
   EXPECT_EQ(yamlError(m + "episodes:\n  train: {file: a.json}\n"),
-            "world.yaml: episodes.train: expected a string, got a map");
+            "world.yaml: episodes.train: expected a string, got a mapping");
   EXPECT_EQ(yamlError(m + "provenance:\n  seed: 1\n  seed: 2\n"),
-            "world.yaml: provenance.seed: duplicate key");
+            "world.yaml: provenance.seed: key given more than once");
   EXPECT_EQ(yamlError(m + "provenance: seed\n"),
-            "world.yaml: provenance: expected a map of key: string, got seed");
+            "world.yaml: provenance: expected a mapping, got 'seed'");
   EXPECT_EQ(yamlError("- name: w\n"),
-            "world.yaml: (top level): expected a map with the keys name, units, up_axis, scale, "
-            "mesh, connectivity, objects, episodes, provenance, got a list");
-  EXPECT_THAT(yamlError(""), HasSubstr("world.yaml: (top level): expected a map"));
+            "world.yaml: expected a mapping of world keys (name, units, up_axis, scale, mesh, "
+            "connectivity, objects, episodes, provenance), got a list");
+  EXPECT_THAT(yamlError(""), HasSubstr("world.yaml: expected a mapping of world keys"));
   EXPECT_EQ(yamlError("name: w\nmesh: [a\n"),
             "world.yaml: line 3, column 1: malformed YAML: end of sequence flow not found");
 }
