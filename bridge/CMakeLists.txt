@@ -34,7 +34,8 @@ navbridge_library(navbridge_episode
 
 # World generation and graph building for any mesh.
 navbridge_library(navbridge_authoring
-  SOURCES authoring/graph_build.cpp authoring/worldgen/catalogue.cpp
+  SOURCES authoring/graph_build.cpp authoring/graph_build_edges.cpp authoring/graph_build_grid.cpp
+          authoring/worldgen/catalogue.cpp
           authoring/worldgen/episode_sampler.cpp authoring/worldgen/floor_plan.cpp
           authoring/worldgen/furnisher.cpp authoring/worldgen/geometry.cpp
           authoring/worldgen/graph_builder.cpp authoring/worldgen/house.cpp
@@ -54,7 +55,7 @@ navbridge_library(navbridge_run
 
 # Maps and HTML reports of runs.
 navbridge_library(navbridge_report
-  SOURCES report/map.cpp report/report.cpp
+  SOURCES report/map.cpp report/map_draw.cpp report/report.cpp
   PUBLIC navbridge_run
   PRIVATE fmt::fmt opencv_core opencv_imgproc opencv_imgcodecs)
 

@@ -1,36 +1,9 @@
 #pragma once
 
-// Navigation graphs for any mesh and body, by the MARVAL paper's Gibson method
-// (`navbridge build-graph`, `navbridge graph-fit`, docs/build-graph.md).
-//
-// 1. Walkable floor (WalkableGrid): a grid of `cell_m` columns over the scene's footprint. Each
-//    column is probed by repeated downward rays, which give every surface in it. A surface is
-//    a floor cell when it is no steeper than the body's max slope, has the body's height of
-//    free space above it in the column, lies at least the body's height below the top of the
-//    scene (so roofs and wall tops are not floor; see exclude_roofs), has floor under the whole
-//    footprint (holes: every column within the body radius has a surface within the step height),
-//    and the body (radius grown by body_margin_m) standing on it is free
-//    (sim::CollisionWorld::isFree, the planner's test). Cells
-//    are joined to their 8 neighbours when the height changes by at most max_step_height_m
-//    (diagonals only when both side cells are walkable). The largest connected region is kept by
-//    default.
-// 2. Panoramas: seeded Poisson-disk (dart-throwing) sampling of walkable cells with
-//    node_clearance_m to spare, at least `spacing_m` apart horizontally on one storey (nodes
-//    more than 1 m apart in height do not exclude each other), at the body's camera height.
-// 3. Scores of each node pair: s = straight 3-D distance between camera centres; g = the
-//    body's geodesic distance between the floor points over the walkable grid (Dijkstra,
-//    8-connected, 3-D step lengths; the straight floor segment when the body can walk it on the
-//    grid, which removes the 8-connectivity's up-to-8 % excess), +inf when it exceeds
-//    kGeodesicRatioCap * s or kGeodesicRatioCap * max_edge_m; p = an EdgeProbability (default:
-//    SightClearanceProbability).
-// 4. Edges: e(i, j) = (lambda_d * g / s - lambda_p * p <= 1) and (s <= max_edge_m) and
-//    (|z_i - z_j| <= max_dz_m), OR the minimum spanning tree (Kruskal) of the first term's
-//    weights over the pairs within max_edge_m and max_dz_m with finite g; pairs within
-//    kGeodesicRatioCap * max_edge_m (finite g) join what is still apart, shortest g first, and
-//    nodes left in components apart from the largest are dropped (reported).
-// 5. Executable edges (verify_edges): every chosen edge is checked with the planner that
-//    `navbridge validate` and the embodied bridge use; pairs it cannot execute are excluded and
-//    step 4 is redone (see buildGraph).
+// Navigation graphs for any mesh and body, by the MARVAL paper's Gibson method: a walkable-floor
+// grid, Poisson-disk panoramas, pair scores, the edge rule OR a spanning tree, edges checked with
+// the planner (`navbridge build-graph`, `navbridge graph-fit`; the method step by step, with the
+// rule's terms: docs/build-graph.md).
 //
 // Determinism: every random draw comes from `seed`; threads change only the speed. Thread
 // safety: the functions only read their arguments; EdgeProbability::probability must be
@@ -108,7 +81,7 @@ class WalkableGrid {
     std::array<int, 8> next{};  ///< walkable neighbour per direction, -1 for none.
   };
 
-  /// Builds the grid (see the file comment). `progress` may be empty.
+  /// Builds the grid (docs/build-graph.md, method step 1). `progress` may be empty.
   WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& world, const sim::BodySpec& body,
                const GraphBuildConfig& config, const GraphBuildProgress& progress = {});
 
@@ -233,7 +206,7 @@ struct EdgeSelection {
   int components = 0;
 };
 
-/// The rule OR the spanning tree over `n` nodes (see the file comment, step 4).
+/// The rule OR the spanning tree over `n` nodes (docs/build-graph.md, method step 4).
 EdgeSelection selectEdges(int n, const std::vector<PairScore>& pairs, double lambda_d,
                           double lambda_p, const GraphBuildConfig& config);
 
@@ -277,14 +250,11 @@ struct BuiltGraph {
   int unexecutable_dropped = 0;
 };
 
-/// Builds a graph for `scene` and `body` (steps 1-4 and the records). With verify_edges, every
-/// chosen edge is then checked as `navbridge validate` checks it: the straight walk along the
-/// surface (Planner::walkStraight), else Planner::plan in both directions, seeded as validate
-/// and the embodied bridge seed node-to-node plans ((from << 32) ^ to, final node indices); a
-/// pair that fails gets g = +inf and the selection (rule OR spanning tree) is redone, up to 10
-/// rounds, so the edges are executable for the body. `source` null: the default
-/// SightClearanceProbability(config.clearance_ref_m). Throws InputError("scene", ...) when the
-/// scene has no walkable floor for the body.
+/// Builds a graph for `scene` and `body` (docs/build-graph.md, method steps 1-6). With
+/// verify_edges, pairs the planner cannot execute as `navbridge validate` checks them are excluded
+/// and the edges selected again, so the edges are executable for the body. `source` null:
+/// SightClearanceProbability(config.clearance_ref_m). Throws InputError naming the scene when it
+/// has no walkable floor for the body.
 BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
                       const sim::BodySpec& body, const GraphBuildConfig& config,
                       const EdgeProbability* source = nullptr,

@@ -1,14 +1,8 @@
 #pragma once
 
-// Top-down maps of worlds and episodes (`navbridge map`, docs/reports.md).
-//
-// A map has one panel per storey, side by side, all at the same scale: the scene mesh sliced
-// between the storey's floor and body height (every triangle clipped to that height band and
-// projected from above: walls and furniture that a body would hit, with the floor under them),
-// the objects of objects.json labelled, the navigation graph (nodes and edges, optionally
-// coloured per edge), and for an episode of an eval run its reference path, the planned paths,
-// the executed true trajectory, the contacts, the start and the goal; a scale bar per panel and
-// a legend of what was drawn.
+// Top-down maps of worlds and episodes: one panel per storey with the mesh sliced at body height,
+// the objects, the graph and an episode's paths (`navbridge map`; what is drawn and how:
+// docs/reports.md).
 //
 // Pixels: x to the right is +x in W, up is +y (so headings, 0 = +y, point up the picture).
 // pixel() gives the exact position where a point of W is drawn, for tests and overlays.

@@ -1,22 +1,9 @@
 #pragma once
 
-// Static HTML reports of runs (`navbridge report RUN_DIR`, docs/reports.md).
-//
-// writeReport reads what a run folder holds and writes RUN_DIR/report/index.html with its
-// pictures beside it (report/images/), every image referenced relatively, no scripts, no
-// network:
-//
-//   eval        (summary.json with "mode", episodes.jsonl): the summary table discrete vs
-//               continuous, action outcomes, episode ends and first failures, success
-//               disagreements by cause, the worst episodes with their top-down maps
-//               (bridge/report/map.h), and a table of every episode;
-//   validate    (edges.jsonl, summary.json with "robots"): edge verdict shares per robot,
-//               executable shares per episode group, and the coloured graph maps (drawn over
-//               the sliced mesh when the worlds are known, else validate's own PNGs);
-//   robustness  (robustness.csv and/or plots/*.png): the table and every plot.
-//
-// The worlds that maps need come from summary.json's "worlds" (eval and validate record them),
-// or from ReportOptions::worlds.
+// Static HTML reports of runs (`navbridge report RUN_DIR`): RUN_DIR/report/index.html with its
+// pictures in report/images/, referenced relatively, no scripts, no network. What an eval,
+// validate or robustness run puts in it, and where the worlds for its maps come from:
+// docs/reports.md.
 //
 // Thread safety: none needed; it reads the run folder and writes report/.
 

@@ -1,18 +1,13 @@
 #pragma once
 
-// Off-screen rendering of a Scene on the CPU (OSMesa, Mesa's llvmpipe rasteriser): RGB, depth in
-// metres and object ids, from a pinhole camera at the body's camera, for single views, the 36
-// discretised views of a panorama (Matterport3D's indexing) and equirectangular images.
-// docs/rendering.md describes the camera model, the view indexing and the two panorama paths.
+// Off-screen rendering of a Scene on the CPU (OSMesa): RGB, depth in metres and object ids, for
+// single pinhole views, the 36 views of a panorama and equirectangular images (the camera model,
+// the view indexing and the two panorama paths: docs/rendering.md).
 //
-// Camera frame C (used by projectToPixel): x right, y down, z forward (OpenCV). Pixel (u, v):
-// u to the right, v down, pixel centres at half-integers ((0.5, 0.5) is the centre of the top-left
-// pixel). A camera pose is a position in W, a heading (sim/core/angles.h: 0 faces +y, clockwise)
-// and an elevation (positive up); there is no roll.
+// Camera frame C: x right, y down, z forward. Pixel (u, v): u right, v down, centres at
+// half-integers. Poses: position in W, heading as sim/core/angles.h, elevation positive up.
 //
-// Thread safety: a Renderer owns an OSMesa context and is bound to one thread at a time; it is
-// not thread-safe. Use one Renderer per thread (each holds its own copy of the scene's buffers).
-// The free functions are pure.
+// Thread safety: a Renderer is not thread-safe; use one per thread. The free functions are pure.
 
 #include <cstdint>
 #include <memory>
@@ -35,31 +30,18 @@ enum class PanoramaMethod {
 /// "cube_map" or "per_view".
 const char* panoramaMethodName(PanoramaMethod method);
 
-/// Renderer settings (configs/render/*.yaml; every key optional, unknown keys rejected).
-///
-///   width: 224               # view width in pixels, >= 8
-///   height: 224              # view height in pixels, >= 8
-///   vfov_deg: 60             # vertical field of view, (0, 150)
-///   near_m: 0.05             # near clip distance, > 0
-///   far_m: 100               # far clip distance, > near_m
-///   panorama: cube_map       # or per_view
-///   cube_face_px: 0          # cube face size; 0 = match the views' central resolution
-///   equirect_width: 1024     # equirectangular width (height = width / 2), >= 16
-///   cull_back_faces: true    # skip triangles seen from behind, as glTF specifies for
-///                            # materials that are not double-sided (faster); false draws
-///                            # both sides of every triangle
-///   textures: true           # load the materials' base-colour textures
+/// Renderer settings (configs/render/*.yaml, the same keys; ranges: docs/rendering.md, Settings).
 struct RenderConfig {
-  int width = 224;
-  int height = 224;
-  double vfov_deg = 60.0;
-  double near_m = 0.05;
-  double far_m = 100.0;
+  int width = 224;         ///< view width, pixels.
+  int height = 224;        ///< view height, pixels.
+  double vfov_deg = 60.0;  ///< vertical field of view, degrees.
+  double near_m = 0.05;    ///< near clip distance.
+  double far_m = 100.0;    ///< far clip distance.
   PanoramaMethod panorama = PanoramaMethod::kCubeMap;
-  int cube_face_px = 0;
-  int equirect_width = 1024;
-  bool cull_back_faces = true;
-  bool textures = true;
+  int cube_face_px = 0;         ///< cube face size, pixels; 0: automatic (cubeFacePx).
+  int equirect_width = 1024;    ///< equirectangular width, pixels (height = width / 2).
+  bool cull_back_faces = true;  ///< skip triangles seen from behind (glTF single-sided).
+  bool textures = true;         ///< load the materials' base-colour textures.
 
   /// The cube face size actually used: cube_face_px, or (when 0) the size whose central pixel
   /// subtends the same angle as a view's central pixel, rounded up to a multiple of 8.

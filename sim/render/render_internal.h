@@ -1,0 +1,167 @@
+#pragma once
+
+// What the parts of the renderer share: render.cpp (context, draw pass, pinhole views, image
+// files), render_upload.cpp (the scene's buffers and textures) and render_cubemap.cpp (the
+// cube-map path). Internal to navbridge_render: it holds OSMesa and OpenCV types.
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GL/osmesa.h>
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "sim/render/render.h"
+
+namespace navbridge::sim {
+namespace render_internal {
+
+// The OpenGL entry points, taken from OSMesa itself. A process may hold a second GL library
+// (libtorch brings libOpenGL), and plain gl* calls bind to whichever one the dynamic loader met
+// first; libOpenGL's need a GLX context (its glGetString returns null). OSMesaGetProcAddress
+// answers for OSMesa alone.
+namespace gl {
+// clang-format off
+#define NAVBRIDGE_GL_FUNCTIONS(X) \
+  X(ActiveTexture) X(AttachShader) X(BindBuffer) X(BindFramebuffer) X(BindRenderbuffer) \
+  X(BindTexture) X(BindVertexArray) X(BufferData) X(CheckFramebufferStatus) X(Clear) \
+  X(ClearBufferfv) X(ClearBufferiv) X(CompileShader) X(CreateProgram) X(CreateShader) \
+  X(CullFace) X(DeleteShader) X(DepthFunc) X(Disable) X(DrawBuffers) X(Enable) \
+  X(EnableVertexAttribArray) X(FramebufferRenderbuffer) X(FrontFace) X(GenBuffers) \
+  X(GenFramebuffers) X(GenRenderbuffers) X(GenTextures) X(GenVertexArrays) \
+  X(GenerateMipmap) X(GetError) X(GetProgramiv) X(GetShaderInfoLog) X(GetShaderiv) \
+  X(GetString) X(GetUniformLocation) X(LinkProgram) X(MultiDrawElements) X(PixelStorei) \
+  X(ReadBuffer) X(ReadPixels) X(RenderbufferStorage) X(Scissor) X(ShaderSource) \
+  X(TexImage2D) X(TexParameteri) X(Uniform1i) X(Uniform3f) X(Uniform4f) \
+  X(UniformMatrix4fv) X(UseProgram) X(VertexAttribIPointer) X(VertexAttribPointer) \
+  X(Viewport)
+// clang-format on
+
+#define NAVBRIDGE_GL_POINTER(name) extern decltype(&::gl##name) name;
+NAVBRIDGE_GL_FUNCTIONS(NAVBRIDGE_GL_POINTER)
+#undef NAVBRIDGE_GL_POINTER
+
+// Fills the pointers once per process; std::runtime_error naming a function OSMesa lacks.
+void load();
+
+}  // namespace gl
+
+// A camera for one GL pass: rotation, position and the tangent half-extents of its frustum.
+struct PassCamera {
+  Eigen::Matrix3d R_WC;
+  Eigen::Vector3d p_WC;
+  double tan_half_x = 1.0;
+  double tan_half_y = 1.0;
+};
+
+// Resampling maps from the cube atlas to one image.
+struct CubeMaps {
+  cv::Mat fixed_xy;                   // CV_16SC2, for cv::remap's fast bilinear path
+  cv::Mat fixed_a;                    // CV_16UC1
+  std::vector<std::int32_t> nearest;  // atlas pixel index per output pixel
+};
+
+}  // namespace render_internal
+
+struct Renderer::Impl {
+  RenderConfig config;
+  RenderStats stats;
+  OSMesaContext context = nullptr;
+  std::vector<std::uint8_t> dummy_buffer;  // OSMesa's default framebuffer (unused, 1x1)
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  // Shader programs by material kind: 0 flat colour, 1 textured, 2 textured with alpha mask.
+  struct Program {
+    GLuint id = 0;
+    GLint mvp = -1, eye = -1, color = -1, texture = -1;
+  };
+  std::array<Program, 3> programs;
+
+  // Framebuffers: one for pinhole views, one for the cube atlas.
+  struct Target {
+    GLuint fbo = 0, color = 0, range = 0, object = 0, depth = 0;
+    int width = 0, height = 0;
+  };
+  Target view_target, cube_target;
+
+  // Draw data: the index buffer is sorted by (material, chunk); each (material, chunk) range is
+  // one entry. Chunks are spatial cells with tight bounds, culled per pass against the frustum.
+  struct Range {
+    int material;
+    int chunk;
+    GLsizei count;
+    std::size_t offset_bytes;
+  };
+  std::vector<Range> ranges;
+  std::vector<Eigen::AlignedBox3d> chunk_bounds;
+  std::vector<Eigen::Vector4f> material_color;  // sRGB-encoded base colour
+  std::vector<GLuint> material_texture;         // 0: none
+  std::vector<int> material_kind;               // index into programs
+  std::map<GLuint, bool> texture_has_alpha;
+  std::vector<GLuint> textures;
+  // Per-pass scratch (no allocation once sized).
+  std::vector<char> chunk_visible;
+  std::vector<GLsizei> draw_counts;
+  std::vector<const void*> draw_offsets;
+
+  // Read-back buffers.
+  std::vector<float> range_buf;
+  std::vector<std::int32_t> object_buf;
+
+  // Cube map: the atlas (6 faces of (F + 2) pixels stacked vertically) as read back.
+  int face_px = 0;
+  int face_stride = 0;  // F + 2
+  cv::Mat atlas_rgb;    // CV_8UC3, (6 * stride) x stride
+  std::vector<float> atlas_range;
+  std::vector<std::int32_t> atlas_object;
+  unsigned atlas_channels = 0;
+  // Maps of the 36 views for the base heading they were built for.
+  std::vector<render_internal::CubeMaps> view_maps;
+  double view_maps_base = std::numeric_limits<double>::quiet_NaN();
+  render_internal::CubeMaps scratch_maps;
+  render_internal::CubeMaps equirect_maps;
+  double equirect_base = std::numeric_limits<double>::quiet_NaN();
+  std::vector<float> zfactor;  // z-depth / range, per pixel of a pinhole view
+  cv::Mat map_x, map_y;        // float scratch for building maps
+
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  // Also runs when the constructor throws after creating the context.
+  ~Impl() {
+    if (context) OSMesaDestroyContext(context);
+  }
+
+  // render.cpp: the context, targets and the draw pass.
+  void makeCurrent();
+  void createTarget(Target& t, int w, int h);
+  // render_upload.cpp: the scene's buffers, materials and textures.
+  void upload(const Scene& scene, const std::string& source);
+  GLuint loadTexture(const std::string& path);
+  // render.cpp.
+  void cullChunks(const render_internal::PassCamera& cam);
+  void drawScene(const render_internal::PassCamera& cam);
+  void beginPass(const Target& t, unsigned channels);
+  void readBack(const Target& t, unsigned channels, std::uint8_t* rgb_out);
+  void sizeView(ViewImage& out, int w, int h, unsigned channels) const;
+  void renderPinhole(const CameraPose& pose, unsigned channels, ViewImage& out);
+  // render_cubemap.cpp: the cube atlas and resampling from it.
+  void renderCube(const Eigen::Vector3d& p_WC, unsigned channels);
+  void atlasCoord(const Eigen::Vector3d& d, float& x, float& y) const;
+  template <typename Ray>
+  void buildMaps(int w, int h, Ray&& ray, render_internal::CubeMaps& maps);
+  void buildViewMaps(double heading_rad, double elevation_rad, render_internal::CubeMaps& maps);
+  void resample(const render_internal::CubeMaps& maps, int w, int h, unsigned channels,
+                const float* zf, ViewImage& out);
+};
+
+}  // namespace navbridge::sim

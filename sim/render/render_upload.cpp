@@ -1,0 +1,228 @@
+// The scene's buffers for the renderer: vertices, the index buffer sorted by material and
+// culling chunk, materials and their textures.
+
+#include "sim/render/render.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "sim/render/render_internal.h"
+
+namespace navbridge::sim {
+
+namespace gl = render_internal::gl;
+
+void Renderer::Impl::upload(const Scene& scene, const std::string& source) {
+  // Vertices are duplicated where triangles of different objects share them (the object id is
+  // a flat per-vertex attribute).
+  struct GpuVertex {
+    float p[3];
+    float n[3];
+    float uv[2];
+    std::int32_t object;
+  };
+  std::vector<GpuVertex> verts;
+  verts.reserve(scene.vertices.size());
+  std::vector<int> first_copy(scene.vertices.size(), -1);
+  std::unordered_map<std::uint64_t, int> extra;
+  auto vertexFor = [&](int v, int object) {
+    int& first = first_copy[static_cast<std::size_t>(v)];
+    auto make = [&] {
+      GpuVertex g{};
+      const Eigen::Vector3f& p = scene.vertices[static_cast<std::size_t>(v)];
+      const Eigen::Vector3f n = scene.normals.empty() ? Eigen::Vector3f::UnitZ()
+                                                      : scene.normals[static_cast<std::size_t>(v)];
+      g.p[0] = p.x(), g.p[1] = p.y(), g.p[2] = p.z();
+      g.n[0] = n.x(), g.n[1] = n.y(), g.n[2] = n.z();
+      if (!scene.uvs.empty()) {
+        g.uv[0] = scene.uvs[static_cast<std::size_t>(v)].x();
+        g.uv[1] = scene.uvs[static_cast<std::size_t>(v)].y();
+      }
+      g.object = object;
+      verts.push_back(g);
+      return static_cast<int>(verts.size()) - 1;
+    };
+    if (first < 0) {
+      first = make();
+      return first;
+    }
+    if (verts[static_cast<std::size_t>(first)].object == object) return first;
+    const std::uint64_t key =
+        (static_cast<std::uint64_t>(v) << 32) ^ static_cast<std::uint32_t>(object);
+    auto it = extra.find(key);
+    if (it != extra.end()) return it->second;
+    const int id = make();
+    extra.emplace(key, id);
+    return id;
+  };
+
+  // Spatial chunks: a grid over the scene bounds with about 512 triangles a cell.
+  const std::size_t n_tri = scene.triangles.size();
+  Eigen::AlignedBox3d bounds;
+  bounds.setEmpty();
+  for (const auto& v : scene.vertices) bounds.extend(v.cast<double>());
+  const Eigen::Vector3d extent = bounds.sizes().cwiseMax(1e-3);
+  const double cells = std::clamp(static_cast<double>(n_tri) / 512.0, 1.0, 4096.0);
+  const double cell = std::cbrt(extent.prod() / cells);
+  Eigen::Vector3i dims;
+  for (int a = 0; a < 3; ++a) {
+    dims[a] = std::clamp(static_cast<int>(std::ceil(extent[a] / cell)), 1, 64);
+  }
+  std::vector<int> tri_chunk(n_tri);
+  for (std::size_t t = 0; t < n_tri; ++t) {
+    const Eigen::Vector3i& tri = scene.triangles[t];
+    const Eigen::Vector3d c =
+        (scene.vertices[tri[0]] + scene.vertices[tri[1]] + scene.vertices[tri[2]]).cast<double>() /
+        3.0;
+    Eigen::Vector3i ix;
+    for (int a = 0; a < 3; ++a) {
+      ix[a] = std::clamp(static_cast<int>((c[a] - bounds.min()[a]) / extent[a] * dims[a]), 0,
+                         dims[a] - 1);
+    }
+    tri_chunk[t] = (ix[2] * dims[1] + ix[1]) * dims[0] + ix[0];
+  }
+  const int n_chunks = dims.prod();
+  chunk_bounds.assign(static_cast<std::size_t>(n_chunks), Eigen::AlignedBox3d());
+  for (auto& b : chunk_bounds) b.setEmpty();
+
+  std::vector<std::size_t> order(n_tri);
+  for (std::size_t t = 0; t < n_tri; ++t) order[t] = t;
+  const int n_materials = std::max<int>(1, static_cast<int>(scene.materials.size()));
+  auto materialOf = [&](std::size_t t) {
+    const int m = scene.triangle_material.empty() ? 0 : scene.triangle_material[t];
+    return (m >= 0 && m < n_materials) ? m : 0;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const int ma = materialOf(a), mb = materialOf(b);
+    return ma != mb ? ma < mb : tri_chunk[a] < tri_chunk[b];
+  });
+  std::vector<std::uint32_t> indices;
+  indices.reserve(3 * n_tri);
+  ranges.clear();
+  for (std::size_t k = 0; k < n_tri; ++k) {
+    const std::size_t t = order[k];
+    const int m = materialOf(t);
+    const int ch = tri_chunk[t];
+    const int object = scene.triangle_object.empty() ? -1 : scene.triangle_object[t];
+    if (ranges.empty() || ranges.back().material != m || ranges.back().chunk != ch) {
+      ranges.push_back({m, ch, 0, indices.size() * sizeof(std::uint32_t)});
+    }
+    for (int j = 0; j < 3; ++j) {
+      const int v = scene.triangles[t][j];
+      indices.push_back(static_cast<std::uint32_t>(vertexFor(v, object)));
+      chunk_bounds[static_cast<std::size_t>(ch)].extend(
+          scene.vertices[static_cast<std::size_t>(v)].cast<double>());
+    }
+    ranges.back().count += 3;
+  }
+  stats.draw_chunks = ranges.size();
+  chunk_visible.resize(chunk_bounds.size());
+  draw_counts.reserve(ranges.size());
+  draw_offsets.reserve(ranges.size());
+
+  gl::GenVertexArrays(1, &vao);
+  gl::BindVertexArray(vao);
+  gl::GenBuffers(1, &vbo);
+  gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
+  gl::BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)),
+                 verts.data(), GL_STATIC_DRAW);
+  gl::GenBuffers(1, &ibo);
+  gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+  gl::BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                 static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
+                 GL_STATIC_DRAW);
+  const GLsizei stride = sizeof(GpuVertex);
+  gl::EnableVertexAttribArray(0);
+  gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, p)));
+  gl::EnableVertexAttribArray(1);
+  gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, n)));
+  gl::EnableVertexAttribArray(2);
+  gl::VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, uv)));
+  gl::EnableVertexAttribArray(3);
+  gl::VertexAttribIPointer(3, 1, GL_INT, stride,
+                           reinterpret_cast<const void*>(offsetof(GpuVertex, object)));
+
+  // Materials and textures (one GL texture per distinct file).
+  material_color.assign(static_cast<std::size_t>(n_materials), Eigen::Vector4f::Ones());
+  material_texture.assign(static_cast<std::size_t>(n_materials), 0);
+  material_kind.assign(static_cast<std::size_t>(n_materials), 0);
+  std::map<std::string, GLuint> by_path;
+  for (int m = 0; m < static_cast<int>(scene.materials.size()); ++m) {
+    const Material& mat = scene.materials[static_cast<std::size_t>(m)];
+    Eigen::Vector4f c = mat.base_color;
+    for (int k = 0; k < 3; ++k) c[k] = std::pow(std::clamp(c[k], 0.0f, 1.0f), 1.0f / 2.2f);
+    material_color[static_cast<std::size_t>(m)] = c;
+    if (!config.textures || mat.base_color_texture.empty()) continue;
+    auto it = by_path.find(mat.base_color_texture);
+    if (it == by_path.end()) {
+      it = by_path.emplace(mat.base_color_texture, loadTexture(mat.base_color_texture)).first;
+    }
+    material_texture[static_cast<std::size_t>(m)] = it->second;
+    if (it->second != 0) {
+      material_kind[static_cast<std::size_t>(m)] = texture_has_alpha[it->second] ? 2 : 1;
+    }
+  }
+  (void)source;
+}
+
+GLuint Renderer::Impl::loadTexture(const std::string& path) {
+  cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (img.empty()) {
+    stats.textures_missing.push_back(path);
+    return 0;
+  }
+  if (img.depth() != CV_8U) img.convertTo(img, CV_8U, img.depth() == CV_16U ? 1.0 / 257 : 1.0);
+  cv::Mat texels;
+  switch (img.channels()) {
+    case 1:
+      cv::cvtColor(img, texels, cv::COLOR_GRAY2RGBA);
+      break;
+    case 3:
+      cv::cvtColor(img, texels, cv::COLOR_BGR2RGBA);
+      break;
+    default:
+      cv::cvtColor(img, texels, cv::COLOR_BGRA2RGBA);
+      break;
+  }
+  // Texture coordinate v = 0 is the image's bottom row (Scene::uvs); GL's t = 0 is the first
+  // row uploaded.
+  cv::flip(texels, texels, 0);
+  bool has_alpha = false;
+  if (img.channels() == 4) {
+    double lo = 255.0;
+    cv::Mat alpha;
+    cv::extractChannel(texels, alpha, 3);
+    cv::minMaxLoc(alpha, &lo);
+    has_alpha = lo < 128.0;
+  }
+  GLuint tex = 0;
+  gl::GenTextures(1, &tex);
+  gl::BindTexture(GL_TEXTURE_2D, tex);
+  gl::PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  gl::TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, texels.cols, texels.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                 texels.data);
+  gl::GenerateMipmap(GL_TEXTURE_2D);
+  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+  textures.push_back(tex);
+  texture_has_alpha[tex] = has_alpha;
+  ++stats.textures_loaded;
+  return tex;
+}
+
+}  // namespace navbridge::sim
