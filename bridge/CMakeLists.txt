@@ -35,7 +35,7 @@ navbridge_library(navbridge_episode
 # World generation and graph building for any mesh.
 navbridge_library(navbridge_authoring
   SOURCES authoring/graph_build.cpp authoring/graph_build_edges.cpp authoring/graph_build_grid.cpp
-          authoring/worldgen/catalogue.cpp
+          authoring/graph_fit.cpp authoring/worldgen/catalogue.cpp
           authoring/worldgen/episode_sampler.cpp authoring/worldgen/floor_plan.cpp
           authoring/worldgen/furnisher.cpp authoring/worldgen/geometry.cpp
           authoring/worldgen/graph_builder.cpp authoring/worldgen/house.cpp
@@ -48,8 +48,8 @@ navbridge_library(navbridge_authoring
 # Many episodes: evaluation, shards, validation, robustness sweeps, agents by name.
 navbridge_library(navbridge_run
   SOURCES run/agent_factory.cpp run/eval_setup.cpp run/evaluation.cpp run/robustness.cpp
-          run/shard.cpp
-          run/validation.cpp
+          run/robustness_sweep.cpp run/run_inputs.cpp run/shard.cpp run/validate_run.cpp
+          run/validation.cpp run/validation_output.cpp
   PUBLIC navbridge_episode navbridge_world
   PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
 

@@ -73,12 +73,6 @@ using WorldSourceOptions = bridge::WorldSource;
 /// Registers --world, --connectivity, --scenes and --scene-up on `app`.
 void addWorldSourceOptions(CLI::App& app, WorldSourceOptions& options);
 
-/// Records in a run's summary.json what `navbridge report` needs to draw maps: "worlds" (the
-/// world folders, absolute; empty with --connectivity) and the robot files: `robot_files` with
-/// one entry of empty name gives "robot_file", otherwise "robot_files" {name: file}.
-void recordRunInputs(const std::string& summary_path, const std::vector<std::string>& worlds,
-                     const std::map<std::string, std::string>& robot_files);
-
 Command addGraphStats(CLI::App& app);
 Command addBuildGraph(CLI::App& app);
 Command addGraphFit(CLI::App& app);

@@ -1,11 +1,12 @@
+#include "bridge/run/run_inputs.h"
+
 #include <filesystem>
 #include <fstream>
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
-#include "tools/navbridge/commands.h"
 
-namespace navbridge::tools {
+namespace navbridge::bridge {
 
 namespace fs = std::filesystem;
 
@@ -29,4 +30,4 @@ void recordRunInputs(const std::string& summary_path, const std::vector<std::str
   if (!f) throw InputError(summary_path, "", "cannot write the file");
 }
 
-}  // namespace navbridge::tools
+}  // namespace navbridge::bridge

@@ -1,0 +1,135 @@
+#include "bridge/run/robustness_sweep.h"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <tuple>
+#include <utility>
+
+#include "sim/core/error.h"
+
+namespace navbridge::bridge {
+
+namespace fs = std::filesystem;
+
+std::vector<RobustnessRun> robustnessRuns(const std::vector<NoiseSweep>& sweeps, int seeds) {
+  std::vector<RobustnessRun> runs;
+  for (int k = 1; k <= seeds; ++k) runs.push_back({"none", 0.0, k});
+  for (const auto& sw : sweeps)
+    for (double l : sw.levels)
+      if (l != 0.0)
+        for (int k = 1; k <= seeds; ++k) runs.push_back({sw.model, l, k});
+  return runs;
+}
+
+std::size_t RobustnessPlan::total() const {
+  return runs.size() * settings.modes.size() * settings.robots.size();
+}
+
+RobustnessPlan planRobustness(const RobustnessSettings& settings) {
+  if (settings.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
+  if (!settings.eval.shard.empty())
+    throw InputError("--shard", "", "robustness runs split with --mpi (or --threads)");
+  RobustnessPlan plan;
+  for (const auto& s : settings.sweeps) {
+    plan.sweeps.push_back(parseNoiseSweep(s));
+    NoiseConfig probe;
+    probe.multiplier(plan.sweeps.back().model, "--sweep");
+  }
+  for (const auto& m : settings.modes) {
+    if (m != "kinematic" && m != "physics")
+      throw InputError("--mode", "", "robustness needs a body: kinematic or physics, got " + m);
+  }
+  plan.base = settings.eval.noise.empty() ? locobotNoise() : loadNoiseConfig(settings.eval.noise);
+  plan.settings = settings;
+  plan.runs = robustnessRuns(plan.sweeps, settings.seeds);
+  return plan;
+}
+
+NoiseConfig robustnessNoise(const NoiseConfig& base, const RobustnessRun& run) {
+  NoiseConfig noise = base;
+  noise.actuation = noise.slip = 0.0;
+  noise.drift = noise.localisation = 0.0;
+  noise.start = 0.0;
+  if (run.level != 0.0) noise.multiplier(run.model, "--sweep") = run.level;
+  return noise;
+}
+
+std::string robustnessRunDir(const std::string& out, const std::string& mode,
+                             const std::string& robot_name, const RobustnessRun& run) {
+  const fs::path curve_dir = fs::path(out) / "runs" / (mode + "-" + robot_name);
+  return (curve_dir / levelName(run.model, run.level) / ("seed-" + std::to_string(run.seed)))
+      .string();
+}
+
+std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
+                                         const RobustnessRunner& run_one, bool lead) {
+  const RobustnessSettings& s = plan.settings;
+  const bool quiet = s.eval.quiet;
+  const bool tty = !quiet && isatty(2);
+  const std::size_t total = plan.total();
+  std::size_t done = 0;
+  std::vector<RobustnessRow> rows;
+  for (const auto& mode : s.modes) {
+    for (const auto& robot : s.robots) {
+      EvalSettings eo = s.eval;
+      eo.mode = mode;
+      eo.robot = robot;
+      eo.noise.clear();
+      EvalSetup setup = loadEvalSetup(eo);
+      setup.options.bridge.rendering = observationRendering(eo, setup.episodes, setup.body);
+      const std::string curve = mode + "/" + setup.body.name;
+      // The runs of each (model, level), in seed order.
+      std::map<std::pair<std::string, double>, std::vector<std::string>> level_runs;
+      for (const RobustnessRun& r : plan.runs) {
+        const std::string dir = robustnessRunDir(s.out, mode, setup.body.name, r);
+        level_runs[{r.model, r.level}].push_back(dir);
+        ++done;
+        if (s.resume && fs::exists(fs::path(dir) / "summary.json")) continue;
+        EvalOptions options = setup.options;
+        options.seed = static_cast<std::uint64_t>(r.seed);
+        options.resume = s.resume;
+        options.bridge.noise = robustnessNoise(plan.base, r);
+        options.progress = tty && lead;
+        if (lead && !quiet) {
+          std::fprintf(stderr, "[%zu/%zu] %s %s seed %d\n", done, total, curve.c_str(),
+                       levelName(r.model, r.level).c_str(), r.seed);
+        }
+        run_one(setup, std::move(options), dir);
+      }
+      if (!lead) continue;
+      for (const auto& [key, dirs] : level_runs) {
+        RobustnessRow row = aggregateLevel(dirs);
+        row.curve = curve;
+        row.model = key.first;
+        row.level = key.second;
+        rows.push_back(std::move(row));
+      }
+    }
+  }
+  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.curve, a.model, a.level) < std::tie(b.curve, b.model, b.level);
+  });
+  return rows;
+}
+
+std::string robustnessTableText(const std::vector<RobustnessRow>& rows) {
+  std::string out = fmt::format("{:<22} {:<14} {:>6} {:>22} {:>22} {:>22}\n", "curve", "model",
+                                "level", "success [95% CI]", "spl", "ndtw");
+  for (const auto& r : rows) {
+    auto cell = [&](const char* m) {
+      const auto& e = r.metrics.at(m);
+      return fmt::format("{:.3f} [{:.3f}, {:.3f}]", e.mean, e.lo, e.hi);
+    };
+    out += fmt::format("{:<22} {:<14} {:>6g} {:>22} {:>22} {:>22}\n", r.curve, r.model, r.level,
+                       cell("success"), cell("spl"), cell("ndtw"));
+  }
+  return out;
+}
+
+}  // namespace navbridge::bridge

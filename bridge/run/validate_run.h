@@ -1,0 +1,41 @@
+#pragma once
+
+// `navbridge validate` as a library call: loads the robots, episodes, predictions, trajectories
+// and worlds of a request, validates the graphs, paths and trajectories for every robot
+// (bridge/run/validation.h) and writes the run folder (docs/validate.md).
+
+#include <string>
+#include <vector>
+
+#include "bridge/run/validation.h"
+#include "bridge/world/world_source.h"
+
+namespace navbridge::bridge {
+
+/// The inputs of a validation run, as the command line gives them (messages name the options:
+/// --scenes, --trajectories, ...).
+struct ValidateRequest : WorldSource {
+  std::vector<std::string> robots;    ///< robot YAML files (--robot), at least one.
+  std::vector<std::string> episodes;  ///< episode files whose reference paths are checked.
+  std::string predictions;            ///< an R2R submission, or empty.
+  std::string trajectories;           ///< an eval run's episodes.jsonl, or empty.
+  std::string planner;                ///< planner settings YAML, or empty (defaults).
+  bool directed = false;              ///< every edge in both directions.
+  unsigned threads = 0;               ///< 0: all cores; results do not depend on it.
+  /// The run folder: edges.jsonl, episodes.jsonl, summary.json (with the worlds and robot files
+  /// `navbridge report` needs), trajectories.jsonl, PNGs. Empty: nothing is written.
+  std::string out;
+  bool quiet = false;  ///< no progress bar on stderr.
+};
+
+/// Runs the validation of `request`: one RobotValidation per robot, in --robot order. The scans
+/// validated are every loaded graph with world folders (or when there are no episodes,
+/// predictions nor trajectories), else the scans the episodes, predictions (their episode's
+/// scan, else the first graph holding their first viewpoint) and trajectories use; with
+/// --connectivity only those scans' meshes are loaded. Paths are episodes (group: the file's
+/// name) then predictions (group "predictions"). Throws InputError naming the option or file
+/// for bad input (before any edge is validated). Scenes are shared by every robot; edges run on
+/// request.threads threads.
+std::vector<RobotValidation> runValidation(const ValidateRequest& request);
+
+}  // namespace navbridge::bridge
