@@ -61,6 +61,6 @@ navbridge_library(navbridge_report
 
 # MARVAL training: generated worlds, roll-outs, DAgger (the model itself is agent/marval/).
 navbridge_library(navbridge_train
-  SOURCES train/marval_train.cpp
+  SOURCES train/marval_train.cpp train/marval_train_config.cpp train/marval_train_data.cpp
   PUBLIC navbridge_run navbridge_authoring navbridge_marval
   PRIVATE fmt::fmt yaml-cpp Threads::Threads)
