@@ -102,82 +102,6 @@ struct PyState {
   const SimState& s() const { return impl->state(agent); }
 };
 
-void setHeadingElevation(const GraphSimConfig& cfg, SimState& state, double heading,
-                         double elevation) {
-  state.heading = wrapTwoPi(heading);
-  if (cfg.discretized_views) {
-    int step = static_cast<int>(std::lround(state.heading / kHeadingIncrement));
-    if (step == 12) step = 0;
-    state.heading = step * kHeadingIncrement;
-    if (elevation < -kElevationIncrement / 2.0) {
-      state.elevation = -kElevationIncrement;
-      state.viewIndex = step;
-    } else if (elevation > kElevationIncrement / 2.0) {
-      state.elevation = kElevationIncrement;
-      state.viewIndex = step + 24;
-    } else {
-      state.elevation = 0.0;
-      state.viewIndex = step + 12;
-    }
-  } else {
-    state.elevation = std::max(std::min(elevation, cfg.max_elevation_rad), cfg.min_elevation_rad);
-  }
-}
-
-// MatterSim's populateNavigable (spec §2.6) for a body: from the TRUE camera position, over the
-// localised node's neighbours; candidate_of maps each entry to its neighbour index.
-void populateEmbodied(const GraphSimConfig& cfg, const NavGraph& g, const Eigen::Vector3d& cam,
-                      SimState& state, std::vector<int>& candidate_of) {
-  auto& nav = state.navigableLocations;
-  nav.clear();
-  candidate_of.clear();
-  std::vector<double> keys;
-  nav.push_back(state.location);
-  keys.push_back(0.0);
-  candidate_of.push_back(-1);
-  const double adjusted = kPi / 2.0 - state.heading;
-  const float ux = static_cast<float>(std::cos(adjusted));
-  const float uy = static_cast<float>(std::sin(adjusted));
-  const double cos_half_hfov =
-      std::cos(cfg.vfov_rad * cfg.camera_width_px / cfg.camera_height_px / 2.0);
-  const Eigen::Vector3f c = cam.cast<float>();
-  const auto nb = g.neighbours(state.location.ix);
-  for (std::size_t k = 0; k < nb.size(); ++k) {
-    const int i = nb[k];
-    const Eigen::Vector3f& p = g.positionF(i);
-    const float tx = p.x() - c.x(), ty = p.y() - c.y(), tz = p.z() - c.z();
-    const float h2 = tx * tx + ty * ty;
-    if (cfg.restricted_navigation) {
-      if (!(h2 > 0.0f)) continue;
-      const float inv = 1.0f / std::sqrt(h2);
-      if (!(static_cast<double>((tx * inv) * ux + (ty * inv) * uy) >= cos_half_hfov)) continue;
-    }
-    const double rh =
-        std::atan2(static_cast<double>(tx * uy - ty * ux), static_cast<double>(tx * ux + ty * uy));
-    const double re =
-        std::atan2(static_cast<double>(tz), static_cast<double>(std::sqrt(h2))) - state.elevation;
-    const double key = std::sqrt(rh * rh + re * re);
-    ViewPoint vp{&g.viewpointId(i),
-                 i,
-                 p.x(),
-                 p.y(),
-                 p.z(),
-                 rh,
-                 re,
-                 static_cast<double>(std::sqrt(h2 + tz * tz))};
-    std::size_t j = nav.size();
-    nav.push_back(vp);
-    keys.push_back(key);
-    candidate_of.push_back(static_cast<int>(k));
-    while (j > 1 && keys[j - 1] > key) {
-      std::swap(nav[j], nav[j - 1]);
-      std::swap(keys[j], keys[j - 1]);
-      std::swap(candidate_of[j], candidate_of[j - 1]);
-      --j;
-    }
-  }
-}
-
 class Simulator {
  public:
   Simulator() : impl_(std::make_shared<Impl>()) {}
@@ -372,7 +296,8 @@ class Simulator {
     for (int i = 0; i < 4; ++i) ex.pose[i] = b.pose[i];
     ex.ended = b.ended;
     const Eigen::Vector3d cam(b.pose[0], b.pose[1], b.pose[2] + b.camera_height_m);
-    populateEmbodied(im.config, g, cam, st, ex.candidate_of);
+    std::vector<double> keys;
+    bridge::populateNavigable(im.config, g, cam.cast<float>(), st, keys, &ex.candidate_of);
   }
 
   void startEmbodied(const GraphSim& from) {
@@ -450,7 +375,7 @@ class Simulator {
         h = h > 0 ? kHeadingIncrement : (h < 0 ? -kHeadingIncrement : 0.0);
         e = e > 0 ? kElevationIncrement : (e < 0 ? -kElevationIncrement : 0.0);
       }
-      setHeadingElevation(im.config, st, st.heading + h, st.elevation + e);
+      bridge::setViewAngles(im.config, st, st.heading + h, st.elevation + e);
       refreshEmbodied(a);
     }
   }

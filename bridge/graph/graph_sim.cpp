@@ -191,7 +191,7 @@ void GraphSim::startAgent(std::size_t agent, const NavGraph& graph, int ix, doub
   SimState& state = states_[agent];
   state.step = 0;
   state.scanId = graph.scanId();
-  setHeadingElevation(state, heading, elevation);
+  setViewAngles(config_, state, heading, elevation);
   const Eigen::Vector3f& p = graph.positionF(ix);
   state.location = ViewPoint{&graph.viewpointId(ix), ix, p.x(), p.y(), p.z(), 0.0, 0.0, 0.0};
   agent_graphs_[agent] = &graph;
@@ -199,7 +199,7 @@ void GraphSim::startAgent(std::size_t agent, const NavGraph& graph, int ix, doub
   const auto capacity = static_cast<std::size_t>(1 + maxDegree(graph));
   state.navigableLocations.reserve(capacity);
   sort_keys_[agent].reserve(capacity);
-  populateNavigable(agent);
+  populateNavigable(config_, graph, p, state, sort_keys_[agent]);
 }
 
 void GraphSim::makeAction(const std::vector<int>& indices, const std::vector<double>& headingDeltas,
@@ -238,24 +238,26 @@ void GraphSim::makeAction(const std::vector<int>& indices, const std::vector<dou
       if (de > 0.0) de = kElevationIncrement;
       if (de < 0.0) de = -kElevationIncrement;
     }
-    setHeadingElevation(state, state.heading + dh, state.elevation + de);
-    populateNavigable(a);
+    setViewAngles(config_, state, state.heading + dh, state.elevation + de);
+    populateNavigable(config_, *agent_graphs_[a], agent_graphs_[a]->positionF(state.location.ix),
+                      state, sort_keys_[a]);
   }
 }
 
-void GraphSim::setHeadingElevation(SimState& state, double heading, double elevation) const {
+void setViewAngles(const GraphSimConfig& config, SimState& state, double heading_rad,
+                   double elevation_rad) {
   // MatterSim: fmod, then add 2*pi while negative. wrapTwoPi also folds the one rounding case
   // where that yields exactly 2*pi back to 0, keeping the heading in [0, 2*pi).
-  state.heading = wrapTwoPi(heading);
-  if (config_.discretized_views) {
+  state.heading = wrapTwoPi(heading_rad);
+  if (config.discretized_views) {
     int heading_step = static_cast<int>(std::lround(state.heading / kHeadingIncrement));
     if (heading_step == kHeadingCount) heading_step = 0;
     state.heading = heading_step * kHeadingIncrement;
     // Snapped to the 3 levels; the elevation limits do not apply.
-    if (elevation < -kElevationIncrement / 2.0) {
+    if (elevation_rad < -kElevationIncrement / 2.0) {
       state.elevation = -kElevationIncrement;
       state.viewIndex = heading_step;
-    } else if (elevation > kElevationIncrement / 2.0) {
+    } else if (elevation_rad > kElevationIncrement / 2.0) {
       state.elevation = kElevationIncrement;
       state.viewIndex = heading_step + 2 * kHeadingCount;
     } else {
@@ -264,36 +266,36 @@ void GraphSim::setHeadingElevation(SimState& state, double heading, double eleva
     }
   } else {
     state.elevation =
-        std::max(std::min(elevation, config_.max_elevation_rad), config_.min_elevation_rad);
+        std::max(std::min(elevation_rad, config.max_elevation_rad), config.min_elevation_rad);
   }
 }
 
 // Mirrors MatterSim's populateNavigable, including its precision: positions and the direction
 // arithmetic are float32 (glm::vec3), the angles and the cosine threshold double.
-void GraphSim::populateNavigable(std::size_t agent) {
-  SimState& state = states_[agent];
-  const NavGraph& graph = *agent_graphs_[agent];
+void populateNavigable(const GraphSimConfig& config, const NavGraph& graph,
+                       const Eigen::Vector3f& camera_W, SimState& state, std::vector<double>& keys,
+                       std::vector<int>* candidate_of) {
   std::vector<ViewPoint>& nav = state.navigableLocations;
-  std::vector<double>& keys = sort_keys_[agent];
   nav.clear();
   keys.clear();
   nav.push_back(state.location);
   keys.push_back(0.0);
+  if (candidate_of) candidate_of->assign(1, -1);
 
   const double adjusted_heading = kPi / 2.0 - state.heading;
   const float ux = static_cast<float>(std::cos(adjusted_heading));
   const float uy = static_cast<float>(std::sin(adjusted_heading));
   const double cos_half_hfov =
-      std::cos(config_.vfov_rad * config_.camera_width_px / config_.camera_height_px / 2.0);
-  const bool restricted = config_.restricted_navigation;
+      std::cos(config.vfov_rad * config.camera_width_px / config.camera_height_px / 2.0);
+  const bool restricted = config.restricted_navigation;
 
-  const int c = state.location.ix;
-  const Eigen::Vector3f& p_c = graph.positionF(c);
-  for (const int i : graph.neighbours(c)) {
+  const IndexRange neighbours = graph.neighbours(state.location.ix);
+  for (std::size_t k = 0; k < neighbours.size(); ++k) {
+    const int i = neighbours[k];
     const Eigen::Vector3f& p_i = graph.positionF(i);
-    const float tx = p_i.x() - p_c.x();
-    const float ty = p_i.y() - p_c.y();
-    const float tz = p_i.z() - p_c.z();
+    const float tx = p_i.x() - camera_W.x();
+    const float ty = p_i.y() - camera_W.y();
+    const float tz = p_i.z() - camera_W.z();
     const float horizontal2 = tx * tx + ty * ty;
     if (restricted) {
       // glm::normalize of a zero vector is NaN and MatterSim's `cos_angle >= cos_half_hfov`
@@ -322,16 +324,19 @@ void GraphSim::populateNavigable(std::size_t agent) {
     nav.push_back(ViewPoint{&graph.viewpointId(i), i, p_i.x(), p_i.y(), p_i.z(), rel_heading,
                             rel_elevation, rel_distance});
     keys.push_back(key);
+    if (candidate_of) candidate_of->push_back(static_cast<int>(k));
     std::size_t j = nav.size() - 1;
     if (keys[j - 1] > key) {
       const ViewPoint moving = nav[j];
       while (j > 1 && keys[j - 1] > key) {
         nav[j] = nav[j - 1];
         keys[j] = keys[j - 1];
+        if (candidate_of) (*candidate_of)[j] = (*candidate_of)[j - 1];
         --j;
       }
       nav[j] = moving;
       keys[j] = key;
+      if (candidate_of) (*candidate_of)[j] = static_cast<int>(k);
     }
   }
 }

@@ -90,6 +90,24 @@ struct ViewPoint {
 /// Consistency rule: for every entry v of navigableLocations, with h = heading + v.rel_heading
 /// and e = elevation + v.rel_elevation, v's position is location's position plus
 /// v.rel_distance * (sin h cos e, cos h cos e, sin e), up to float32 rounding.
+struct SimState;
+
+/// MatterSim's camera update of `state`: the heading wrapped to [0, 2*pi); with discretized views
+/// heading and elevation snapped to the 12 x 3 grid and viewIndex set, otherwise the elevation
+/// clamped to the config's limits.
+void setViewAngles(const GraphSimConfig& config, SimState& state, double heading_rad,
+                   double elevation_rad);
+
+/// MatterSim's populateNavigable: state.navigableLocations becomes state.location followed by
+/// the neighbours of state.location.ix in `graph` (in the field of view when navigation is
+/// restricted), seen from `camera_W` (the node's own camera in teleport mode, a body's true
+/// camera when embodied) with MatterSim's float32 arithmetic, sorted by angular distance from
+/// the view direction (ties in file order). `keys` is scratch; `candidate_of`, when given,
+/// receives per entry its index in graph.neighbours (-1 for the location).
+void populateNavigable(const GraphSimConfig& config, const NavGraph& graph,
+                       const Eigen::Vector3f& camera_W, SimState& state, std::vector<double>& keys,
+                       std::vector<int>* candidate_of = nullptr);
+
 struct SimState {
   std::string scanId;      ///< The scan the agent is in.
   int step = 0;            ///< makeAction calls since newEpisode (turns and stays included).
@@ -169,8 +187,6 @@ class GraphSim {
                           std::size_t agent) const;
   void startAgent(std::size_t agent, const NavGraph& graph, int ix, double heading,
                   double elevation);
-  void setHeadingElevation(SimState& state, double heading, double elevation) const;
-  void populateNavigable(std::size_t agent);
 
   const NavGraphSet& graphs_;
   GraphSimConfig config_;

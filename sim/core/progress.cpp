@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace navbridge::bridge {
+namespace navbridge {
 
 namespace {
 
@@ -105,4 +105,4 @@ void ProgressBar::finish() {
   finished_ = true;
 }
 
-}  // namespace navbridge::bridge
+}  // namespace navbridge

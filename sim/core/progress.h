@@ -19,7 +19,7 @@
 #include <mutex>
 #include <string>
 
-namespace navbridge::bridge {
+namespace navbridge {
 
 class ProgressBar {
  public:
@@ -66,4 +66,4 @@ class ProgressBar {
   std::size_t drawn_done_ = 0;  ///< done_ when last drawn.
 };
 
-}  // namespace navbridge::bridge
+}  // namespace navbridge

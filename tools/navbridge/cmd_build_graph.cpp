@@ -29,7 +29,7 @@ class GraphProgressBar {
     if (!bar_ || stage_ != stage) {
       if (bar_) bar_->finish();
       stage_ = stage;
-      bar_ = std::make_unique<bridge::ProgressBar>(total, stage_, quiet_);
+      bar_ = std::make_unique<ProgressBar>(total, stage_, quiet_);
     }
     bar_->setTotal(total);
     bar_->update(done);
@@ -46,7 +46,7 @@ class GraphProgressBar {
  private:
   bool quiet_;
   std::string stage_;
-  std::unique_ptr<bridge::ProgressBar> bar_;
+  std::unique_ptr<ProgressBar> bar_;
 };
 
 void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {

@@ -111,7 +111,7 @@ Command addWorldgen(CLI::App& app) {
     parseRooms(opt->rooms, opt->gen);
     opt->gen.unseen = opt->split == "unseen";
     // Two steps: generating (house, mesh, graph, episodes) and writing the files.
-    bridge::ProgressBar progress(2, "steps", opt->quiet);
+    ProgressBar progress(2, "steps", opt->quiet);
     const bridge::worldgen::GeneratedWorld w = bridge::worldgen::generateWorld(opt->gen);
     progress.update(1);
     bridge::worldgen::writeWorld(w, opt->out);

@@ -249,6 +249,56 @@ TEST(GraphSim, DiscreteMotionWorkedSequence) {
   }
 }
 
+// The free function behind GraphSim's candidates, as the embodied MatterSim calls it: from the
+// node's own camera it gives GraphSim's list; candidate_of names each entry's neighbour; from
+// another camera the angles are measured from there.
+TEST(PopulateNavigable, FromTheNodesCameraIsGraphSimsListAndNamesEachNeighbour) {
+  const auto graphs = oneGraph(makeStar());
+  const NavGraph& g = graphs.scan("star");
+  GraphSimConfig cfg;
+  GraphSim sim(graphs, cfg);
+  sim.newEpisode({"star"}, {vpId(0)}, {degToRad(10)}, {0.0});
+  const SimState& teleport = sim.getState()[0];
+  SimState state = teleport;
+  std::vector<double> keys;
+  std::vector<int> candidate_of;
+  populateNavigable(cfg, g, g.positionF(0), state, keys, &candidate_of);
+  ASSERT_EQ(state.navigableLocations.size(), teleport.navigableLocations.size());
+  ASSERT_EQ(candidate_of.size(), state.navigableLocations.size());
+  EXPECT_EQ(candidate_of[0], -1);
+  for (std::size_t k = 0; k < state.navigableLocations.size(); ++k) {
+    const ViewPoint& a = state.navigableLocations[k];
+    const ViewPoint& b = teleport.navigableLocations[k];
+    EXPECT_EQ(a.ix, b.ix);
+    EXPECT_EQ(a.rel_heading, b.rel_heading);
+    EXPECT_EQ(a.rel_elevation, b.rel_elevation);
+    EXPECT_EQ(a.rel_distance, b.rel_distance);
+    if (k > 0) {
+      EXPECT_EQ(g.neighbours(0)[static_cast<std::size_t>(candidate_of[k])], a.ix);
+    }
+  }
+  // A camera 1 m lower sees node 5 (level, 2 m to the right) 26.57 degrees up.
+  populateNavigable(cfg, g, g.positionF(0) - Eigen::Vector3f(0, 0, 1), state, keys, &candidate_of);
+  for (const ViewPoint& v : state.navigableLocations) {
+    if (v.ix == 5) {
+      EXPECT_NEAR(radToDeg(v.rel_elevation), 26.565, 1e-3);
+    }
+  }
+}
+
+TEST(SetViewAngles, WrapsSnapsAndClampsAsMatterSim) {
+  GraphSimConfig cfg;
+  SimState s;
+  setViewAngles(cfg, s, -kPi / 2.0, 2.0);
+  EXPECT_NEAR(s.heading, 1.5 * kPi, 1e-12);
+  EXPECT_EQ(s.elevation, cfg.max_elevation_rad);
+  cfg.discretized_views = true;
+  setViewAngles(cfg, s, degToRad(44.0), degToRad(20.0));
+  EXPECT_NEAR(radToDeg(s.heading), 30.0, 1e-9);
+  EXPECT_NEAR(radToDeg(s.elevation), 30.0, 1e-9);
+  EXPECT_EQ(s.viewIndex, 25);
+}
+
 TEST(GraphSim, ContinuousMotionWorkedSequence) {
   const auto graphs = oneGraph(makeStar());
   GraphSim sim(graphs);

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-namespace navbridge::bridge {
+namespace navbridge {
 namespace {
 
 TEST(ProgressBar, LineShowsTheBarCountRateAndEta) {
@@ -34,4 +34,4 @@ TEST(ProgressBar, DrawsNothingWhenQuietOrWhenStderrIsNotATerminal) {
 }
 
 }  // namespace
-}  // namespace navbridge::bridge
+}  // namespace navbridge
