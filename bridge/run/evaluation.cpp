@@ -17,6 +17,7 @@
 
 #include "bridge/run/agent_factory.h"
 #include "bridge/run/nav_graph_view.h"
+#include "bridge/run/run_folder.h"
 #include "bridge/world/world.h"
 #include "sim/collision.h"
 #include "sim/core/error.h"
@@ -122,121 +123,6 @@ const EmbodiedWorld& EvalWorlds::world(const std::string& scan) const {
 }
 
 namespace {
-
-// Keeps the complete, parseable lines of an existing episodes.jsonl (a kill can leave a cut
-// line at the end) and returns the instruction ids they hold.
-std::set<std::string> recoverRun(const std::string& path) {
-  std::set<std::string> done;
-  if (!fs::exists(path)) return done;
-  const std::string text = readFileText(path);
-  std::string kept;
-  std::size_t start = 0;
-  while (start < text.size()) {
-    const std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) break;  // no newline: cut short
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    try {
-      done.insert(recordFromJson(line, path).instr_id);
-      kept += line + "\n";
-    } catch (const std::exception&) {
-      break;
-    }
-  }
-  if (kept.size() != text.size()) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << kept;
-  }
-  return done;
-}
-
-}  // namespace
-
-namespace {
-
-// The complete lines of an episodes.jsonl keyed by instruction id (a later duplicate of an
-// identical line is dropped; a conflicting one is an error naming the file).
-void readRecordLines(const std::string& path, std::map<std::string, std::string>& lines) {
-  const std::string text = readFileText(path);
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.empty()) continue;
-    // The id alone: summarizeLines reads every record whole (and names a bad one).
-    std::string id;
-    try {
-      id = Json::parse(line).at("instr_id").get<std::string>();
-    } catch (const std::exception& e) {
-      throw InputError(path, "line " + std::to_string(line_no),
-                       std::string("not an episode record: ") + e.what());
-    }
-    auto [it, added] = lines.emplace(id, line);
-    if (!added && it->second != line) {
-      throw InputError(path, "line " + std::to_string(line_no),
-                       "episode " + id + " is already in the run with a different record");
-    }
-  }
-}
-
-// Rewrites `path` with `lines` in instruction-id order, atomically (write, then rename), so a
-// finished run's file does not depend on the number of threads, shards or restarts.
-void writeSortedRecords(const std::string& path, const std::map<std::string, std::string>& lines) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(tmp, "", "cannot open for writing");
-    for (const auto& [id, line] : lines) out << line << '\n';
-    out.flush();
-    if (!out) throw InputError(tmp, "", "write failed");
-  }
-  fs::rename(tmp, path);
-}
-
-// The summary of a run's records (readRecordLines), read from `episodes_jsonl`.
-EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
-                           const std::string& episodes_jsonl) {
-  EvalSummary s;
-  std::map<std::string, double> dsum;
-  std::map<std::string, double> csum;
-  std::map<std::string, int> dcount;
-  std::map<std::string, int> ccount;
-  for (const auto& [id, line] : lines) {
-    const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": episode " + id);
-    ++s.episodes;
-    // Null metrics (non-finite: an unreachable goal) are left out of the means.
-    for (const auto& [k, v] : metricValues(r.discrete)) {
-      if (std::isfinite(v)) {
-        dsum[k] += v;
-        ++dcount[k];
-      }
-    }
-    for (const auto& [k, v] : metricValues(r.continuous)) {
-      if (std::isfinite(v)) {
-        csum[k] += v;
-        ++ccount[k];
-      }
-    }
-    for (const auto& a : r.actions) {
-      ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
-      if (a.off_graph) ++s.outcomes["off-graph"];
-    }
-    if (r.end == EpisodeEnd::kError) ++s.outcomes["episode-error"];
-    const bool ds = r.discrete.success > 0.5;
-    const bool cs = r.continuous.success > 0.5;
-    if (ds != cs) {
-      ++s.success_disagreements;
-      ++s.disagreement_causes[r.first_failure.empty() ? "final-position" : r.first_failure];
-    }
-  }
-  for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
-  for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
-  return s;
-}
 
 int resolveThreads(int threads) {
   if (threads > 0) return threads;
@@ -387,46 +273,6 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
   }
   writeSummary(out_dir, summary, options);
   return summary;
-}
-
-EvalSummary summarizeRun(const std::string& episodes_jsonl) {
-  std::map<std::string, std::string> lines;
-  readRecordLines(episodes_jsonl, lines);
-  return summarizeLines(lines, episodes_jsonl);
-}
-
-void writeSummary(const std::string& out_dir, const EvalSummary& summary,
-                  const EvalOptions& options) {
-  const fs::path path = fs::path(out_dir) / "summary.json";
-  const fs::path tmp = fs::path(out_dir) / "summary.json.tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << evalSummaryJson(summary, options);
-    if (!out) throw InputError(tmp.string(), "", "write failed");
-  }
-  fs::rename(tmp, path);
-}
-
-std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
-  Json o = Json::object();
-  o["episodes"] = s.episodes;
-  o["mode"] = bridgeModeName(options.bridge.mode);
-  o["agent"] = options.agent;
-  o["robot"] = options.robot_name;
-  o["seed"] = options.seed;
-  if (!options.worlds.empty()) o["worlds"] = options.worlds;
-  if (!options.robot_file.empty()) o["robot_file"] = options.robot_file;
-  const NoiseConfig& n = options.bridge.noise;
-  if (!n.off()) {
-    o["noise"] = {{"profile", n.name}, {"actuation", n.actuation},       {"slip", n.slip},
-                  {"drift", n.drift},  {"localisation", n.localisation}, {"start", n.start}};
-  }
-  o["discrete"] = s.discrete;
-  o["continuous"] = s.continuous;
-  o["outcomes"] = s.outcomes;
-  o["success_disagreements"] = {{"count", s.success_disagreements},
-                                {"by_cause", s.disagreement_causes}};
-  return o.dump(2) + "\n";
 }
 
 }  // namespace navbridge::bridge

@@ -21,6 +21,7 @@
 #include "bridge/graph/episodes.h"
 #include "bridge/graph/nav_graph.h"
 #include "bridge/run/shard.h"
+#include "bridge/run/summary.h"
 
 namespace navbridge::bridge {
 
@@ -71,28 +72,10 @@ struct EvalOptions {
   std::string robot_file;
 };
 
-/// Means of a run, as written to summary.json.
-struct EvalSummary {
-  int episodes = 0;
-  std::map<std::string, double> discrete;
-  std::map<std::string, double> continuous;
-  std::map<std::string, int> outcomes;  ///< action outcome -> count over all actions.
-  int success_disagreements = 0;        ///< episodes with discrete success != continuous.
-  std::map<std::string, int> disagreement_causes;
-};
-
 /// Runs the evaluation into `out_dir` (created if needed). Throws InputError for bad input
 /// (found before any episode runs).
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir);
-
-/// Reads RUN_DIR/episodes.jsonl and computes the summary (also used by resume and merge).
-/// Records are summed in instruction-id order, so the summary does not depend on line order.
-EvalSummary summarizeRun(const std::string& episodes_jsonl);
-std::string evalSummaryJson(const EvalSummary& summary, const EvalOptions& options);
-/// Writes RUN_DIR/summary.json atomically (a kill leaves the old file or the new, never half).
-void writeSummary(const std::string& out_dir, const EvalSummary& summary,
-                  const EvalOptions& options);
 
 /// Merges finished runs of the same settings (shards, job-array parts, MPI ranks) into
 /// `out_dir`: the union of their records (an episode in several runs must have the same
