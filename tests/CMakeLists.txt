@@ -33,7 +33,9 @@ foreach(src ${NAVBRIDGE_TEST_SOURCES})
   target_link_libraries(${target} PRIVATE navbridge_test_common navbridge_report navbridge_authoring
                                           ZLIB::ZLIB assimp::assimp opencv_core opencv_imgcodecs)
   target_include_directories(${target} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-  if(rel MATCHES "marval|^bridge/train/|configs_test")
+  # tests/agent/marval_loader_test.cpp is not one of them: it checks that the loader brings the
+  # library in.
+  if(rel MATCHES "^agent/marval/|^bridge/train/|configs_test")
     target_link_libraries(${target} PRIVATE navbridge_train)
   endif()
   navbridge_warnings(${target})

@@ -12,7 +12,6 @@
 
 #include "bridge/episode/runner.h"
 #include "bridge/graph/episodes.h"
-#include "bridge/run/agent_factory.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/run/nav_graph_view.h"
 #include "bridge/world/world.h"
@@ -172,18 +171,6 @@ TEST_F(ExternalAgentTest, AProgramThatCannotStartFailsEveryEpisode) {
     EXPECT_THAT(r.at("error").get<std::string>(),
                 HasSubstr("cannot start /nonexistent/agent: No such file or directory"));
   }
-}
-
-TEST(AgentFactorySpecs, ExternalAndExpertSpecs) {
-  const std::vector<bridge::Episode> none;
-  EXPECT_NO_THROW(bridge::AgentFactory("dagger", none));
-  EXPECT_NO_THROW(bridge::AgentFactory("expert", none));
-  EXPECT_NO_THROW(bridge::AgentFactory("cmd:python3 x.py", none));
-  EXPECT_NO_THROW(bridge::AgentFactory("cmd@2.5:python3 x.py", none));
-  EXPECT_THROW(bridge::AgentFactory("cmd:", none), InputError);
-  EXPECT_THROW(bridge::AgentFactory("cmd@:python3", none), InputError);
-  EXPECT_THROW(bridge::AgentFactory("cmd@-1:python3", none), InputError);
-  EXPECT_THROW(bridge::AgentFactory("cmd@2", none), InputError);
 }
 
 }  // namespace

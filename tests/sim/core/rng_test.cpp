@@ -26,6 +26,39 @@ TEST(Seeds, DerivationsArePinned) {
   EXPECT_NE(textSeed(1, "12_0"), textSeed(1, "12_1"));
 }
 
+TEST(Rng, IsDeterministicInRangeAndPinned) {
+  Rng a(42), b(42);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a.next(), b.next());
+  Rng r(7);
+  std::vector<int> counts(5, 0);
+  for (int i = 0; i < 5000; ++i) {
+    const auto v = r.uniformInt(-2, 2);
+    ASSERT_GE(v, -2);
+    ASSERT_LE(v, 2);
+    ++counts[static_cast<std::size_t>(v + 2)];
+    const double u = r.uniform(1.0, 3.0);
+    ASSERT_GE(u, 1.0);
+    ASSERT_LT(u, 3.0);
+  }
+  for (int c : counts) EXPECT_GT(c, 800);
+  // Streams are independent of draws made on the parent.
+  Rng p(9);
+  const Rng f1 = p.fork(3);
+  p.next();
+  Rng f2 = p.fork(3);
+  Rng f1c = f1;
+  EXPECT_EQ(f1c.next(), f2.next());
+  const std::string id = r.hex32();
+  EXPECT_EQ(id.size(), 32u);
+  EXPECT_EQ(id.find_first_not_of("0123456789abcdef"), std::string::npos);
+  // mt19937_64's output sequence is fixed by the standard and every derived draw is our own
+  // arithmetic, so these values hold on every platform (bit-identical worlds depend on it).
+  Rng fixed(0);
+  EXPECT_EQ(fixed.next(), 16461397835623557320ULL);
+  EXPECT_EQ(fixed.uniformInt(0, 999999), 18946);
+  EXPECT_EQ(fixed.uniform01(), 0x1.8c71331052d1cp-1);
+}
+
 TEST(Rng, ForkIsTheDerivedSeedsGenerator) {
   Rng a = Rng(11).fork(2);
   Rng b(deriveSeed(11, 2));

@@ -1,17 +1,14 @@
-// Tests of bridge/authoring/worldgen/instruction_writer.cpp and episode_sampler.cpp on hand-made
-// worlds: left/right from the direction of travel (heading 0 = +y, clockwise positive), turns from
-// the start heading, rooms left and entered, the object nearest the goal, empty instructions for
-// worlds without objects, and the R2R/RxR sampling rules.
+// Tests of bridge/authoring/worldgen/instruction_writer.cpp on hand-made worlds: left/right from
+// the direction of travel (heading 0 = +y, clockwise positive), turns from the start heading,
+// rooms left and entered, the object nearest the goal, and empty instructions for worlds without
+// objects. (The sampling rules are tested in episode_sampler_test.cpp.)
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <set>
 
-#include "bridge/authoring/worldgen/episode_sampler.h"
 #include "bridge/authoring/worldgen/instruction_writer.h"
-#include "bridge/graph/episodes.h"
 #include "sim/core/angles.h"
 #include "sim/core/rng.h"
 #include "tests/common/graph_fixtures.h"
@@ -241,151 +238,6 @@ TEST(TurnWords, AMoveTurningLessThan45DegreesCarriesOnItsLeg) {
   for (const double deg : {-50.0, 50.0}) {
     EXPECT_THAT(describe({0.0, 0.0, deg}), HasSubstr(deg > 0 ? "right" : "left"));
   }
-}
-
-// A 6 x 6 grid, 2 m apart, 4-connected: R2R paths of 4-7 edges and 5-20 m exist.
-class Grid : public ::testing::Test {
- protected:
-  Grid() : graph_("grid", records(), "grid") {}
-  static std::vector<ViewpointRecord> records() {
-    std::vector<Eigen::Vector3d> p;
-    std::vector<std::pair<int, int>> e;
-    for (int y = 0; y < 6; ++y) {
-      for (int x = 0; x < 6; ++x) {
-        p.emplace_back(2.0 * x, 2.0 * y, 1.5);
-        const int i = y * 6 + x;
-        if (x > 0) e.emplace_back(i - 1, i);
-        if (y > 0) e.emplace_back(i - 6, i);
-      }
-    }
-    return navbridge::testing::makeRecords(p, e);
-  }
-  NavGraph graph_;
-};
-
-double pathLength(const NavGraph& g, const std::vector<int>& nodes) {
-  double len = 0.0;
-  for (std::size_t k = 0; k + 1 < nodes.size(); ++k)
-    len += g.straightDistance(nodes[k], nodes[k + 1]);
-  return len;
-}
-
-TEST_F(Grid, R2rSamplesAreShortestPathsInRange) {
-  SamplerConfig c;
-  c.style = EpisodeStyle::kR2r;
-  c.count = 50;
-  c.first_path_id = 700;
-  const auto eps = sampleEpisodes(graph_, {}, {}, c, 11);
-  ASSERT_EQ(eps.size(), 50u);
-  std::set<std::vector<int>> paths;
-  for (std::size_t k = 0; k < eps.size(); ++k) {
-    const SampledEpisode& e = eps[k];
-    EXPECT_EQ(e.path_id, 700 + static_cast<std::int64_t>(k));
-    const int edges = static_cast<int>(e.nodes.size()) - 1;
-    EXPECT_GE(edges, 4);
-    EXPECT_LE(edges, 7);
-    for (std::size_t i = 0; i + 1 < e.nodes.size(); ++i) {
-      EXPECT_TRUE(graph_.adjacent(e.nodes[i], e.nodes[i + 1]));
-    }
-    EXPECT_NEAR(pathLength(graph_, e.nodes), graph_.distance(e.nodes.front(), e.nodes.back()),
-                1e-9);
-    EXPECT_GE(e.length_m, 5.0);
-    EXPECT_LE(e.length_m, 20.0);
-    EXPECT_GE(e.heading_rad, 0.0);
-    EXPECT_LT(e.heading_rad, kTwoPi);
-    EXPECT_NEAR(e.heading_rad * 1000.0, std::round(e.heading_rad * 1000.0), 1e-6);
-    ASSERT_EQ(e.instructions.size(), 3u);
-    for (const auto& ins : e.instructions) EXPECT_EQ(ins.text, "");  // no objects
-    EXPECT_TRUE(paths.insert(e.nodes).second) << "a path was sampled twice";
-  }
-  // The same seed gives the same episodes.
-  const auto again = sampleEpisodes(graph_, {}, {}, c, 11);
-  ASSERT_EQ(again.size(), eps.size());
-  for (std::size_t k = 0; k < eps.size(); ++k) {
-    EXPECT_EQ(again[k].nodes, eps[k].nodes);
-    EXPECT_EQ(again[k].heading_rad, eps[k].heading_rad);
-  }
-}
-
-TEST_F(Grid, RxrSamplesVisitThreeNodesInShortestOrder) {
-  SamplerConfig c;
-  c.style = EpisodeStyle::kRxr;
-  c.count = 40;
-  c.rxr_max_steps = 12;
-  c.rxr_max_m = 24.0;
-  const auto eps = sampleEpisodes(graph_, {}, {}, c, 5);
-  ASSERT_EQ(eps.size(), 40u);
-  for (const SampledEpisode& e : eps) {
-    EXPECT_LE(static_cast<int>(e.nodes.size()) - 1, 12);
-    EXPECT_LE(e.length_m, 24.0 + 1e-9);
-    for (std::size_t i = 0; i + 1 < e.nodes.size(); ++i) {
-      EXPECT_TRUE(graph_.adjacent(e.nodes[i], e.nodes[i + 1]));
-    }
-    // Two shortest paths joined at a middle waypoint.
-    bool split = false;
-    for (std::size_t m = 1; m + 1 < e.nodes.size() && !split; ++m) {
-      const std::vector<int> a(e.nodes.begin(), e.nodes.begin() + static_cast<long>(m) + 1);
-      const std::vector<int> b(e.nodes.begin() + static_cast<long>(m), e.nodes.end());
-      split = std::abs(pathLength(graph_, a) - graph_.distance(a.front(), a.back())) < 1e-9 &&
-              std::abs(pathLength(graph_, b) - graph_.distance(b.front(), b.back())) < 1e-9;
-    }
-    EXPECT_TRUE(split);
-    ASSERT_EQ(e.instructions.size(), 1u);
-  }
-}
-
-TEST_F(Grid, JsonWritersGiveLoadableEpisodeFiles) {
-  SamplerConfig c;
-  c.count = 5;
-  auto r2r = sampleEpisodes(graph_, {}, {}, c, 2);
-  const std::vector<Episode> r2r_eps = parseEpisodes(r2rJsonText(r2r, graph_), "r2r.json");
-  ASSERT_EQ(r2r_eps.size(), 15u);  // three instructions a path
-  EXPECT_EQ(r2r_eps[0].instr_id, "0_0");
-  EXPECT_EQ(r2r_eps[0].scan, "grid");
-  EXPECT_DOUBLE_EQ(*r2r_eps[0].distance_m, std::round(r2r[0].length_m * 100.0) / 100.0);
-  c.style = EpisodeStyle::kRxr;
-  c.first_path_id = 40;
-  auto rxr = sampleEpisodes(graph_, {}, {}, c, 2);
-  for (auto& e : rxr) e.split = "val_unseen";
-  const std::vector<Episode> rxr_eps = parseEpisodes(rxrJsonText(rxr, graph_), "rxr.json");
-  ASSERT_EQ(rxr_eps.size(), 5u);
-  EXPECT_EQ(rxr_eps[0].instr_id, "40");
-  EXPECT_EQ(rxr_eps[0].language, "en-US");
-  EXPECT_EQ(rxr_eps[0].split, "val_unseen");
-  EXPECT_EQ(rxr_eps[0].heading_rad, rxr[0].heading_rad);
-}
-
-TEST(Rng, IsDeterministicAndInRange) {
-  Rng a(42), b(42);
-  for (int i = 0; i < 100; ++i) EXPECT_EQ(a.next(), b.next());
-  Rng r(7);
-  std::vector<int> counts(5, 0);
-  for (int i = 0; i < 5000; ++i) {
-    const auto v = r.uniformInt(-2, 2);
-    ASSERT_GE(v, -2);
-    ASSERT_LE(v, 2);
-    ++counts[static_cast<std::size_t>(v + 2)];
-    const double u = r.uniform(1.0, 3.0);
-    ASSERT_GE(u, 1.0);
-    ASSERT_LT(u, 3.0);
-  }
-  for (int c : counts) EXPECT_GT(c, 800);
-  // Streams are independent of draws made on the parent.
-  Rng p(9);
-  const Rng f1 = p.fork(3);
-  p.next();
-  Rng f2 = p.fork(3);
-  Rng f1c = f1;
-  EXPECT_EQ(f1c.next(), f2.next());
-  const std::string id = r.hex32();
-  EXPECT_EQ(id.size(), 32u);
-  EXPECT_EQ(id.find_first_not_of("0123456789abcdef"), std::string::npos);
-  // mt19937_64's output sequence is fixed by the standard and every derived draw is our own
-  // arithmetic, so these values hold on every platform (bit-identical worlds depend on it).
-  Rng fixed(0);
-  EXPECT_EQ(fixed.next(), 16461397835623557320ULL);
-  EXPECT_EQ(fixed.uniformInt(0, 999999), 18946);
-  EXPECT_EQ(fixed.uniform01(), 0x1.8c71331052d1cp-1);
 }
 
 }  // namespace

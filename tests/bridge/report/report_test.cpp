@@ -1,0 +1,144 @@
+// Static HTML reports of run folders (bridge/report/report.h): the kind of a folder, the eval
+// and robustness sections, images that exist beside the page, escaping, and the errors.
+
+#include "bridge/report/report.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+
+#include "bridge/run/evaluation.h"
+#include "bridge/world/world.h"
+#include "sim/core/error.h"
+#include "sim/core/json_input.h"
+#include "tests/common/input_error.h"
+#include "tests/common/temp_dir_test.h"
+
+namespace navbridge::bridge {
+namespace {
+
+namespace fs = std::filesystem;
+namespace fx = navbridge::testing;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+
+// The src of every <img> in `html`.
+std::vector<std::string> imageSources(const std::string& html) {
+  std::vector<std::string> out;
+  const std::regex src("<img src=\"([^\"]+)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), src); it != std::sregex_iterator();
+       ++it) {
+    out.push_back((*it)[1]);
+  }
+  return out;
+}
+
+bool isPng(const std::string& file) {
+  return readFileText(file).substr(0, 8) == "\x89PNG\r\n\x1a\n";
+}
+
+class Report : public fx::TempDirTest {
+ protected:
+  // A teleport run of the oracle over the first episodes of the bundled world.
+  std::string evalRun(const std::string& name) {
+    WorldLoadOptions wo;
+    wo.load_mesh = false;
+    const auto episodes = loadEpisodes(loadWorld(kWorld, wo).episodesPath("val_seen_r2r"));
+    const EvalWorlds worlds = EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, false, false);
+    EvalOptions o;
+    o.bridge.mode = BridgeMode::kTeleport;
+    o.agent = "random";
+    o.max_episodes = 4;
+    o.threads = 1;
+    o.worlds = {kWorld};
+    runEvaluation(worlds, episodes, o, path(name));
+    return path(name);
+  }
+};
+
+TEST(HtmlEscape, EscapesTheFiveSpecialCharacters) {
+  EXPECT_EQ(htmlEscape(R"(<a href="x">Tom & Jerry's</a>)"),
+            "&lt;a href=&quot;x&quot;&gt;Tom &amp; Jerry&#39;s&lt;/a&gt;");
+  EXPECT_EQ(htmlEscape("plain text 1/2"), "plain text 1/2");
+  EXPECT_EQ(htmlEscape(""), "");
+}
+
+TEST_F(Report, TheKindOfAFolderComesFromItsFiles) {
+  EXPECT_EQ(fx::inputErrorOf([&] { runKind(path("absent")); }), path("absent") + ": not a folder");
+  EXPECT_THAT(fx::inputErrorOf([&] { runKind(path("")); }), HasSubstr("not a run folder"));
+  fs::create_directories(path("sweep"));
+  std::ofstream(path("sweep/robustness.csv")) << "noise,success\n0,1\n";
+  EXPECT_EQ(runKind(path("sweep")), "robustness");
+  const std::string run = evalRun("run");
+  EXPECT_EQ(runKind(run), "eval");
+  fs::create_directories(run + "/plots");
+  EXPECT_EQ(runKind(run), "eval+robustness");
+  // episodes.jsonl without a summary naming the mode is not an eval run.
+  fs::create_directories(path("half"));
+  fs::copy_file(run + "/episodes.jsonl", path("half/episodes.jsonl"));
+  EXPECT_THAT(fx::inputErrorOf([&] { runKind(path("half")); }), HasSubstr("not a run folder"));
+}
+
+TEST_F(Report, AnEvalReportHasItsTablesAndEveryImageBesideIt) {
+  const std::string run = evalRun("run");
+  // A picture of an earlier report does not linger.
+  fs::create_directories(run + "/report/images");
+  std::ofstream(run + "/report/images/stale.png") << "old";
+  const std::string index = writeReport(run, {{}, {}, 2, 500, true});
+  EXPECT_EQ(index, run + "/report/index.html");
+  const std::string html = readFileText(index);
+  EXPECT_THAT(html, HasSubstr("<!DOCTYPE html>"));
+  EXPECT_THAT(html, HasSubstr("Run kind: eval."));
+  EXPECT_THAT(html, HasSubstr("<h2>Evaluation</h2>"));
+  EXPECT_THAT(html, HasSubstr("Metrics (means)"));
+  EXPECT_THAT(html, Not(HasSubstr("<script")));
+  for (const Json& r : parseJsonLines(readFileText(run + "/episodes.jsonl"), "episodes.jsonl")) {
+    EXPECT_THAT(html, HasSubstr(r["instr_id"].get<std::string>()));
+  }
+  EXPECT_FALSE(fs::exists(run + "/report/images/stale.png"));
+  const auto sources = imageSources(html);
+  EXPECT_FALSE(sources.empty()) << "the worst episodes get maps of the recorded world";
+  for (const std::string& src : sources) {
+    EXPECT_EQ(src.rfind("images/", 0), 0u) << src;
+    const std::string file = run + "/report/" + src;
+    ASSERT_TRUE(fs::exists(file)) << src;
+    EXPECT_TRUE(isPng(file)) << src;
+  }
+}
+
+TEST_F(Report, ARobustnessReportHasTheEscapedTableAndEveryPlot) {
+  fs::create_directories(path("sweep/plots"));
+  std::ofstream(path("sweep/robustness.csv"))
+      << "profile,success\n\"drift, strong\",0.5\n<none>,1\n";
+  // Two plots (any PNG bytes will do: the report copies them).
+  const std::string png = "\x89PNG\r\n\x1a\n";
+  std::ofstream(path("sweep/plots/success.png"), std::ios::binary) << png;
+  std::ofstream(path("sweep/plots/spl.png"), std::ios::binary) << png;
+  std::ofstream(path("sweep/plots/notes.txt")) << "not a plot";
+  const std::string html = readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true}));
+  EXPECT_THAT(html, HasSubstr("<h2>Robustness</h2>"));
+  EXPECT_THAT(html, HasSubstr("<th>profile</th><th>success</th>"));
+  EXPECT_THAT(html, HasSubstr("<td>drift, strong</td><td>0.5</td>"));
+  EXPECT_THAT(html, HasSubstr("<td>&lt;none&gt;</td>"));
+  const auto sources = imageSources(html);
+  EXPECT_EQ(sources, (std::vector<std::string>{"images/robustness_spl.png",
+                                               "images/robustness_success.png"}));
+  for (const std::string& src : sources) EXPECT_TRUE(isPng(path("sweep/report/" + src)));
+}
+
+TEST_F(Report, AMalformedSummaryNamesTheFile) {
+  fs::create_directories(path("run"));
+  std::ofstream(path("run/episodes.jsonl")) << "";
+  std::ofstream(path("run/summary.json")) << "{\"mode\": ";
+  EXPECT_THAT(fx::inputErrorOf([&] { writeReport(path("run")); }),
+              HasSubstr(path("run/summary.json")));
+}
+
+}  // namespace
+}  // namespace navbridge::bridge

@@ -1,0 +1,174 @@
+// A run from its settings (bridge/run/eval_setup.h): the options the command line checks, the
+// episodes from files or the worlds' sets, the worlds, and which runs render views. Messages
+// name the options as the command line spells them.
+
+#include "bridge/run/eval_setup.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "sim/core/error.h"
+#include "tests/common/input_error.h"
+#include "tests/common/temp_dir_test.h"
+
+namespace navbridge::bridge {
+namespace {
+
+namespace fs = std::filesystem;
+namespace fx = navbridge::testing;
+using ::testing::HasSubstr;
+
+const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kConfigs = fx::sourceDir() + "/configs";
+
+EvalSettings teleportOnTheWorld() {
+  EvalSettings s;
+  s.worlds = {kWorld};
+  s.episode_sets = {"val_seen_r2r"};
+  s.mode = "teleport";
+  s.quiet = true;
+  return s;
+}
+
+std::string optionsError(const EvalSettings& s) {
+  sim::BodySpec body;
+  return fx::inputErrorOf([&] { evalOptions(s, body); });
+}
+
+TEST(EvalOptions, TheSettingsBecomeTheRunsOptions) {
+  EvalSettings s = teleportOnTheWorld();
+  s.mode = "physics";
+  s.robot = kConfigs + "/robots/../robots/vlnce.yaml";
+  s.agent = "random";
+  s.seed = 42;
+  s.max_episodes = 7;
+  s.max_actions = 12;
+  s.threads = 2;
+  s.shard = "1/3";
+  s.planner = kConfigs + "/planner/rrtconnect.yaml";
+  s.controller = kConfigs + "/controller/default.yaml";
+  s.noise = kConfigs + "/noise/locobot.yaml";
+  s.worlds = {fx::sourceDir() + "/worlds/./house_0001"};
+  sim::BodySpec body;
+  const EvalOptions o = evalOptions(s, body);
+  EXPECT_EQ(o.bridge.mode, BridgeMode::kPhysics);
+  EXPECT_EQ(o.bridge.max_actions, 12);
+  EXPECT_EQ(o.agent, "random");
+  EXPECT_EQ(o.seed, 42u);
+  EXPECT_EQ(o.max_episodes, 7);
+  EXPECT_EQ(o.threads, 2);
+  EXPECT_EQ(o.shard.index, 1);
+  EXPECT_EQ(o.shard.count, 3);
+  EXPECT_FALSE(o.progress);  // quiet
+  EXPECT_EQ(o.bridge.noise.name, "locobot");
+  EXPECT_EQ(body.name, "vlnce");
+  EXPECT_EQ(o.robot_name, "vlnce");
+  // Absolute, normalised paths for `navbridge report`.
+  EXPECT_EQ(o.robot_file, fs::path(kConfigs + "/robots/vlnce.yaml").lexically_normal().string());
+  ASSERT_EQ(o.worlds.size(), 1u);
+  EXPECT_EQ(o.worlds[0], fs::path(kWorld).lexically_normal().string());
+}
+
+TEST(EvalOptions, TeleportNeedsNoRobotAndTakesNoNoise) {
+  sim::BodySpec body;
+  body.name = "kept";
+  const EvalOptions o = evalOptions(teleportOnTheWorld(), body);
+  EXPECT_EQ(o.bridge.mode, BridgeMode::kTeleport);
+  EXPECT_EQ(o.robot_name, "kept");
+  EXPECT_EQ(o.robot_file, "");
+  EvalSettings noisy = teleportOnTheWorld();
+  noisy.noise = kConfigs + "/noise/locobot.yaml";
+  EXPECT_THAT(optionsError(noisy), HasSubstr("--noise: teleport mode has no body to be noisy"));
+}
+
+TEST(EvalOptions, BadOptionsNameTheOption) {
+  EvalSettings s = teleportOnTheWorld();
+  s.mode = "physics";
+  EXPECT_EQ(optionsError(s), "--robot: required in physics mode");
+  s.mode = "kinematic";
+  EXPECT_EQ(optionsError(s), "--robot: required in kinematic mode");
+  s = teleportOnTheWorld();
+  s.mode = "flying";
+  EXPECT_THAT(optionsError(s), HasSubstr("--mode"));
+  s = teleportOnTheWorld();
+  s.threads = -1;
+  EXPECT_EQ(optionsError(s), "--threads: must be 0 (all cores) or more");
+  s = teleportOnTheWorld();
+  s.shard = "2/2";
+  EXPECT_THAT(optionsError(s), HasSubstr("--shard: expected i/K"));
+  s.shard = "0/2";
+  s.mpi = true;
+  EXPECT_EQ(optionsError(s), "--shard: --mpi chooses the shards itself");
+  s = teleportOnTheWorld();
+  s.mode = "physics";
+  s.robot = "/nonexistent/robot.yaml";
+  EXPECT_THAT(optionsError(s), HasSubstr("/nonexistent/robot.yaml"));
+  s = teleportOnTheWorld();
+  s.controller = "/nonexistent/controller.yaml";
+  EXPECT_THAT(optionsError(s), HasSubstr("/nonexistent/controller.yaml"));
+}
+
+TEST(EvalSetup, EpisodesComeFromTheWorldsSetsAndFiles) {
+  const EvalSetup setup = loadEvalSetup(teleportOnTheWorld());
+  ASSERT_EQ(setup.episodes.size(), 36u);  // 12 paths x 3 instructions
+  EXPECT_EQ(setup.episodes[0].scan, "house_0001");
+  EXPECT_NO_THROW(setup.worlds.world("house_0001"));
+  EXPECT_TRUE(setup.worlds.graphs().find("house_0001") != nullptr);
+  // A file and a set add up.
+  EvalSettings both = teleportOnTheWorld();
+  both.episodes = {kWorld + "/episodes/val_seen_rxr.json"};
+  const EvalSetup more = loadEvalSetup(both);
+  EXPECT_GT(more.episodes.size(), setup.episodes.size());
+  EXPECT_THAT(more.episodes.front().source, HasSubstr("val_seen_rxr.json"));
+  EXPECT_THAT(more.episodes.back().source, HasSubstr("val_seen_r2r.json"));
+}
+
+TEST(EvalSetup, MissingOrConflictingSourcesNameTheOption) {
+  const auto error = [](const EvalSettings& s) {
+    return fx::inputErrorOf([&] { loadEvalSetup(s); });
+  };
+  EvalSettings s = teleportOnTheWorld();
+  s.connectivity = fx::sourceDir() + "/worlds/demo_scoring/connectivity";
+  EXPECT_THAT(error(s), HasSubstr("--world/--connectivity"));
+  s.worlds.clear();
+  EXPECT_EQ(error(s), "--episode-set: needs --world");
+  s = teleportOnTheWorld();
+  s.worlds.clear();
+  EXPECT_THAT(error(s), HasSubstr("--world/--connectivity"));
+  s = teleportOnTheWorld();
+  s.episode_sets = {"val_unseen_r2r"};
+  EXPECT_EQ(error(s), "--episode-set: no world given has a set named val_unseen_r2r");
+  s.episode_sets.clear();
+  EXPECT_EQ(error(s), "--episodes: no episodes given (or none in the sets)");
+  s.episodes = {"/nonexistent/episodes.json"};
+  EXPECT_THAT(error(s), HasSubstr("/nonexistent/episodes.json"));
+}
+
+TEST(EvalSetup, OnlyRenderingRunsAndViewAgentsGetRendering) {
+  EvalSettings s = teleportOnTheWorld();
+  const EvalSetup setup = loadEvalSetup(s);
+  EXPECT_EQ(observationRendering(s, setup.episodes, setup.body), nullptr);
+  s.render_config = kConfigs + "/render/default.yaml";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
+            "--render-config: needs --render");
+  s.render = true;
+  const auto r = observationRendering(s, setup.episodes, setup.body);
+  ASSERT_NE(r, nullptr);
+  EXPECT_EQ(r->config().features, "builtin");
+  EXPECT_EQ(r->config().render.width,
+            sim::loadRenderConfig(kConfigs + "/render/default.yaml").width);
+  EXPECT_THROW(r->makeObserver("no_such_scan"), InputError);
+  // Matterport3D-style data needs the meshes.
+  EvalSettings mp3d;
+  mp3d.connectivity = fx::sourceDir() + "/worlds/demo_scoring/connectivity";
+  EXPECT_EQ(fx::inputErrorOf([&] { makeRendering(mp3d, setup.episodes, {}); }),
+            "--scenes: --render needs scene meshes");
+  mp3d.scenes = "/nonexistent/scenes";
+  EXPECT_THAT(fx::inputErrorOf([&] { makeRendering(mp3d, setup.episodes, {}); }),
+              HasSubstr("/nonexistent/scenes: no mesh house_0001/house_0001.glb"));
+}
+
+}  // namespace
+}  // namespace navbridge::bridge
