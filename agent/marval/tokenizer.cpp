@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 
+#include "agent/marval/spm_shim.h"
 #include "sim/core/error.h"
 
 #ifndef NAVBRIDGE_SPM_MODULE_PATH
@@ -28,27 +29,9 @@ std::string lower(const std::string& s) {
 
 constexpr int kDlopenFlags = RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND;
 
-// The functions of libnavbridge_spm.so (agent/marval/spm_shim.cpp).
-struct Spm {
-  int (*train)(const char* const*, int, const char* const*, const char* const*, int, char**,
-               std::size_t*, char**) = nullptr;
-  void* (*load)(const char*, std::size_t, char**) = nullptr;
-  int (*encode)(void*, const char*, int*, int) = nullptr;
-  int (*piece_to_id)(void*, const char*) = nullptr;
-  int (*info)(void*, int) = nullptr;
-  void (*free_sp)(void*) = nullptr;
-  void (*free_buffer)(char*) = nullptr;
-};
-
-template <typename F>
-void bind(void* lib, const char* name, F& f) {
-  f = reinterpret_cast<F>(dlsym(lib, name));
-  if (!f) throw InputError("libnavbridge_spm.so", name, "missing function");
-}
-
-const Spm& spm() {
+const SpmShim& spm() {
   static std::once_flag once;
-  static Spm s;
+  static SpmShim s;
   static std::string error;
   std::call_once(once, [] {
     if (!tokenizerAvailable()) {
@@ -78,13 +61,7 @@ const Spm& spm() {
       return;
     }
     try {
-      bind(lib, "nb_spm_train", s.train);
-      bind(lib, "nb_spm_load", s.load);
-      bind(lib, "nb_spm_encode", s.encode);
-      bind(lib, "nb_spm_piece_to_id", s.piece_to_id);
-      bind(lib, "nb_spm_info", s.info);
-      bind(lib, "nb_spm_free", s.free_sp);
-      bind(lib, "nb_spm_free_buffer", s.free_buffer);
+      s = bindSpmShim(lib);
     } catch (const InputError& e) {
       error = e.what();
     }
@@ -192,5 +169,27 @@ std::vector<int> Tokenizer::encode(const std::string& text, int max_tokens) cons
 }
 
 int Tokenizer::vocabSize() const { return spm().info(sp_->sp, 0); }
+
+namespace {
+
+template <typename F>
+void bindFunction(void* lib, const char* name, F& f) {
+  f = reinterpret_cast<F>(dlsym(lib, name));
+  if (!f) throw InputError("libnavbridge_spm.so", name, "missing function");
+}
+
+}  // namespace
+
+SpmShim bindSpmShim(void* lib) {
+  SpmShim s;
+  bindFunction(lib, "nb_spm_train", s.train);
+  bindFunction(lib, "nb_spm_load", s.load);
+  bindFunction(lib, "nb_spm_encode", s.encode);
+  bindFunction(lib, "nb_spm_piece_to_id", s.piece_to_id);
+  bindFunction(lib, "nb_spm_info", s.info);
+  bindFunction(lib, "nb_spm_free", s.free_sp);
+  bindFunction(lib, "nb_spm_free_buffer", s.free_buffer);
+  return s;
+}
 
 }  // namespace navbridge::agent::marval

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "agent/marval/spm_shim.h"
 #include "agent/marval/tokenizer.h"
 #include "sim/core/error.h"
 #include "tests/common/marval_fixtures.h"
@@ -23,37 +24,14 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct Shim {
-  int (*train)(const char* const*, int, const char* const*, const char* const*, int, char**,
-               std::size_t*, char**) = nullptr;
-  void* (*load)(const char*, std::size_t, char**) = nullptr;
-  int (*encode)(void*, const char*, int*, int) = nullptr;
-  int (*piece_to_id)(void*, const char*) = nullptr;
-  int (*info)(void*, int) = nullptr;
-  void (*free_sp)(void*) = nullptr;
-  void (*free_buffer)(char*) = nullptr;
-};
-
-template <typename F>
-void bind(void* lib, const char* name, F& f) {
-  f = reinterpret_cast<F>(dlsym(lib, name));
-  ASSERT_NE(f, nullptr) << "libnavbridge_spm.so has no " << name;
-}
-
-class SpmShim : public ::testing::Test {
+class SpmShimModule : public ::testing::Test {
  protected:
   void SetUp() override {
     if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
     const std::string file = testing::binaryDir() + "/lib/libnavbridge_spm.so";
     void* lib = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND);
     ASSERT_NE(lib, nullptr) << dlerror();
-    bind(lib, "nb_spm_train", s_.train);
-    bind(lib, "nb_spm_load", s_.load);
-    bind(lib, "nb_spm_encode", s_.encode);
-    bind(lib, "nb_spm_piece_to_id", s_.piece_to_id);
-    bind(lib, "nb_spm_info", s_.info);
-    bind(lib, "nb_spm_free", s_.free_sp);
-    bind(lib, "nb_spm_free_buffer", s_.free_buffer);
+    ASSERT_NO_THROW(s_ = bindSpmShim(lib));
   }
 
   // Trains on the test corpus with `args`; returns the model bytes, or "" and sets `error`.
@@ -79,7 +57,7 @@ class SpmShim : public ::testing::Test {
     return bytes;
   }
 
-  Shim s_;
+  SpmShim s_;
 };
 
 const std::vector<std::pair<std::string, std::string>> kArgs = {{"model_type", "unigram"},
@@ -93,7 +71,7 @@ const std::vector<std::pair<std::string, std::string>> kArgs = {{"model_type", "
                                                                 {"num_threads", "1"},
                                                                 {"minloglevel", "2"}};
 
-TEST_F(SpmShim, TrainsLoadsAndEncodes) {
+TEST_F(SpmShimModule, TrainsLoadsAndEncodes) {
   std::string error;
   const std::string bytes = train(kArgs, error);
   ASSERT_FALSE(bytes.empty()) << error;
@@ -123,7 +101,7 @@ TEST_F(SpmShim, TrainsLoadsAndEncodes) {
   s_.free_sp(sp);
 }
 
-TEST_F(SpmShim, ErrorsAreReturnedAsMessages) {
+TEST_F(SpmShimModule, ErrorsAreReturnedAsMessages) {
   char* error = nullptr;
   const std::string junk = "this is not a model";
   EXPECT_EQ(s_.load(junk.data(), junk.size(), &error), nullptr);
@@ -135,7 +113,7 @@ TEST_F(SpmShim, ErrorsAreReturnedAsMessages) {
   EXPECT_THAT(message, HasSubstr("no_such_option"));
 }
 
-TEST_F(SpmShim, AModelWithoutMarvalsPiecesIsRefusedByTheTokenizer) {
+TEST_F(SpmShimModule, AModelWithoutMarvalsPiecesIsRefusedByTheTokenizer) {
   // SentencePiece's own defaults (unk 0, bos 1, eos 2), and no <mask>.
   std::string error;
   const std::string bytes = train({{"model_type", "unigram"},

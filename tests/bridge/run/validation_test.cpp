@@ -4,8 +4,11 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include <array>
 #include <filesystem>
@@ -306,14 +309,37 @@ TEST(Validation, TrajectoryThroughAWallCollidesAtTheWall) {
   EXPECT_EQ(ok.max_penetration_m, 0.0);
 }
 
-// Drives the body over every edge of `g` (from the lower node) in physics mode and counts the
-// edges where execution agrees with the verdict. Each edge is one single-edge episode of the
+// Agreement of verdicts with execution, per verdict (edges, agreeing edges).
+struct Agreement {
+  std::map<EdgeVerdict, std::pair<int, int>> by_verdict;
+  std::vector<std::string> wrong;  // "scan from_to: verdict, what execution did"
+  void add(const Agreement& o) {
+    for (const auto& [v, n] : o.by_verdict) {
+      by_verdict[v].first += n.first;
+      by_verdict[v].second += n.second;
+    }
+    wrong.insert(wrong.end(), o.wrong.begin(), o.wrong.end());
+  }
+  // Edges and agreeing edges over the verdicts that are (or are not) executable.
+  std::pair<int, int> of(bool executable) const {
+    std::pair<int, int> out{0, 0};
+    for (const auto& [v, n] : by_verdict) {
+      if (edgeExecutable(v) != executable) continue;
+      out.first += n.first;
+      out.second += n.second;
+    }
+    return out;
+  }
+};
+
+// Drives the body over every edge of `g` (from the lower node) in physics mode and counts, per
+// verdict, the edges where execution agrees with it. Each edge is one single-edge episode of the
 // embodied bridge (which plans, then drives the plan). A non-executable edge is also driven
 // along its straight segment, without the planner, and must not reach the far node either: so
 // its verdict is checked against contacts, steps and falls in Bullet, not only against the
 // planner that the bridge shares with validation.
-int physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim::BodySpec& b,
-                      const GraphValidation& g) {
+Agreement physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim::BodySpec& b,
+                            const GraphValidation& g) {
   const sim::CollisionWorld collision(scene);
   const sim::PhysicsScene physics(scene);
   EmbodiedWorld w;
@@ -329,8 +355,10 @@ int physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim:
   const Planner planner(collision, b, cfg.planner);
   sim::PhysicsWorld straight(physics, b, cfg.controller.physics);
   const NavGraphView view(graph);
-  int agree = 0;
+  Agreement agree;
   for (const auto& e : g.edges) {
+    auto& count = agree.by_verdict[e.verdict];
+    ++count.first;
     Episode ep;
     ep.instr_id = fmt::format("{}_{}", e.from, e.to);
     ep.scan = graph.scanId();
@@ -355,18 +383,17 @@ int physicsAgreements(const sim::Scene& scene, const NavGraph& graph, const sim:
       }
     }
     if (reached == edgeExecutable(e.verdict)) {
-      ++agree;
+      ++count.second;
     } else {
-      std::printf("disagreement on %s %s: verdict %s, %s\n", graph.scanId().c_str(),
-                  ep.instr_id.c_str(), edgeVerdictName(e.verdict), how.c_str());
+      agree.wrong.push_back(graph.scanId() + " " + ep.instr_id + ": " + edgeVerdictName(e.verdict) +
+                            ", " + how);
     }
   }
   return agree;
 }
 
 TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
-  int agree = 0;
-  int total = 0;
+  Agreement agree;
   {  // The rooms with obstacles and a detour: free, detour and blocked edges.
     fx::SceneBuilder b;
     RoomsWorld::rooms(b);
@@ -376,8 +403,7 @@ TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
     const sim::Scene scene = b.build("rooms");
     const auto graph = RoomsWorld::graph();
     const GraphValidation g = validateGraph(sim::CollisionWorld(scene), *graph, body(0.2), {});
-    agree += physicsAgreements(scene, *graph, body(0.2), g);
-    total += static_cast<int>(g.edges.size());
+    agree.add(physicsAgreements(scene, *graph, body(0.2), g));
   }
   // Bundled houses with the wide, low-step fetch body: free, detour, blocked and (on the stairs
   // of the two-storey house_0002) step edges.
@@ -385,13 +411,36 @@ TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
   for (const char* house : {"house_0001", "house_0002"}) {
     const World w = loadWorld(fx::sourceDir() + "/worlds/" + house);
     const GraphValidation g = validateGraph(sim::CollisionWorld(*w.scene), *w.graph, fetch, {});
-    agree += physicsAgreements(*w.scene, *w.graph, fetch, g);
-    total += static_cast<int>(g.edges.size());
+    agree.add(physicsAgreements(*w.scene, *w.graph, fetch, g));
   }
-  const double rate = static_cast<double>(agree) / total;
-  std::printf("physics agreement: %d of %d edges (%.3f)\n", agree, total, rate);
-  RecordProperty("physics_agreement", fmt::format("{:.4f}", rate));
-  EXPECT_GE(rate, 0.95);
+  for (const auto& [verdict, n] : agree.by_verdict) {
+    std::printf("physics agreement, %s: %d of %d edges\n", edgeVerdictName(verdict), n.second,
+                n.first);
+  }
+  // Per class, so that the few non-executable edges cannot hide behind the many free ones: each
+  // class has edges of more than one verdict, and every non-executable verdict is confirmed.
+  const auto [executable, executable_agree] = agree.of(true);
+  const auto [blocked, blocked_agree] = agree.of(false);
+  RecordProperty("executable_agreement", fmt::format("{}/{}", executable_agree, executable));
+  RecordProperty("non_executable_agreement", fmt::format("{}/{}", blocked_agree, blocked));
+  EXPECT_GE(agree.by_verdict[EdgeVerdict::kFree].first, 100);
+  EXPECT_GE(agree.by_verdict[EdgeVerdict::kDetour].first, 1);
+  EXPECT_GE(blocked, 6);
+  EXPECT_GE(agree.by_verdict.size(), 4u);  // free, detour and at least two kinds of blocked
+  EXPECT_GE(executable_agree, executable * 95 / 100);
+  // Every non-executable verdict is confirmed by driving, but for one known wrong verdict:
+  // validate calls the doorway edge 1-19 of house_0002 blocked for fetch, and Bullet's body
+  // drives it straight (an open bug, listed so that any other wrong verdict, or its fix,
+  // fails this test).
+  std::vector<std::string> wrong_blocked;
+  for (const auto& w : agree.wrong) {
+    if (w.find(": free,") == std::string::npos && w.find(": detour,") == std::string::npos) {
+      wrong_blocked.push_back(w);
+    }
+  }
+  EXPECT_EQ(wrong_blocked,
+            (std::vector<std::string>{"house_0002 1_19: blocked, straight drive reached"}));
+  EXPECT_EQ(blocked_agree, blocked - 1);
 }
 
 }  // namespace
