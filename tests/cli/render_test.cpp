@@ -7,7 +7,11 @@
 #include <fstream>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
+#include "bridge/world/world.h"
+#include "sim/collision.h"
+#include "sim/core/angles.h"
 #include "sim/core/json_input.h"
 #include "sim/render/render.h"
 #include "tests/common/run_command.h"
@@ -65,6 +69,53 @@ TEST_F(RenderCli, OneViewAtAPosePerViewMethod) {
                             shellQuote(smallConfig()) + " --out " + shellQuote(path("one")));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(sim::readRgbPng(path("one/rgb_view.png")).height, 24);
+}
+
+// The files the command writes hold what the camera model and the scene say: at every pixel of
+// a 7 x 5 grid, the depth PNG's range equals an FCL ray cast along the pixel's ray within 2 %
+// (1 cm), and the semantic PNG's id is the id of the object the ray hits.
+TEST_F(RenderCli, DepthAndIdPixelsMatchRayCastsThroughTheCameraModel) {
+  const double x = 3.25, y = 2.37, heading_deg = 40.0;
+  const auto r =
+      runCommand(nb() + " render --world " + shellQuote(kWorld) + " --pose " + std::to_string(x) +
+                 "," + std::to_string(y) + ",0," + std::to_string(heading_deg) +
+                 " --views 1 --method per_view" + " --depth --semantic --render-config " +
+                 shellQuote(smallConfig()) + " --out " + shellQuote(path("px")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const cv::Mat depth = cv::imread(path("px/depth_view.png"), cv::IMREAD_UNCHANGED);
+  const cv::Mat ids = cv::imread(path("px/semantic_view.png"), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  ASSERT_EQ(ids.type(), CV_16UC1);
+  ASSERT_EQ(depth.cols, 32);
+  ASSERT_EQ(depth.rows, 24);
+  const bridge::World world = bridge::loadWorld(kWorld);
+  const sim::CollisionWorld collision(*world.scene);
+  sim::RenderConfig config;
+  config.width = 32;
+  config.height = 24;
+  // The default body of `render --pose`: its camera 1.25 m above the floor point.
+  const sim::CameraPose pose{{x, y, 1.25}, degToRad(heading_deg), 0.0};
+  int hits = 0;
+  for (int v = 2; v < 24; v += 5) {
+    for (int u = 2; u < 32; u += 5) {
+      SCOPED_TRACE(::testing::Message() << "pixel " << u << ", " << v);
+      const Eigen::Vector3d ray = sim::pixelRay(config, pose, u + 0.5, v + 0.5);
+      const double cos_axis =
+          ray.dot(sim::cameraRotation(pose.heading_rad, pose.elevation_rad).col(2));
+      const sim::RayHit hit = collision.castRay(pose.p_WC, pose.p_WC + 30.0 * ray);
+      const double depth_m = depth.at<std::uint16_t>(v, u) / 4000.0;
+      const int id = ids.at<std::uint16_t>(v, u);
+      if (!hit.hit) {
+        EXPECT_EQ(depth_m, 0.0);
+        EXPECT_EQ(id, 0);
+        continue;
+      }
+      ++hits;
+      EXPECT_NEAR(depth_m / cos_axis, hit.distance_m, std::max(0.01, 0.02 * hit.distance_m));
+      EXPECT_EQ(id, hit.object_id < 0 ? 1 : hit.object_id + 2);
+    }
+  }
+  EXPECT_GE(hits, 30);
 }
 
 TEST_F(RenderCli, BareSceneAtAPose) {
