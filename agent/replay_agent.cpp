@@ -1,5 +1,7 @@
 #include "agent/replay_agent.h"
 
+#include <cmath>
+
 #include "sim/core/rng.h"
 
 namespace navbridge::agent {
@@ -27,6 +29,28 @@ Action ReplayAgent::act(const Observation& obs) {
 Action RandomAgent::act(const Observation& obs) {
   if (obs.candidates.empty() || random::canonical(rng_) < stop_probability_) return Action::Stop();
   return Action::MoveTo(static_cast<int>(random::uniformIndex(rng_, obs.candidates.size())));
+}
+
+void WalkerAgent::reset(const EpisodeStart& start) {
+  moves_ = 0;
+  visited_ = {start.start_viewpoint_id};
+}
+
+Action WalkerAgent::act(const Observation& obs) {
+  visited_.insert(obs.viewpoint_id);
+  if (moves_ >= max_moves_) return Action::Stop();
+  int best = -1;
+  for (std::size_t k = 0; k < obs.candidates.size(); ++k) {
+    const Candidate& c = obs.candidates[k];
+    if (visited_.count(c.viewpoint_id)) continue;
+    if (best < 0 || std::abs(c.rel_heading_rad) <
+                        std::abs(obs.candidates[static_cast<std::size_t>(best)].rel_heading_rad)) {
+      best = static_cast<int>(k);
+    }
+  }
+  if (best < 0) return Action::Stop();
+  ++moves_;
+  return Action::MoveTo(best);
 }
 
 }  // namespace navbridge::agent

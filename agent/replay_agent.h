@@ -1,8 +1,10 @@
 #pragma once
 
-// Agents that need no model: replay of a given viewpoint path, and a seeded random walker.
+// Agents that need no model: replay of a given viewpoint path, a seeded random walker, and a
+// language-free walker (the baseline that shows what an instruction adds).
 
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -41,6 +43,22 @@ class RandomAgent : public Agent {
  private:
   double stop_probability_;
   std::mt19937_64 rng_;
+};
+
+/// Ignores the instruction: moves to the candidate closest to straight ahead (smallest
+/// |rel_heading|, ties to the lower index) that it has not stood on in this episode, and stops
+/// after `max_moves` moves or when every candidate has been visited. Deterministic.
+class WalkerAgent : public Agent {
+ public:
+  explicit WalkerAgent(int max_moves = 6) : max_moves_(max_moves) {}
+  std::string name() const override { return "walker"; }
+  void reset(const EpisodeStart& start) override;
+  Action act(const Observation& obs) override;
+
+ private:
+  int max_moves_;
+  int moves_ = 0;
+  std::set<std::string> visited_;
 };
 
 }  // namespace navbridge::agent

@@ -11,7 +11,9 @@
 namespace navbridge::bridge {
 
 const char* AgentFactory::kHelp =
-    "oracle, random, noisy:P (the oracle with a wrong move at probability P), replay:FILE (an "
+    "oracle, random, walker (language-free: straight ahead to unvisited nodes, stops after 6 "
+    "moves; walker:N after N), noisy:P (the oracle with a wrong move at probability P), "
+    "replay:FILE (an "
     "R2R submission), dagger (MARVAL's DAgger expert; also expert) or cmd:PROGRAM ARGS... (an "
     "external agent over JSON lines, docs/agent-protocol.md; cmd@S:... sets a per-step timeout "
     "of S seconds, default 30) or marval:CHECKPOINT (the MARVAL transformer, e.g. "
@@ -29,6 +31,17 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     kind_ = Kind::kOracle;
   } else if (spec == "random") {
     kind_ = Kind::kRandom;
+  } else if (spec == "walker" || spec.rfind("walker:", 0) == 0) {
+    kind_ = Kind::kWalker;
+    if (spec != "walker") {
+      const std::string n = spec.substr(7);
+      char* end = nullptr;
+      const long moves = std::strtol(n.c_str(), &end, 10);
+      if (n.empty() || *end != '\0' || moves < 1 || moves > 1000) {
+        throw InputError("--agent", "", "walker:N needs a number of moves N in 1..1000, got " + n);
+      }
+      walker_moves_ = static_cast<int>(moves);
+    }
   } else if (spec.rfind("noisy:", 0) == 0) {
     kind_ = Kind::kNoisy;
     char* end = nullptr;
@@ -74,10 +87,11 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     // The workers run episodes side by side; a thread each is the fastest (threads.h).
     marval.set_compute_threads(1, 1);
   } else {
-    throw InputError("--agent", "",
-                     "expected oracle, random, noisy:P, replay:FILE, dagger, cmd:PROGRAM or "
-                     "marval:CHECKPOINT, got " +
-                         spec);
+    throw InputError(
+        "--agent", "",
+        "expected oracle, random, walker, noisy:P, replay:FILE, dagger, cmd:PROGRAM or "
+        "marval:CHECKPOINT, got " +
+            spec);
   }
 }
 
@@ -92,6 +106,8 @@ std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
       return std::make_unique<agent::OracleAgent>(graph, episode.path);
     case Kind::kRandom:
       return std::make_unique<agent::RandomAgent>();
+    case Kind::kWalker:
+      return std::make_unique<agent::WalkerAgent>(walker_moves_);
     case Kind::kNoisy:
       return std::make_unique<agent::NoisyOracleAgent>(graph, episode.path, noise_);
     case Kind::kReplay:

@@ -5,6 +5,7 @@
 //
 //   oracle        follows the reference path, then the shortest path to the goal;
 //   random        a uniformly chosen candidate (or STOP) at every step;
+//   walker[:N]    language-free: straight ahead to unvisited nodes, STOP after N moves (6);
 //   noisy:P       the oracle, with a wrong move at probability P;
 //   replay:FILE   the trajectories of an R2R submission (one per episode);
 //   dagger        the DAgger expert of MARVAL (agent/dagger_expert.h; also `expert`);
@@ -55,10 +56,11 @@ class AgentFactory {
   static const char* kHelp;
 
  private:
-  enum class Kind { kOracle, kRandom, kNoisy, kReplay, kDagger, kExternal, kMarval };
+  enum class Kind { kOracle, kRandom, kWalker, kNoisy, kReplay, kDagger, kExternal, kMarval };
   std::string spec_;
   Kind kind_ = Kind::kOracle;
   double noise_ = 0.0;
+  int walker_moves_ = 6;
   std::unordered_map<std::string, std::vector<std::string>> replay_;
   // External agents: idle processes, shared by every agent the factory makes (one per worker).
   std::shared_ptr<agent::AgentProcessPool> pool_;

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sim/core/angles.h"
+
 namespace navbridge::agent {
 namespace {
 
@@ -54,6 +60,33 @@ TEST(RandomAgent, SameSeedSameChoices) {
   EXPECT_GT(moves, 60);
   EXPECT_LT(moves, 100);
   EXPECT_TRUE(a.act(at("s", {})).stop);
+}
+
+// Candidates with relative headings (degrees): the walker's view of a node.
+Observation around(const std::string& vp,
+                   const std::vector<std::pair<std::string, double>>& candidates) {
+  Observation o;
+  o.viewpoint_id = vp;
+  for (const auto& [id, deg] : candidates)
+    o.candidates.push_back({id, deg * kPi / 180.0, 0.0, 1.0});
+  return o;
+}
+
+TEST(WalkerAgent, GoesStraightestToUnvisitedNodesAndStopsAfterItsMoves) {
+  WalkerAgent w(3);
+  w.reset({"1_0", "scan", "ignored", "s", 0.0, 0});
+  // The straightest candidate, whatever the instruction says.
+  EXPECT_EQ(w.act(around("s", {{"a", 40.0}, {"b", -10.0}, {"c", 90.0}})).candidate, 1);
+  // Never back to where it stood (s), even when that is straight ahead.
+  EXPECT_EQ(w.act(around("b", {{"s", 0.0}, {"d", -120.0}, {"e", 60.0}})).candidate, 2);
+  // Ties go to the lower index.
+  EXPECT_EQ(w.act(around("e", {{"f", 30.0}, {"g", -30.0}})).candidate, 0);
+  // Three moves made: it stops.
+  EXPECT_TRUE(w.act(around("f", {{"h", 0.0}})).stop);
+  // A new episode starts afresh; only visited candidates: stop.
+  w.reset({"2_0", "scan", "", "s", 0.0, 0});
+  EXPECT_EQ(w.act(around("s", {{"a", 5.0}})).candidate, 0);
+  EXPECT_TRUE(w.act(around("a", {{"s", 0.0}})).stop);
 }
 
 }  // namespace

@@ -50,6 +50,8 @@ class AgentFactoryTest : public fx::TempDirTest {
 TEST_F(AgentFactoryTest, EverySpecMakesItsKindOfAgent) {
   EXPECT_EQ(agentName("oracle"), "oracle");
   EXPECT_EQ(agentName("random"), "random");
+  EXPECT_EQ(agentName("walker"), "walker");
+  EXPECT_EQ(agentName("walker:3"), "walker");
   EXPECT_EQ(agentName("noisy:0.25"), "noisy-oracle");
   EXPECT_EQ(agentName("noisy:0"), "noisy-oracle");
   EXPECT_EQ(agentName("noisy:1"), "noisy-oracle");
@@ -93,13 +95,15 @@ TEST_F(AgentFactoryTest, BadSpecsNameTheAgentOption) {
   EXPECT_EQ(errorOf("noisy:"), "--agent: noisy:P needs a probability P in [0, 1], got ");
   EXPECT_EQ(errorOf("noisy:often"), "--agent: noisy:P needs a probability P in [0, 1], got often");
   EXPECT_EQ(errorOf("cmd:"), "--agent: cmd:PROGRAM needs a program");
+  EXPECT_EQ(errorOf("walker:0"), "--agent: walker:N needs a number of moves N in 1..1000, got 0");
+  EXPECT_EQ(errorOf("walker:x"), "--agent: walker:N needs a number of moves N in 1..1000, got x");
   EXPECT_THAT(errorOf("cmd@:python3"), HasSubstr("--agent: cmd@S:PROGRAM needs a timeout S"));
   EXPECT_THAT(errorOf("cmd@-1:python3"), HasSubstr("needs a timeout S in seconds (> 0)"));
   EXPECT_THAT(errorOf("cmd@2"), HasSubstr("needs a timeout S"));
   EXPECT_EQ(errorOf("marval:"), "--agent: marval:CHECKPOINT needs a file");
   EXPECT_THAT(errorOf("marval:" + path("absent.pt")), HasSubstr("not found"));
   const std::string unknown = errorOf("smart");
-  EXPECT_THAT(unknown, HasSubstr("--agent: expected oracle, random, noisy:P, replay:FILE"));
+  EXPECT_THAT(unknown, HasSubstr("--agent: expected oracle, random, walker, noisy:P, replay:FILE"));
   EXPECT_THAT(unknown, HasSubstr("got smart"));
   EXPECT_THAT(errorOf("Oracle"), HasSubstr("got Oracle"));
 }
@@ -125,8 +129,8 @@ TEST_F(AgentFactoryTest, OnlyMarvalNeedsViews) {
 }
 
 TEST(AgentFactoryHelp, NamesEveryKind) {
-  for (const char* kind : {"oracle", "random", "noisy:P", "replay:FILE", "dagger", "expert",
-                           "cmd:PROGRAM", "cmd@S", "marval:CHECKPOINT"}) {
+  for (const char* kind : {"oracle", "random", "walker", "noisy:P", "replay:FILE", "dagger",
+                           "expert", "cmd:PROGRAM", "cmd@S", "marval:CHECKPOINT"}) {
     EXPECT_THAT(AgentFactory::kHelp, HasSubstr(kind));
   }
 }
