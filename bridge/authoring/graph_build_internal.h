@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "bridge/authoring/graph_build.h"
+#include "sim/core/parallel.h"
 
 namespace navbridge::bridge::graph_build_internal {
 
@@ -24,31 +25,23 @@ inline unsigned threadCount(unsigned threads) {
   return threads;
 }
 
-// Runs fn(k) for k in [0, n) on `threads` threads; work items are independent, so the result
-// does not depend on the thread count. Progress goes through one mutex, about 200 times a run.
+// Runs fn(k) for k in [0, n) on `threads` threads (sim/core/parallel.h); work items are
+// independent, so the result does not depend on the thread count. Progress goes through one
+// mutex, about 200 times a run.
 template <typename F>
 void parallelFor(std::size_t n, unsigned threads, const char* stage,
                  const GraphBuildProgress& progress, F&& fn) {
-  std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
   const std::size_t every = std::max<std::size_t>(1, n / 200);
-  auto work = [&] {
-    for (std::size_t k = next++; k < n; k = next++) {
-      fn(k);
-      const std::size_t d = ++done;
-      if (progress && (d % every == 0 || d == n)) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(stage, d, n);
-      }
+  navbridge::parallelFor(n, threadCount(threads), [&](std::size_t k) {
+    fn(k);
+    const std::size_t d = ++done;
+    if (progress && (d % every == 0 || d == n)) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(stage, d, n);
     }
-  };
-  const unsigned t =
-      std::min<unsigned>(threadCount(threads), static_cast<unsigned>(std::max<std::size_t>(n, 1)));
-  std::vector<std::thread> pool;
-  for (unsigned k = 1; k < t; ++k) pool.emplace_back(work);
-  work();
-  for (std::thread& th : pool) th.join();
+  });
 }
 
 struct UnionFind {

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
 #include "sim/core/error.h"
 #include "sim/core/rng.h"
@@ -411,6 +412,15 @@ PlanResult Planner::plan(const Eigen::Vector3d& p_W_start, const Eigen::Vector3d
   const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
       iterations, ob::timedPlannerTerminationCondition(config_.max_time_s));
   const ob::PlannerStatus status = planner->solve(ptc);
+  if (status != ob::PlannerStatus::EXACT_SOLUTION &&
+      iterations.getTimesCalled() < static_cast<unsigned>(config_.max_iterations)) {
+    // The wall-clock guard, not the iteration budget, ended the query: a no-plan here would
+    // depend on the machine's load. It stops the episode (or the validation) instead.
+    throw std::runtime_error(fmt::format(
+        "planner: the wall-clock guard of {} s (max_time_s) ended a query after {} of {} "
+        "iterations; the machine is too loaded or max_time_s too small for max_iterations",
+        config_.max_time_s, iterations.getTimesCalled(), config_.max_iterations));
+  }
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.status = PlanStatus::kNoPlan;
     result.reason = fmt::format(

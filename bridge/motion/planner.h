@@ -43,8 +43,8 @@ const char* plannerAlgorithmName(PlannerAlgorithm algorithm);
 struct PlannerConfig {
   PlannerAlgorithm algorithm = PlannerAlgorithm::kRrtConnect;
   int max_iterations = 1000;  ///< OMPL planner iterations per query.
-  /// Wall-clock guard on top of the iteration budget; set well above what the iterations take,
-  /// so that the (deterministic) iteration budget ends every query in practice.
+  /// Wall-clock guard on top of the iteration budget; set well above what the iterations take.
+  /// A query it ends before the budget is spent throws std::runtime_error (never a no-plan).
   double max_time_s = 5.0;
   double resolution_m = 0.1;     ///< spacing of surface samples along motions.
   double bounds_margin_m = 6.0;  ///< sampling box: start/goal box grown by this margin.

@@ -10,6 +10,7 @@
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/core/parallel.h"
 #include "sim/pose.h"
 
 namespace navbridge::bridge {
@@ -197,20 +198,11 @@ GraphValidation validateGraph(const sim::CollisionWorld& world, const NavGraph& 
   // The collision world, graph and planner queries are const and thread-safe; each worker takes
   // the next edge and writes only its own slot.
   out.edges.resize(pending.size());
-  std::atomic<std::size_t> next{0};
-  auto worker = [&] {
-    for (std::size_t k = next++; k < pending.size(); k = next++) {
-      out.edges[k] =
-          validateEdge(world, graph, body, pending[k].first, pending[k].second, config, objects);
-      if (config.progress != nullptr) config.progress->tick();
-    }
-  };
-  unsigned n = config.threads ? config.threads : std::max(1u, std::thread::hardware_concurrency());
-  n = static_cast<unsigned>(std::min<std::size_t>(n, std::max<std::size_t>(pending.size(), 1)));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < n; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  parallelFor(pending.size(), config.threads, [&](std::size_t k) {
+    out.edges[k] =
+        validateEdge(world, graph, body, pending[k].first, pending[k].second, config, objects);
+    if (config.progress != nullptr) config.progress->tick();
+  });
   return out;
 }
 

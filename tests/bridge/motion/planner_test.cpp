@@ -1,5 +1,6 @@
 #include "bridge/motion/planner.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "sim/body_spec.h"
@@ -74,6 +75,25 @@ TEST(Planner, WallWithoutOpeningHasNoPlanAndNamesTheWall) {
   EXPECT_EQ(plan.blocking_object, fx::kWallObjectId);
   EXPECT_EQ(plan.blocking_cause, "collision");
   EXPECT_NE(plan.reason.find("no path"), std::string::npos) << plan.reason;
+}
+
+// Only the iteration budget decides: when the wall-clock guard ends a query first, the query
+// is an error, not a no-plan that would depend on the machine's load.
+TEST(Planner, TheWallClockGuardNeverDecidesAResult) {
+  const sim::CollisionWorld world(fx::wallScene(3.0));
+  PlannerConfig cfg;
+  cfg.max_iterations = 1000000000;
+  cfg.max_time_s = 1e-3;
+  const sim::BodySpec b = body();  // the planner keeps a reference
+  const Planner planner(world, b, cfg);
+  try {
+    planner.plan({0, 0, 0}, {0, 6, 0}, 1);
+    FAIL() << "the guard's end of a query was taken as a result";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("wall-clock guard of 0.001 s (max_time_s)"));
+  }
+  // A straight segment needs no OMPL and is never cut short.
+  EXPECT_EQ(planner.plan({0, 0, 0}, {0, 2, 0}, 1).status, PlanStatus::kPlanned);
 }
 
 TEST(Planner, DetoursThroughADoorwayDeterministically) {
