@@ -82,8 +82,8 @@ double number(const YAML::Node& node, const std::string& source, const std::stri
   if (first != last && *first == '+') ++first;
   double v = 0.0;
   const std::string_view body(first, static_cast<std::size_t>(last - first));
-  for (const char* special : {".inf", ".Inf", ".INF", "-.inf", "-.Inf", "-.INF", ".nan", ".NaN",
-                              ".NAN"}) {
+  for (const char* special :
+       {".inf", ".Inf", ".INF", "-.inf", "-.Inf", "-.INF", ".nan", ".NaN", ".NAN"}) {
     if (body == special) throw InputError(source, field, "expected a finite number, got " + s);
   }
   const auto [end, ec] = std::from_chars(first, last, v);

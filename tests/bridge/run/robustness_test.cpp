@@ -55,7 +55,7 @@ class RobustnessLevels : public navbridge::testing::TempDirTest {
 
 TEST_F(RobustnessLevels, MeanOverEpisodesOfTheMeanOverSeedsWithADeterministicInterval) {
   const std::vector<std::string> dirs = {seedRun("s1", {1, 1, 0, 0, 1, 0, 1, 1, 0, 1}),
-                                        seedRun("s2", {1, 0, 0, 1, 1, 1, 0, 1, 0, 0})};
+                                         seedRun("s2", {1, 0, 0, 1, 1, 1, 0, 1, 0, 0})};
   const RobustnessRow row = aggregateLevel(dirs, 500, 7);
   EXPECT_EQ(row.seeds, 2);
   EXPECT_EQ(row.episodes, 10);
