@@ -13,6 +13,8 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "sim/core/json_input.h"
+
 namespace navbridge::agent {
 namespace {
 
@@ -21,8 +23,19 @@ using Clock = std::chrono::steady_clock;
 
 constexpr std::size_t kMaxLineBytes = 64u << 20;  // a reply longer than this is garbage
 
+// The start of a reply for an error message. The reason ends up in a JSON record, so it must be
+// valid UTF-8 whatever the agent wrote: invalid bytes are escaped, and the cut at 200 bytes
+// never splits a character.
 std::string brief(const std::string& text) {
-  std::string out = text.size() > 200 ? text.substr(0, 200) + "..." : text;
+  std::string out;
+  const std::string safe = escapeInvalidUtf8(text);
+  if (safe.size() > 200) {
+    std::size_t cut = 200;
+    while (cut > 0 && (static_cast<unsigned char>(safe[cut]) & 0xC0) == 0x80) --cut;
+    out = safe.substr(0, cut) + "...";
+  } else {
+    out = safe;
+  }
   for (char& c : out) {
     if (static_cast<unsigned char>(c) < 0x20) c = ' ';
   }
@@ -69,6 +82,8 @@ AgentProcess::AgentProcess(const ExternalAgentOptions& options) : options_(optio
   if (pid < 0)
     throw ExternalAgentError(std::string("external agent: fork: ") + std::strerror(errno));
   if (pid == 0) {
+    // Its own process group, so that whatever it forks is ended with it (terminate()).
+    ::setpgid(0, 0);
     ::dup2(to_child[0], 0);
     ::dup2(from_child[1], 1);
     ::execvp(args[0], args.data());
@@ -77,6 +92,7 @@ AgentProcess::AgentProcess(const ExternalAgentOptions& options) : options_(optio
     ::_exit(127);
   }
   pid_ = pid;
+  ::setpgid(pid_, pid_);  // also here, so the group exists before we might kill it
   ::close(to_child[0]);
   ::close(from_child[1]);
   ::close(exec_error[1]);
@@ -86,11 +102,9 @@ AgentProcess::AgentProcess(const ExternalAgentOptions& options) : options_(optio
   const ssize_t n = ::read(exec_error[0], &e, sizeof e);
   ::close(exec_error[0]);
   if (n == static_cast<ssize_t>(sizeof e)) {
-    ::waitpid(pid_, &wait_status_, 0);
-    reaped_ = true;
     terminate();
-    throw ExternalAgentError("external agent: cannot start " + options_.argv[0] + ": " +
-                             std::strerror(e));
+    throw ExternalAgentError("external agent: cannot start " + escapeInvalidUtf8(options_.argv[0]) +
+                             ": " + std::strerror(e));
   }
   // The handshake; on failure the process is ended here (a throwing constructor runs no
   // destructor).
@@ -132,30 +146,36 @@ void AgentProcess::terminate() {
   if (in_fd_ >= 0) ::close(in_fd_);
   if (out_fd_ >= 0) ::close(out_fd_);
   in_fd_ = out_fd_ = -1;
-  if (pid_ > 0 && !reaped_) {
-    // A well-behaved agent exits when its stdin closes; give it a second, then kill it.
-    for (int i = 0; i < 100; ++i) {
-      if (::waitpid(pid_, &wait_status_, WNOHANG) == pid_) {
-        reaped_ = true;
-        return;
-      }
-      ::usleep(10000);
-    }
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, &wait_status_, 0);
-    reaped_ = true;
-  }
+  if (pid_ <= 1 || reaped_) return;
+  // A well-behaved agent exits when its stdin closes; give it a second, then kill it.
+  for (int i = 0; i < 100 && !hasExited(); ++i) ::usleep(10000);
+  reap();
+}
+
+bool AgentProcess::hasExited() {
+  if (reaped_) return true;
+  siginfo_t info{};
+  return ::waitid(P_PID, static_cast<id_t>(pid_), &info, WEXITED | WNOHANG | WNOWAIT) == 0 &&
+         info.si_pid == pid_;
+}
+
+void AgentProcess::reap() {
+  if (reaped_) return;
+  // Whatever the agent forked (its process group, led by pid_) ends with it. The leader is
+  // reaped only afterwards: until then its pid, and so the group id, cannot be reused.
+  ::kill(-pid_, SIGKILL);
+  ::kill(pid_, SIGKILL);  // in case it left the group
+  ::waitpid(pid_, &wait_status_, 0);
+  reaped_ = true;
 }
 
 std::string AgentProcess::exitDescription() {
-  if (!reaped_) {
-    // Give an exiting process a moment to be reaped, so the reason names its exit.
-    for (int i = 0; i < 50 && !reaped_; ++i) {
-      if (::waitpid(pid_, &wait_status_, WNOHANG) == pid_) {
-        reaped_ = true;
-      } else {
-        ::usleep(2000);
-      }
+  // Give an exiting process a moment to be reaped, so the reason names its exit.
+  for (int i = 0; i < 50 && !reaped_; ++i) {
+    if (hasExited()) {
+      reap();
+    } else {
+      ::usleep(2000);
     }
   }
   if (!reaped_) return "closed its stdout";
@@ -169,8 +189,8 @@ std::string AgentProcess::exitDescription() {
 }
 
 void AgentProcess::fail(const std::string& what) {
-  throw ExternalAgentError("external agent " + options_.argv[0] + " (pid " + std::to_string(pid_) +
-                           ") " + what);
+  throw ExternalAgentError("external agent " + escapeInvalidUtf8(options_.argv[0]) + " (pid " +
+                           std::to_string(pid_) + ") " + what);
 }
 
 void AgentProcess::send(const std::string& line) {
@@ -217,6 +237,22 @@ std::string AgentProcess::receive(double timeout_s) {
   }
 }
 
+std::string AgentProcess::unaskedOutput() {
+  if (out_fd_ < 0) return buffer_;
+  while (buffer_.size() <= kMaxLineBytes) {
+    pollfd p{out_fd_, POLLIN, 0};
+    const int r = ::poll(&p, 1, 0);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0 || (p.revents & POLLIN) == 0) break;
+    char chunk[65536];
+    const ssize_t n = ::read(out_fd_, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // end of output: reported by the next receive()
+    buffer_.append(chunk, static_cast<std::size_t>(n));
+  }
+  return buffer_;
+}
+
 std::unique_ptr<AgentProcess> AgentProcessPool::acquire() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -245,12 +281,17 @@ ExternalAgent::ExternalAgent(std::shared_ptr<AgentProcessPool> pool,
     : pool_(std::move(pool)), reference_(std::move(reference)) {}
 
 ExternalAgent::~ExternalAgent() {
-  if (process_) pool_->release(std::move(process_));
+  // A process that wrote more than it was asked for is out of step: it is ended, not reused.
+  if (process_ && process_->unaskedOutput().empty()) pool_->release(std::move(process_));
 }
 
 std::string ExternalAgent::name() const {
   const std::string& program = pool_->options().argv.front();
-  return "cmd:" + program.substr(program.find_last_of('/') + 1);
+  return "cmd:" + escapeInvalidUtf8(program.substr(program.find_last_of('/') + 1));
+}
+
+std::string ExternalAgent::program() const {
+  return escapeInvalidUtf8(pool_->options().argv.front());
 }
 
 void ExternalAgent::fail(const std::string& reason) {
@@ -271,6 +312,11 @@ void ExternalAgent::reset(const EpisodeStart& start) {
               {"heading", start.heading_rad},
               {"seed", start.seed}};
     if (process_->wantsReference()) j["reference"] = reference_;
+    const std::string extra = process_->unaskedOutput();
+    if (!extra.empty()) {
+      fail("external agent " + program() + " wrote output nobody asked for before episode " +
+           start.instr_id + " (protocol out of sync): " + brief(extra));
+    }
     process_->send(j.dump());
   } catch (const ExternalAgentError& e) {
     fail(e.what());
@@ -295,6 +341,11 @@ Action ExternalAgent::act(const Observation& obs) {
                   {"candidates", cands},
                   {"history", history_}};
   std::string reply;
+  const std::string extra = process_->unaskedOutput();
+  if (!extra.empty()) {
+    fail("external agent " + program() + " wrote output nobody asked for before step " +
+         std::to_string(obs.step) + " (protocol out of sync): " + brief(extra));
+  }
   try {
     process_->send(j.dump());
     reply = process_->receive(pool_->options().step_timeout_s);
@@ -302,8 +353,8 @@ Action ExternalAgent::act(const Observation& obs) {
     fail(std::string(e.what()) + " at step " + std::to_string(obs.step));
   }
   history_.push_back(obs.viewpoint_id);
-  const std::string where = "external agent " + pool_->options().argv.front() + " answered step " +
-                            std::to_string(obs.step) + " with ";
+  const std::string where =
+      "external agent " + program() + " answered step " + std::to_string(obs.step) + " with ";
   Json r;
   try {
     r = Json::parse(reply);
@@ -312,6 +363,11 @@ Action ExternalAgent::act(const Observation& obs) {
   }
   if (!r.is_object() || !r.contains("action")) {
     fail(where + "no \"action\" (garbage): " + brief(reply));
+  }
+  // The optional "step" of a reply names the step it answers (docs/agent-protocol.md).
+  if (r.contains("step") &&
+      !(r["step"].is_number_integer() && r["step"].get<long long>() == obs.step)) {
+    fail(where + "a reply for step " + brief(r["step"].dump()) + " (protocol out of sync)");
   }
   const Json& a = r["action"];
   if (a.is_string() && a.get<std::string>() == "stop") return Action::Stop();

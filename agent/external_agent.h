@@ -7,10 +7,14 @@
 //   navbridge -> agent   {"type":"reset",...}                    (no reply)
 //   navbridge -> agent   {"type":"step",...}                     agent -> {"action":"stop"|K}
 //
-// Failures (the program cannot start, exits, closes its stdout, misses the per-step timeout, or
-// answers something that is not a valid reply) throw ExternalAgentError with the reason; the
+// Failures (the program cannot start, exits, closes its stdout, misses the per-step timeout,
+// answers something that is not a valid reply — invalid UTF-8 included — or writes a line nobody
+// asked for, which puts it out of step) throw ExternalAgentError with the reason; the
 // process is then killed and not reused, and the next episode starts a fresh one. The bridge
 // records the reason as the episode's error (end "error") and the run goes on.
+//
+// Each process runs in its own process group; ending it (terminate) kills the whole group, so
+// helpers the agent forked do not outlive it.
 //
 // Processes are pooled: an ExternalAgent takes an idle process from its pool at reset (or starts
 // one) and gives it back, healthy, when it is destroyed, so each worker thread keeps one process
@@ -63,6 +67,9 @@ class AgentProcess {
   /// Reads one line, waiting at most `timeout_s`; throws ExternalAgentError on exit, EOF or
   /// timeout.
   std::string receive(double timeout_s);
+  /// What the process has written that no receive() has taken yet (reads what is ready, never
+  /// waits). Anything here before a request means the process is out of step with the protocol.
+  std::string unaskedOutput();
 
   /// From the hello reply.
   const std::string& agentName() const { return name_; }
@@ -74,6 +81,8 @@ class AgentProcess {
   std::string exitDescription();
   void handshake();
   void terminate();  // closes the pipes, then ends and reaps the process
+  bool hasExited();  // without reaping: an exited leader keeps its process group id taken
+  void reap();       // kills the process group, then reaps the leader
 
   ExternalAgentOptions options_;
   int pid_ = -1;
@@ -117,6 +126,7 @@ class ExternalAgent : public Agent {
 
  private:
   [[noreturn]] void fail(const std::string& reason);
+  std::string program() const;  // argv[0], escaped for messages
 
   std::shared_ptr<AgentProcessPool> pool_;
   std::vector<std::string> reference_;

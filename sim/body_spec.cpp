@@ -59,6 +59,25 @@ std::string numberText(double value) {
                    std::string("expected ") + expected + ", got " + numberText(file_value));
 }
 
+// Physical upper bounds, in file units (docs/formats.md, "Robot files"). Bodies beyond them are
+// typos or hostile files; they would make collision grids and physics run without bound.
+constexpr double kMaxRadiusM = 2.0;
+constexpr double kMaxHeightM = 3.0;
+constexpr double kMaxMassKg = 2000.0;
+constexpr double kMaxStepHeightM = 1.0;
+constexpr double kMaxLinearVelocityMps = 10.0;
+constexpr double kMaxAngularVelocityDegps = 1000.0;
+constexpr double kMaxLinearAccelerationMps2 = 50.0;
+constexpr double kMaxAngularAccelerationDegps2 = 10000.0;
+
+void atMost(const std::string& source, const char* key, double max, const char* unit,
+            double file_value) {
+  if (file_value <= max) return;
+  throw InputError(
+      source, key,
+      "expected at most " + numberText(max) + " " + unit + ", got " + numberText(file_value));
+}
+
 }  // namespace
 
 const char* driveTypeName(DriveType drive) {
@@ -69,21 +88,26 @@ void validateBodySpec(const BodySpec& s, const std::string& source) {
   const double to_deg = radToDeg(1.0);
   auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (s.name.empty()) throw InputError(source, "name", "expected a non-empty name");
+  requireUtf8(s.name, source, "name");
   if (!finite_positive(s.radius_m)) {
     outOfRange(source, "radius_m", "a positive number of metres", s.radius_m);
   }
+  atMost(source, "radius_m", kMaxRadiusM, "metres", s.radius_m);
   if (!finite_positive(s.height_m)) {
     outOfRange(source, "height_m", "a positive number of metres", s.height_m);
   }
+  atMost(source, "height_m", kMaxHeightM, "metres", s.height_m);
   if (!finite_positive(s.mass_kg)) {
     outOfRange(source, "mass_kg", "a positive number of kilograms", s.mass_kg);
   }
+  atMost(source, "mass_kg", kMaxMassKg, "kilograms", s.mass_kg);
   if (!std::isfinite(s.max_step_height_m) || s.max_step_height_m < 0.0 ||
       s.max_step_height_m >= s.height_m) {
     outOfRange(source, "max_step_height_m",
                ("metres in [0, height_m = " + numberText(s.height_m) + ")").c_str(),
                s.max_step_height_m);
   }
+  atMost(source, "max_step_height_m", kMaxStepHeightM, "metres", s.max_step_height_m);
   if (!std::isfinite(s.max_slope_rad) || s.max_slope_rad < 0.0 || s.max_slope_rad >= kPi / 2.0) {
     outOfRange(source, "max_slope_deg", "degrees in [0, 90)", s.max_slope_rad * to_deg);
   }
@@ -91,18 +115,26 @@ void validateBodySpec(const BodySpec& s, const std::string& source) {
     outOfRange(source, "max_linear_velocity_m_per_s", "a positive number",
                s.max_linear_velocity_mps);
   }
+  atMost(source, "max_linear_velocity_m_per_s", kMaxLinearVelocityMps, "m/s",
+         s.max_linear_velocity_mps);
   if (!finite_positive(s.max_angular_velocity_radps)) {
     outOfRange(source, "max_angular_velocity_deg_per_s", "a positive number",
                s.max_angular_velocity_radps * to_deg);
   }
+  atMost(source, "max_angular_velocity_deg_per_s", kMaxAngularVelocityDegps, "deg/s",
+         s.max_angular_velocity_radps * to_deg);
   if (!finite_positive(s.max_linear_acceleration_mps2)) {
     outOfRange(source, "max_linear_acceleration_m_per_s2", "a positive number",
                s.max_linear_acceleration_mps2);
   }
+  atMost(source, "max_linear_acceleration_m_per_s2", kMaxLinearAccelerationMps2, "m/s^2",
+         s.max_linear_acceleration_mps2);
   if (!finite_positive(s.max_angular_acceleration_radps2)) {
     outOfRange(source, "max_angular_acceleration_deg_per_s2", "a positive number",
                s.max_angular_acceleration_radps2 * to_deg);
   }
+  atMost(source, "max_angular_acceleration_deg_per_s2", kMaxAngularAccelerationDegps2, "deg/s^2",
+         s.max_angular_acceleration_radps2 * to_deg);
   if (!std::isfinite(s.camera_height_m) || s.camera_height_m <= 0.0 ||
       s.camera_height_m > s.height_m) {
     outOfRange(source, "camera_height_m",

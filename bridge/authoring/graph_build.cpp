@@ -22,6 +22,13 @@ using graph_build_internal::UnionFind;
 
 // Nodes further apart in height than this do not exclude each other in the Poisson sampling.
 constexpr double kStoreySeparationM = 1.0;
+// Ranges of the settings (docs/build-graph.md).
+constexpr double kMinGraphCellM = 0.02;
+constexpr double kMinGraphSpacingM = 0.5;
+constexpr double kMaxGraphSpacingM = 50.0;
+constexpr unsigned kMaxGraphThreads = 256;
+constexpr double kMaxGraphGridCells = 25e6;  // about 1.2 GB of columns before any ray is cast
+
 // Stream tags of the seed.
 constexpr std::uint64_t kSampleStream = 1;
 constexpr std::uint64_t kIdStream = 2;
@@ -58,7 +65,43 @@ void validateGraphBuildConfig(const GraphBuildConfig& c, const std::string& sour
   if (c.cell_m > 0.5) {
     throw InputError(source, "--cell", fmt::format("expected at most 0.5 m, got {}", c.cell_m));
   }
+  // Lower bounds: finer grids and denser panoramas cost without bound (the grid grows with
+  // 1/cell^2, visibility with the square of the node count) and buy nothing for VLN graphs.
+  if (c.cell_m < kMinGraphCellM) {
+    throw InputError(source, "--cell",
+                     fmt::format("expected at least {} m, got {}", kMinGraphCellM, c.cell_m));
+  }
+  if (c.spacing_m < kMinGraphSpacingM || c.spacing_m > kMaxGraphSpacingM) {
+    throw InputError(source, "--spacing",
+                     fmt::format("expected metres in [{}, {}], got {}", kMinGraphSpacingM,
+                                 kMaxGraphSpacingM, c.spacing_m));
+  }
+  if (c.threads > kMaxGraphThreads) {
+    throw InputError(
+        source, "--threads",
+        fmt::format("expected 0 (all cores) to {}, got {}", kMaxGraphThreads, c.threads));
+  }
 }
+
+namespace {
+
+// Refuses scenes whose walkable grid would exhaust memory (the same check is in graph_fit.cpp).
+void checkGraphGridSize(const sim::Scene& scene, double cell_m) {
+  const Eigen::AlignedBox3d& b = scene.bounds;
+  if (b.isEmpty()) return;
+  const double nx = std::ceil((b.max().x() - b.min().x()) / cell_m);
+  const double ny = std::ceil((b.max().y() - b.min().y()) / cell_m);
+  if (!(nx * ny <= kMaxGraphGridCells)) {
+    throw InputError(scene.source, "",
+                     fmt::format("the walkable grid would have {:.0f} x {:.0f} cells ({:.1f} x "
+                                 "{:.1f} m at --cell {} m), more than the limit of {:.0f}; use a "
+                                 "coarser --cell or a smaller scene",
+                                 nx, ny, b.max().x() - b.min().x(), b.max().y() - b.min().y(),
+                                 cell_m, kMaxGraphGridCells));
+  }
+}
+
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // The whole build
@@ -144,6 +187,7 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
                       const sim::BodySpec& body, const GraphBuildConfig& config,
                       const EdgeProbability* source, const GraphBuildProgress& progress) {
   validateGraphBuildConfig(config, "graph build");
+  checkGraphGridSize(scene, config.cell_m);
   const WalkableGrid grid(scene, world, body, config, progress);
   if (grid.walkableCount() == 0) {
     throw InputError(scene.source, "",

@@ -46,6 +46,19 @@ std::vector<double> parseGridSpec(const std::string& text, const std::string& op
 
 FitWorld scoreFitWorld(const std::string& name, const sim::Scene& scene, const NavGraph& graph,
                        const sim::BodySpec& body, const GraphBuildConfig& config) {
+  validateGraphBuildConfig(config, "graph-fit");
+  // As buildGraph: a walkable grid beyond 25 million cells would exhaust memory.
+  const Eigen::AlignedBox3d& box = scene.bounds;
+  if (!box.isEmpty()) {
+    const double cells = std::ceil((box.max().x() - box.min().x()) / config.cell_m) *
+                         std::ceil((box.max().y() - box.min().y()) / config.cell_m);
+    if (!(cells <= 25e6)) {
+      throw InputError(scene.source, "",
+                       fmt::format("the walkable grid would have {:.0f} cells at --cell {} m, more "
+                                   "than the limit of 25000000; use a coarser --cell",
+                                   cells, config.cell_m));
+    }
+  }
   GraphBuildConfig c = config;
   c.largest_region_only = false;
   const sim::CollisionWorld cw(scene);

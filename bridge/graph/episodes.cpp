@@ -32,15 +32,18 @@ std::vector<std::string> viewpointList(const JsonCursor& c) {
   return out;
 }
 
-double headingOf(const JsonCursor& rec) {
-  return rec.has("heading") ? rec["heading"].asDouble() : 0.0;
+// RxR guide records may lack a heading (0 then); an R2R record must have one (`required`): a
+// silent 0 would start every episode facing +y.
+double headingOf(const JsonCursor& rec, bool required) {
+  if (!required && !rec.has("heading")) return 0.0;
+  return rec["heading"].asDouble();  // "missing field" when required and absent
 }
 
 void readR2R(const JsonCursor& rec, const std::string& source, std::vector<Episode>& out) {
   const std::string path_id = idText(rec["path_id"]);
   const std::string scan = rec["scan"].asString();
   const auto path = viewpointList(rec["path"]);
-  const double heading = headingOf(rec);
+  const double heading = headingOf(rec, true);
   std::optional<double> distance;
   if (rec.has("distance")) distance = rec["distance"].asDouble();
   const JsonCursor instr = rec["instructions"];
@@ -67,7 +70,7 @@ void readRxR(const JsonCursor& rec, const std::string& source, std::vector<Episo
   e.path_id = rec.has("path_id") ? idText(rec["path_id"]) : e.instr_id;
   e.scan = rec["scan"].asString();
   e.path = viewpointList(rec["path"]);
-  e.heading_rad = headingOf(rec);
+  e.heading_rad = headingOf(rec, false);
   e.instruction = rec["instruction"].asString();
   if (rec.has("language")) e.language = rec["language"].asString();
   if (rec.has("split")) e.split = rec["split"].asString();
@@ -148,6 +151,23 @@ void validateEpisodes(const std::vector<Episode>& episodes, const NavGraphSet& g
         throw InputError(e.source, field,
                          "viewpoint " + e.path[i] + " is excluded from the connectivity graph");
       }
+    }
+  }
+}
+
+void validateReferenceHops(const std::vector<Episode>& episodes, const NavGraphSet& graphs) {
+  for (const auto& e : episodes) {
+    const NavGraph* g = graphs.find(e.scan);
+    if (!g) continue;  // validateEpisodes reports it
+    for (std::size_t i = 1; i < e.path.size(); ++i) {
+      const auto a = g->find(e.path[i - 1]);
+      const auto b = g->find(e.path[i]);
+      if (!a || !b || *a == *b || g->adjacent(*a, *b)) continue;
+      throw InputError(e.source, fmt::format("instr_id {}: path[{}]", e.instr_id, i),
+                       fmt::format("the reference hop {} -> {} is not an edge of scan {}'s graph "
+                                   "(reference paths must follow edges; `navbridge validate` "
+                                   "lists such paths)",
+                                   e.path[i - 1], e.path[i], e.scan));
     }
   }
 }

@@ -41,6 +41,13 @@ std::vector<Episode> parseEpisodes(const std::string& text, const std::string& s
 /// in it; throws InputError naming the episode's file and field otherwise.
 void validateEpisodes(const std::vector<Episode>& episodes, const NavGraphSet& graphs);
 
+/// Checks that consecutive viewpoints of every reference path are adjacent in the graph (a
+/// repeated viewpoint is allowed); throws InputError(file, "instr_id ID: path[i]") naming the
+/// hop otherwise. `navbridge eval` calls it before running; `navbridge validate` instead
+/// reports such paths as "not-adjacent". Episodes of unknown scans or viewpoints are skipped
+/// (validateEpisodes reports them).
+void validateReferenceHops(const std::vector<Episode>& episodes, const NavGraphSet& graphs);
+
 /// One predicted trajectory. Headings and elevations are kept when the file gives them.
 struct Prediction {
   std::string instr_id;

@@ -19,6 +19,8 @@
 namespace navbridge::bridge {
 namespace {
 
+constexpr double kMaxCoordinateM = 1e5;  // |position coordinate| of a viewpoint
+
 namespace fs = std::filesystem;
 
 // Line and column (1-based) of byte offset `pos` in `text`.
@@ -265,6 +267,18 @@ NavGraph::NavGraph(std::string scan_id, std::vector<ViewpointRecord> records, st
       throw InputError(source_, at + ".pose", "last row of the 4x4 matrix must be 0 0 0 1");
     }
     if (!std::isfinite(r.height)) throw InputError(source_, at + ".height", "not a finite number");
+    // Positions beyond 100 km are not a building: they overflow grids and maps built on them.
+    for (const std::size_t k : {std::size_t{3}, std::size_t{7}, std::size_t{11}}) {
+      if (std::abs(r.pose[k]) > kMaxCoordinateM) {
+        throw InputError(source_, fmt::format("{}.pose[{}]", at, k),
+                         fmt::format("a position coordinate of {} m, expected |x| <= {} m",
+                                     r.pose[k], kMaxCoordinateM));
+      }
+    }
+    if (std::abs(r.height) > kMaxCoordinateM) {
+      throw InputError(source_, at + ".height",
+                       fmt::format("{} m, expected |height| <= {} m", r.height, kMaxCoordinateM));
+    }
     if (r.visible.size() != n) {
       throw InputError(source_, at + ".visible",
                        fmt::format("expected {} booleans, got {}", n, r.visible.size()));

@@ -28,6 +28,14 @@ namespace {
 
 constexpr double kDegToRad = 0.017453292519943295;
 
+// Upper bounds of a profile's values (docs/robustness.md). Larger ones are not noise but
+// teleports: they only make poses blow up.
+constexpr double kMaxMultiplier = 100.0;
+constexpr double kMaxLengthM = 10.0;    // means and sigmas of distances, radii
+constexpr double kMaxAngleDeg = 180.0;  // means and sigmas of angles
+constexpr double kMaxRelative = 1.0;    // relative (slip) sigmas
+constexpr double kMaxTruncateSigma = 10.0;
+
 }  // namespace
 
 NoiseConfig locobotNoise() {
@@ -56,13 +64,14 @@ GaussianError gaussian(const YAML::Node& node, const std::string& path, const st
   if (!node.IsMap()) throw InputError(path, key, "expected a mapping with mean and sigma");
   GaussianError g;
   const double scale = degrees ? kDegToRad : 1.0;
+  const double max = degrees ? kMaxAngleDeg : kMaxLengthM;
   for (const yaml::Entry& e : yaml::entries(node, path, key)) {
     const std::string& k = e.key;
     const std::string& field = e.field;
     if (k == "mean") {
-      g.mean = yaml::number(e.value, path, field, -1e9) * scale;
+      g.mean = yaml::number(e.value, path, field, -max, max) * scale;
     } else if (k == "sigma") {
-      g.sigma = yaml::number(e.value, path, field, 0.0) * scale;
+      g.sigma = yaml::number(e.value, path, field, 0.0, max) * scale;
     } else {
       throw InputError(path, field, "unknown key (accepted: mean, sigma)");
     }
@@ -86,17 +95,17 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
     if (key == "name") {
       c.name = yaml::string(v, path, key);
     } else if (key == "truncate_sigma") {
-      c.truncate_sigma = yaml::number(v, path, key, 0.1);
+      c.truncate_sigma = yaml::number(v, path, key, 0.1, kMaxTruncateSigma);
     } else if (key == "actuation") {
       c.actuation = 1.0;
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.actuation = yaml::number(x, path, f, 0.0);
+          c.actuation = yaml::number(x, path, f, 0.0, kMaxMultiplier);
         else if (k == "step_m")
-          c.step_m = yaml::number(x, path, f, 0.01);
+          c.step_m = yaml::number(x, path, f, 0.01, kMaxLengthM);
         else if (k == "turn_step_deg")
-          c.turn_step_rad = yaml::number(x, path, f, 0.1) * kDegToRad;
+          c.turn_step_rad = yaml::number(x, path, f, 0.1, 360.0) * kDegToRad;
         else if (k == "along_m")
           c.along_m = gaussian(x, path, f, false);
         else if (k == "across_m")
@@ -115,11 +124,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.slip = yaml::number(x, path, f, 0.0);
+          c.slip = yaml::number(x, path, f, 0.0, kMaxMultiplier);
         else if (k == "linear_sigma")
-          c.slip_linear_sigma = yaml::number(x, path, f, 0.0);
+          c.slip_linear_sigma = yaml::number(x, path, f, 0.0, kMaxRelative);
         else if (k == "angular_sigma")
-          c.slip_angular_sigma = yaml::number(x, path, f, 0.0);
+          c.slip_angular_sigma = yaml::number(x, path, f, 0.0, kMaxRelative);
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, linear_sigma, angular_sigma)");
@@ -129,9 +138,9 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.drift = yaml::number(x, path, f, 0.0);
+          c.drift = yaml::number(x, path, f, 0.0, kMaxMultiplier);
         else if (k == "deg_per_m")
-          c.drift_rad_per_m = yaml::number(x, path, f, 0.0) * kDegToRad;
+          c.drift_rad_per_m = yaml::number(x, path, f, 0.0, kMaxAngleDeg) * kDegToRad;
         else
           throw InputError(path, f, "unknown key (accepted: multiplier, deg_per_m)");
       });
@@ -140,11 +149,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.localisation = yaml::number(x, path, f, 0.0);
+          c.localisation = yaml::number(x, path, f, 0.0, kMaxMultiplier);
         else if (k == "position_sigma_m")
-          c.localisation_position_sigma_m = yaml::number(x, path, f, 0.0);
+          c.localisation_position_sigma_m = yaml::number(x, path, f, 0.0, kMaxLengthM);
         else if (k == "yaw_sigma_deg")
-          c.localisation_yaw_sigma_rad = yaml::number(x, path, f, 0.0) * kDegToRad;
+          c.localisation_yaw_sigma_rad = yaml::number(x, path, f, 0.0, kMaxAngleDeg) * kDegToRad;
         else
           throw InputError(path, f,
                            "unknown key (accepted: multiplier, position_sigma_m, yaw_sigma_deg)");
@@ -154,11 +163,11 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
       section(v, key, [&](const std::string& k, const YAML::Node& x) {
         const std::string f = key + "." + k;
         if (k == "multiplier")
-          c.start = yaml::number(x, path, f, 0.0);
+          c.start = yaml::number(x, path, f, 0.0, kMaxMultiplier);
         else if (k == "radius_m")
-          c.start_radius_m = yaml::number(x, path, f, 0.0);
+          c.start_radius_m = yaml::number(x, path, f, 0.0, kMaxLengthM);
         else if (k == "yaw_sigma_deg")
-          c.start_yaw_sigma_rad = yaml::number(x, path, f, 0.0) * kDegToRad;
+          c.start_yaw_sigma_rad = yaml::number(x, path, f, 0.0, kMaxAngleDeg) * kDegToRad;
         else
           throw InputError(path, f, "unknown key (accepted: multiplier, radius_m, yaw_sigma_deg)");
       });

@@ -259,6 +259,20 @@ void TopDownMap::Impl::drawScene(const World& world) {
 TopDownMap::TopDownMap(const World& world, const MapOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  // Ranges of the options (docs/reports.md); outside them OpenCV fails on the canvas size.
+  if (!(options.px_per_m >= 1.0 && options.px_per_m <= 1000.0)) {
+    throw InputError(
+        "map", "--px-per-m",
+        fmt::format("expected pixels per metre in [1, 1000], got {}", options.px_per_m));
+  }
+  if (!(options.max_panel_px >= 100 && options.max_panel_px <= 20000)) {
+    throw InputError("map", "max_panel_px",
+                     fmt::format("expected pixels in [100, 20000], got {}", options.max_panel_px));
+  }
+  if (!(options.margin_m >= 0.0 && options.margin_m <= 100.0)) {
+    throw InputError("map", "margin_m",
+                     fmt::format("expected metres in [0, 100], got {}", options.margin_m));
+  }
   if (!world.scene) throw InputError(world.dir, "", "the map needs the world's mesh");
   m.options = options;
   m.world_name = world.name();

@@ -33,6 +33,9 @@ std::size_t RobustnessPlan::total() const {
 
 RobustnessPlan planRobustness(const RobustnessSettings& settings) {
   if (settings.seeds < 1) throw InputError("--seeds", "", "must be at least 1");
+  if (settings.seeds > 1000) {
+    throw InputError("--seeds", "", fmt::format("must be at most 1000, got {}", settings.seeds));
+  }
   if (!settings.eval.shard.empty())
     throw InputError("--shard", "", "robustness runs split with --mpi (or --threads)");
   RobustnessPlan plan;
@@ -40,6 +43,20 @@ RobustnessPlan planRobustness(const RobustnessSettings& settings) {
     plan.sweeps.push_back(parseNoiseSweep(s));
     NoiseConfig probe;
     probe.multiplier(plan.sweeps.back().model, "--sweep");
+    // As the profiles' multipliers (bridge/motion/noise.cpp): beyond 100 it is not noise.
+    const std::vector<double>& levels = plan.sweeps.back().levels;
+    if (levels.size() > 64) {
+      throw InputError("--sweep", "",
+                       fmt::format("{} has {} levels (0 included), at most 64 are accepted",
+                                   plan.sweeps.back().model, levels.size()));
+    }
+    for (double level : levels) {
+      if (level > 100.0) {
+        throw InputError("--sweep", "",
+                         fmt::format("level {:g} of {} is not a multiplier in [0, 100]", level,
+                                     plan.sweeps.back().model));
+      }
+    }
   }
   for (const auto& m : settings.modes) {
     if (m != "kinematic" && m != "physics")

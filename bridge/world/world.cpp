@@ -112,6 +112,8 @@ WorldFiles readWorldSpec(const std::string& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(dir, "", "not a world folder (no such folder)");
   WorldFiles out;
+  // The folder's path is recorded in run summaries (JSON), so it must be UTF-8 like the name.
+  requireUtf8(dir, escapeInvalidUtf8(dir), "folder");
   out.yaml_path = joinPath(dir, "world.yaml");
   if (!fs::is_regular_file(out.yaml_path, ec)) {
     throw InputError(out.yaml_path, "", "cannot open file (a world folder needs a world.yaml)");
@@ -175,6 +177,7 @@ WorldSpec parseWorldYaml(const std::string& text, const std::string& source) {
     seen.insert(key);
     if (key == "name") {
       spec.name = yaml::string(v, source, key, true);
+      requireUtf8(spec.name, source, key);  // it goes into every record as the scan id
       if (spec.name.find_first_of(" \t\r\n/\\") != std::string::npos) {
         throw InputError(source, key,
                          "expected a name without spaces or slashes (it is the scan id), got \"" +

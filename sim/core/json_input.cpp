@@ -16,13 +16,21 @@ bool endsWith(const std::string& s, std::string_view suffix) {
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-std::string readGzip(const std::string& path) {
+std::string readGzip(const std::string& path, std::size_t max_bytes) {
   gzFile f = gzopen(path.c_str(), "rb");
   if (f == nullptr) throw InputError(path, "", "cannot open file");
   std::string out;
   char buf[1 << 16];
   int n = 0;
-  while ((n = gzread(f, buf, sizeof(buf))) > 0) out.append(buf, static_cast<std::size_t>(n));
+  while ((n = gzread(f, buf, sizeof(buf))) > 0) {
+    if (out.size() + static_cast<std::size_t>(n) > max_bytes) {
+      gzclose(f);
+      throw InputError(path, "",
+                       "decompresses to more than " + std::to_string(max_bytes) +
+                           " bytes (the limit for a .gz input)");
+    }
+    out.append(buf, static_cast<std::size_t>(n));
+  }
   int err = 0;
   const char* msg = gzerror(f, &err);
   std::string what = (n < 0 || err < 0) ? std::string(msg) : std::string();
@@ -31,10 +39,79 @@ std::string readGzip(const std::string& path) {
   return out;
 }
 
+// The length of the well-formed UTF-8 sequence at text[i], or 0 if there is none (RFC 3629).
+std::size_t utf8SequenceLength(std::string_view text, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return 1;
+  std::size_t len = 0;
+  unsigned char lo = 0x80;
+  unsigned char hi = 0xBF;
+  if (c >= 0xC2 && c <= 0xDF) {
+    len = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    len = 3;
+    if (c == 0xE0) lo = 0xA0;  // overlong
+    if (c == 0xED) hi = 0x9F;  // surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    len = 4;
+    if (c == 0xF0) lo = 0x90;  // overlong
+    if (c == 0xF4) hi = 0x8F;  // above U+10FFFF
+  } else {
+    return 0;
+  }
+  if (i + len > text.size()) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < len; ++k) {
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
+  }
+  return len;
+}
+
 }  // namespace
 
+bool validUtf8(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t len = utf8SequenceLength(text, i);
+    if (len == 0) return false;
+    i += len;
+  }
+  return true;
+}
+
+std::string escapeInvalidUtf8(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t len = utf8SequenceLength(text, i);
+    if (len == 0) {
+      static const char kHex[] = "0123456789ABCDEF";
+      const auto c = static_cast<unsigned char>(text[i]);
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xF];
+      ++i;
+    } else {
+      out.append(text.substr(i, len));
+      i += len;
+    }
+  }
+  return out;
+}
+
+void requireUtf8(std::string_view text, const std::string& source, const std::string& field) {
+  if (validUtf8(text)) return;
+  throw InputError(
+      source, field,
+      "invalid UTF-8 in \"" + escapeInvalidUtf8(text) + "\" (names, ids and paths must be UTF-8)");
+}
+
 std::string readFileText(const std::string& path) {
-  if (endsWith(path, ".gz")) return readGzip(path);
+  return readFileText(path, kMaxDecompressedBytes);
+}
+
+std::string readFileText(const std::string& path, std::size_t max_decompressed_bytes) {
+  if (endsWith(path, ".gz")) return readGzip(path, max_decompressed_bytes);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open file");
   std::ostringstream ss;

@@ -17,9 +17,26 @@ namespace navbridge {
 
 using Json = nlohmann::json;
 
+/// The most bytes a ".gz" file may decompress to (1 GiB): a small file of repeated bytes cannot
+/// exhaust memory.
+constexpr std::size_t kMaxDecompressedBytes = std::size_t{1} << 30;
+
 /// Reads a whole file into memory ("-" is not special). Throws InputError if it cannot be read.
-/// Files ending in ".gz" are decompressed.
+/// Files ending in ".gz" are decompressed; one that decompresses to more than
+/// `max_decompressed_bytes` is refused with an InputError.
 std::string readFileText(const std::string& path);
+std::string readFileText(const std::string& path, std::size_t max_decompressed_bytes);
+
+/// True when `text` is well-formed UTF-8 (no stray continuation bytes, truncated sequences,
+/// overlong forms, surrogates or code points above U+10FFFF). JSON output needs it.
+bool validUtf8(std::string_view text);
+
+/// `text` with every byte that is not part of well-formed UTF-8 written as "\xNN", so that it
+/// can go into a message or a JSON record. Well-formed text is returned unchanged.
+std::string escapeInvalidUtf8(std::string_view text);
+
+/// Throws InputError(source, field, "invalid UTF-8 ...") unless `text` is well-formed UTF-8.
+void requireUtf8(std::string_view text, const std::string& source, const std::string& field);
 
 /// Parses `text` as one JSON document. Throws InputError with line and column on a syntax
 /// error, and for empty input. `source` names the input in messages.

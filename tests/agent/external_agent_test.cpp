@@ -7,6 +7,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <thread>
 
@@ -127,7 +132,8 @@ TEST_F(ExternalAgentTest, WorkerThreadsShareThePoolWithOneProcessEach) {
 
 struct Misbehaviour {
   const char* mode;
-  const char* reason;  // part of the recorded error
+  const char* reason;           // part of the recorded error
+  const char* step = "step 0";  // the step the error names
 };
 
 class Misbehaving : public ExternalAgentTest, public ::testing::WithParamInterface<Misbehaviour> {};
@@ -146,7 +152,7 @@ TEST_P(Misbehaving, FailsItsEpisodesWithTheReasonAndTheRunGoesOn) {
     if (id == bad1 || id == bad2) {
       EXPECT_EQ(r.at("end"), "error") << id;
       EXPECT_THAT(r.at("error").get<std::string>(), HasSubstr(GetParam().reason)) << id;
-      EXPECT_THAT(r.at("error").get<std::string>(), HasSubstr("step 0")) << id;
+      EXPECT_THAT(r.at("error").get<std::string>(), HasSubstr(GetParam().step)) << id;
     } else {
       EXPECT_EQ(r.at("end"), "stop") << id << ": " << r.at("error");
       EXPECT_EQ(r.at("discrete").at("success"), 1.0) << id;
@@ -160,8 +166,56 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Misbehaviour{"crash", "exited with status 3"},
                       Misbehaviour{"hang", "did not answer within 1 s (timeout)"},
                       Misbehaviour{"garbage", "garbage (not JSON): this is not json"},
-                      Misbehaviour{"badindex", "candidate 999 of"}),
+                      Misbehaviour{"badindex", "candidate 999 of"},
+                      // The reason goes into a JSON record: invalid bytes are escaped, and a
+                      // long reply is cut between characters.
+                      Misbehaviour{"badutf8", "garbage (not JSON): \\xFF\\xFE not utf-8"},
+                      Misbehaviour{"longutf8", "garbage (not JSON): x\u00e9\u00e9"},
+                      Misbehaviour{"extra",
+                                   "wrote output nobody asked for before step 1 "
+                                   "(protocol out of sync): {\"action\"",
+                                   "step 1"},
+                      Misbehaviour{"wrongstep", "a reply for step 7 (protocol out of sync)"}),
     [](const auto& param_info) { return std::string(param_info.param.mode); });
+
+TEST_F(ExternalAgentTest, InvalidUtf8RepliesFailTheirEpisodesWithTwoThreads) {
+  // Two workers: an exception escaping a worker thread would abort the process.
+  bridge::EvalOptions o;
+  o.bridge.mode = bridge::BridgeMode::kTeleport;
+  o.agent = "cmd@5:python3 " + kMisbehaving + " badutf8 " + episodes_[1].instr_id + " " +
+            episodes_[2].instr_id;
+  o.max_episodes = 6;
+  o.threads = 2;
+  const auto s = bridge::runEvaluation(worlds_, episodes_, o, path("run"));
+  EXPECT_EQ(s.episodes, 6);
+  EXPECT_EQ(s.outcomes.at("episode-error"), 2);
+  const Json rec = records(path("run")).at(episodes_[1].instr_id);
+  EXPECT_THAT(rec.at("error").get<std::string>(), HasSubstr("\\xFF\\xFE"));
+}
+
+bool processGone(int pid) {
+  if (::kill(pid, 0) != 0) return true;
+  // A killed helper that no one has reaped yet is a zombie: gone too.
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto paren = text.rfind(')');
+  return paren != std::string::npos && paren + 2 < text.size() && text[paren + 2] == 'Z';
+}
+
+TEST_F(ExternalAgentTest, WhatTheAgentForksEndsWithTheRun) {
+  const std::string pids = path("helpers.txt");
+  run("cmd:python3 " + kMisbehaving + " fork " + pids, "run", 3);
+  std::ifstream in(pids);
+  int pid = 0;
+  int helpers = 0;
+  while (in >> pid) {
+    ++helpers;
+    // The kill is sent before the run returns; give the kernel a moment to deliver it.
+    for (int i = 0; i < 200 && !processGone(pid); ++i) ::usleep(10000);
+    EXPECT_TRUE(processGone(pid)) << "helper " << pid << " outlived the run";
+  }
+  EXPECT_GE(helpers, 1);
+}
 
 TEST_F(ExternalAgentTest, AProgramThatCannotStartFailsEveryEpisode) {
   const auto s = run("cmd:/nonexistent/agent --flag", "missing", 3);

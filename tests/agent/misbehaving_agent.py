@@ -3,14 +3,24 @@
 docs/examples/oracle_agent.py) except in the episodes named on the command line, where it
 misbehaves at its first step as MODE says:
 
-    misbehaving_agent.py MODE EPISODE_ID...     MODE: crash | hang | garbage | badindex | ok
+    misbehaving_agent.py MODE EPISODE_ID...
+        MODE: crash | hang | garbage | badindex | badutf8 | longutf8 | extra | wrongstep | ok
+    misbehaving_agent.py fork PIDFILE    plays the oracle, after forking a helper that sleeps
+                                         for an hour; appends the helper's pid to PIDFILE
 """
 import json
+import os
+import subprocess
 import sys
 import time
 
 mode = sys.argv[1]
 bad = set(sys.argv[2:])
+if mode == "fork":
+    helper = subprocess.Popen(["sleep", "3600"], stdin=subprocess.DEVNULL,
+                              stdout=subprocess.DEVNULL)
+    with open(sys.argv[2], "a") as f:
+        f.write("%d\n" % helper.pid)
 reference = []
 episode = ""
 for line in sys.stdin:
@@ -35,6 +45,15 @@ for line in sys.stdin:
                 sys.stdout.write(json.dumps({"action": 999}) + "\n")
                 sys.stdout.flush()
                 continue
+            if mode == "badutf8":
+                sys.stdout.buffer.write(b"\xff\xfe not utf-8\n")
+                sys.stdout.flush()
+                continue
+            if mode == "longutf8":
+                # Valid UTF-8 but not JSON; byte 200 falls inside a two-byte character.
+                sys.stdout.write("x" + "\u00e9" * 150 + "\n")
+                sys.stdout.flush()
+                continue
         here = msg["viewpoint"]
         ids = [c["viewpoint"] for c in msg["candidates"]]
         action = "stop"
@@ -43,6 +62,14 @@ for line in sys.stdin:
             if reference[k + 1] in ids:
                 action = ids.index(reference[k + 1])
         out = {"action": action}
+        if episode in bad and mode == "extra":
+            # One reply too many, in the same write: the second would be taken as the answer to
+            # the next step.
+            sys.stdout.write(json.dumps(out) + "\n" + json.dumps(out) + "\n")
+            sys.stdout.flush()
+            continue
+        if episode in bad and mode == "wrongstep":
+            out["step"] = msg["step"] + 7
     else:
         continue
     sys.stdout.write(json.dumps(out) + "\n")

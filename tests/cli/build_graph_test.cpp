@@ -56,6 +56,38 @@ TEST_F(BuildGraphCli, WritesAConnectivityFileAndItsStatisticsDeterministically) 
   EXPECT_NE(readFileText(path("a.json")), readFileText(path("c.json")));
 }
 
+TEST_F(BuildGraphCli, OptionsHaveRanges) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--threads 100000", "build-graph: --threads: expected 0 (all cores) to 256, got 100000"},
+      {"--spacing 0.01", "build-graph: --spacing: expected metres in [0.5, 50], got 0.01"},
+      {"--cell 0.001", "build-graph: --cell: expected at least 0.02 m, got 0.001"},
+      {"--seed -1", "--seed: expected an integer in [0, 18446744073709551615], got -1"},
+  };
+  for (const auto& [option, message] : cases) {
+    const auto r = runCommand(buildGraph(kHouseMesh, path("a.json"), option));
+    EXPECT_EQ(r.status, 2) << option << ": " << r.output;
+    EXPECT_THAT(r.output, HasSubstr(message)) << option;
+  }
+  auto r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") +
+                      " --robot " + shellQuote(kVlnce) + " --threads 1000");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("graph-fit: --threads: expected 0 (all cores) to 256, got 1000"));
+  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") + " --out " +
+                 shellQuote(path("m.png")) + " --px-per-m -5");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output,
+              HasSubstr("map: --px-per-m: expected pixels per metre in [1, 1000], got -5"));
+  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") + " --out " +
+                 shellQuote(path("m.png")) + " --px-per-m nan");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--px-per-m"));
+  // Invalid UTF-8 on the command line: an input error naming the argument, not a JSON error.
+  r = runCommand(nb() + " build-graph --scene " + shellQuote(kHouseMesh) + " --robot " +
+                 shellQuote(kVlnce) + " --out " + shellQuote(path("a\xff.json")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("command line: argument 6: invalid UTF-8 in"));
+}
+
 TEST_F(BuildGraphCli, InputErrorsNameTheFileOrOption) {
   auto r = runCommand(buildGraph(path("missing.glb"), path("a.json")));
   EXPECT_EQ(r.status, 2);

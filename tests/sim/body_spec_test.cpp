@@ -118,6 +118,35 @@ TEST(BodySpec, StrictErrorsNameFileAndKey) {
   EXPECT_THAT(errorOf(""), HasSubstr("bot.yaml: expected a mapping of body-spec keys"));
 }
 
+TEST(BodySpec, PhysicalUpperBounds) {
+  EXPECT_THAT(errorOf(withLine("radius_m", "radius_m: 1e9")),
+              HasSubstr("bot.yaml: radius_m: expected at most 2 metres, got 1000000000"));
+  EXPECT_THAT(errorOf(withLine("height_m", "height_m: 1e9")),
+              HasSubstr("bot.yaml: height_m: expected at most 3 metres, got 1000000000"));
+  EXPECT_THAT(errorOf(withLine("mass_kg", "mass_kg: 1e308")),
+              HasSubstr("bot.yaml: mass_kg: expected at most 2000 kilograms, got 1e+308"));
+  EXPECT_THAT(errorOf(withLine("max_linear_velocity_m_per_s", "max_linear_velocity_m_per_s: 11")),
+              HasSubstr("bot.yaml: max_linear_velocity_m_per_s: expected at most 10 m/s, got 11"));
+  EXPECT_THAT(
+      errorOf(withLine("max_angular_velocity_deg_per_s", "max_angular_velocity_deg_per_s: 1e6")),
+      HasSubstr("bot.yaml: max_angular_velocity_deg_per_s: expected at most 1000 deg/s"));
+  EXPECT_THAT(
+      errorOf(withLine("max_linear_acceleration_m_per_s2", "max_linear_acceleration_m_per_s2: 51")),
+      HasSubstr("max_linear_acceleration_m_per_s2: expected at most 50 m/s^2, got 51"));
+  EXPECT_THAT(errorOf(withLine("max_angular_acceleration_deg_per_s2",
+                               "max_angular_acceleration_deg_per_s2: 20000")),
+              HasSubstr("max_angular_acceleration_deg_per_s2: expected at most 10000 deg/s^2"));
+  // The bounds themselves are accepted.
+  std::string edge = withLine("radius_m", "radius_m: 2");
+  EXPECT_EQ(errorOf(edge), "");
+}
+
+TEST(BodySpec, NamesMustBeUtf8) {
+  // A raw 0xFF byte in the file (yaml-cpp passes it through).
+  EXPECT_THAT(errorOf(withLine("name", "name: bot\xff")),
+              HasSubstr("bot.yaml: name: invalid UTF-8 in \"bot\\xFF\""));
+}
+
 TEST(BodySpec, ValidateChecksStructsBuiltInCode) {
   BodySpec s;
   EXPECT_NO_THROW(validateBodySpec(s, "code"));

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "tools/navbridge/commands.h"
 
 namespace navbridge::tools {
@@ -10,6 +11,16 @@ namespace navbridge::tools {
 int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, char** argv) {
   CLI::App app{info.help, std::string("navbridge ") + info.name};
   Command run = add(app);
+  // Options end up in JSON records (paths, ids, the agent command), which must be UTF-8.
+  for (int i = 1; i < argc; ++i) {
+    if (!validUtf8(argv[i])) {
+      const InputError e("command line", "argument " + std::to_string(i),
+                         "invalid UTF-8 in \"" + escapeInvalidUtf8(argv[i]) +
+                             "\" (names, ids and paths must be UTF-8)");
+      std::fprintf(stderr, "navbridge: error: %s\n", e.what());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

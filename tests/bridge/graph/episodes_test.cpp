@@ -89,12 +89,14 @@ TEST(Episodes, BadInput) {
                               "e.json");
               }),
               HasSubstr("e.json: [0].scan: missing field"));
-  EXPECT_THAT(inputErrorOf([] {
-                parseEpisodes(R"([{"path_id": 1, "scan": "s", "path": ["a"], "instructions": ["a"]},
-                                  {"path_id": 1, "scan": "s", "path": ["a"], "instructions": ["a"]}])",
-                              "e.json");
-              }),
-              HasSubstr("e.json: [1]: duplicate instruction id 1_0"));
+  EXPECT_THAT(
+      inputErrorOf([] {
+        parseEpisodes(
+            R"([{"path_id": 1, "scan": "s", "path": ["a"], "heading": 0, "instructions": ["a"]},
+                                  {"path_id": 1, "scan": "s", "path": ["a"], "heading": 0, "instructions": ["a"]}])",
+            "e.json");
+      }),
+      HasSubstr("e.json: [1]: duplicate instruction id 1_0"));
   EXPECT_THAT(inputErrorOf([] { parseEpisodes("{\"episodes\": 3", "e.json"); }),
               HasSubstr("malformed JSON"));
 }
@@ -114,6 +116,30 @@ TEST(Episodes, ValidateAgainstGraphs) {
   eps[0].scan = "other";
   EXPECT_THAT(inputErrorOf([&] { validateEpisodes(eps, set); }),
               HasSubstr("R2R_val.json: [0].scan: unknown scan other"));
+}
+
+TEST(Episodes, R2RNeedsAHeadingRxRDoesNot) {
+  const std::string r2r =
+      R"([{"scan": "grid", "path_id": 8, "path": ["a"], "instructions": ["x"]}])";
+  EXPECT_EQ(inputErrorOf([&] { parseEpisodes(r2r, "R2R_val.json"); }),
+            "R2R_val.json: [0].heading: missing field");
+  const std::string rxr =
+      R"([{"instruction_id": 3, "scan": "grid", "path": ["a"], "instruction": "x"}])";
+  EXPECT_EQ(parseEpisodes(rxr, "rxr.json").at(0).heading_rad, 0.0);
+}
+
+TEST(Episodes, ReferenceHopsMustBeEdges) {
+  NavGraphSet set;
+  set.add(navbridge::testing::makeGraph("grid",
+                                        {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 1, 0}, {1, 1, 0}},
+                                        {{0, 1}, {1, 2}, {0, 3}, {3, 4}}));
+  auto eps = parseEpisodes(kR2R, "R2R_val.json");
+  EXPECT_NO_THROW(validateReferenceHops(eps, set));
+  eps[3].path = {vpId(0), vpId(0), vpId(2)};  // a repeat is fine, 0 -> 2 is no edge
+  EXPECT_EQ(inputErrorOf([&] { validateReferenceHops(eps, set); }),
+            "R2R_val.json: instr_id 8_0: path[2]: the reference hop " + vpId(0) + " -> " + vpId(2) +
+                " is not an edge of scan grid's graph (reference paths must follow edges; "
+                "`navbridge validate` lists such paths)");
 }
 
 TEST(Predictions, R2RSubmissionFormat) {

@@ -133,6 +133,14 @@ TEST(Connectivity, BadInputNamesFileAndField) {
   r = makeRecords({{0, 0, 0}, {1, 0, 0}}, {{0, 1}});
   r[0].pose[7] = std::nan("");
   EXPECT_THAT(graphErrorOf(r), HasSubstr("[0].pose[7]: not a finite number"));
+  r = makeRecords({{0, 0, 0}, {1, 0, 0}}, {{0, 1}});
+  r[1].pose[3] = 1e308;
+  EXPECT_THAT(
+      graphErrorOf(r),
+      HasSubstr("[1].pose[3]: a position coordinate of 1e+308 m, expected |x| <= 100000 m"));
+  r = makeRecords({{0, 0, 0}, {1, 0, 0}}, {{0, 1}});
+  r[0].height = -2e5;
+  EXPECT_THAT(graphErrorOf(r), HasSubstr("[0].height: -200000 m, expected |height| <= 100000 m"));
   r = makeRecords({{0, 0, 0}, {1, 0, 0}}, {});
   r[1].image_id = r[0].image_id;
   EXPECT_THAT(graphErrorOf(r), HasSubstr("[1].image_id: duplicate viewpoint id"));

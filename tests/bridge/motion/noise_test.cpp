@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "agent/oracle_agent.h"
 #include "bridge/episode/runner.h"
@@ -86,6 +89,35 @@ TEST(Noise, ShippedProfileEqualsTheBuiltInOne) {
   EXPECT_DOUBLE_EQ(f.localisation_yaw_sigma_rad, b.localisation_yaw_sigma_rad);
   EXPECT_DOUBLE_EQ(f.start_radius_m, b.start_radius_m);
   EXPECT_DOUBLE_EQ(f.start_yaw_sigma_rad, b.start_yaw_sigma_rad);
+}
+
+// The message of loading a noise profile with this YAML text.
+std::string profileError(const std::string& yaml) {
+  const std::string path = std::filesystem::temp_directory_path() / "navbridge_noise_test.yaml";
+  {
+    std::ofstream out(path);
+    out << yaml;
+  }
+  const std::string message = fx::inputErrorOf([&] { loadNoiseConfig(path); });
+  std::remove(path.c_str());
+  return message;
+}
+
+TEST(Noise, ProfileValuesHaveUpperBounds) {
+  EXPECT_THAT(profileError("actuation:\n  along_m: {mean: 0, sigma: 1e308}\n"),
+              HasSubstr("navbridge_noise_test.yaml: actuation.along_m.sigma: must be <= 10, "
+                        "got 1e308"));
+  EXPECT_THAT(profileError("actuation:\n  yaw_deg: {mean: 1000, sigma: 1}\n"),
+              HasSubstr("actuation.yaw_deg.mean: must be <= 180, got 1000"));
+  EXPECT_THAT(profileError("drift:\n  multiplier: 1e308\n"),
+              HasSubstr("drift.multiplier: must be <= 100, got 1e308"));
+  EXPECT_THAT(profileError("localisation:\n  position_sigma_m: 11\n"),
+              HasSubstr("localisation.position_sigma_m: must be <= 10, got 11"));
+  EXPECT_THAT(profileError("slip:\n  linear_sigma: 2\n"),
+              HasSubstr("slip.linear_sigma: must be <= 1, got 2"));
+  EXPECT_THAT(profileError("truncate_sigma: 1e9\n"),
+              HasSubstr("truncate_sigma: must be <= 10, got 1e9"));
+  EXPECT_EQ(profileError("start:\n  radius_m: 10\n  yaw_sigma_deg: 180\n"), "");
 }
 
 TEST(Noise, SweepsParseStrictly) {

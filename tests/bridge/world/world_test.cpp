@@ -404,6 +404,8 @@ TEST(WorldYaml, StrictErrors) {
   EXPECT_EQ(yamlError("name: my house\nmesh: m\nconnectivity: c\n"),
             "world.yaml: name: expected a name without spaces or slashes (it is the scan id), got "
             "\"my house\"");
+  EXPECT_EQ(yamlError("name: h\xc3\nmesh: m\nconnectivity: c\n"),
+            "world.yaml: name: invalid UTF-8 in \"h\\xC3\" (names, ids and paths must be UTF-8)");
   EXPECT_EQ(yamlError("name: w\nmesh:\nconnectivity: c\n"),
             "world.yaml: mesh: expected a string, got nothing");
   EXPECT_EQ(yamlError("name: w\nmesh: \"\"\nconnectivity: c\n"),

@@ -69,5 +69,38 @@ TEST(JsonInput, ReadsPlainAndGzipFiles) {
               HasSubstr("/nonexistent/x.json: cannot open file"));
 }
 
+TEST(JsonInput, GzipFilesHaveADecompressedSizeLimit) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string gz = (dir / "navbridge_json_input_bomb.json.gz").string();
+  gzFile f = gzopen(gz.c_str(), "wb9");
+  ASSERT_NE(f, nullptr);
+  const std::string spaces(1 << 16, ' ');
+  for (int i = 0; i < 64; ++i) gzwrite(f, spaces.data(), static_cast<unsigned>(spaces.size()));
+  gzclose(f);
+  // 4 MiB of whitespace against a 1 MiB limit (the default is kMaxDecompressedBytes, 1 GiB).
+  EXPECT_EQ(inputErrorOf([&] { readFileText(gz, std::size_t{1} << 20); }),
+            gz + ": decompresses to more than 1048576 bytes (the limit for a .gz input)");
+  EXPECT_EQ(readFileText(gz).size(), std::size_t{4} << 20);
+  std::remove(gz.c_str());
+}
+
+TEST(JsonInput, Utf8Checks) {
+  EXPECT_TRUE(validUtf8(""));
+  EXPECT_TRUE(validUtf8("house_0001 \u00e9\u4e2d\U0001F600"));
+  EXPECT_FALSE(validUtf8("a\xff"));
+  EXPECT_FALSE(validUtf8("\xc3"));              // truncated two-byte sequence
+  EXPECT_FALSE(validUtf8("\xe4\xb8"));          // truncated three-byte sequence
+  EXPECT_FALSE(validUtf8("\xc0\xaf"));          // overlong '/'
+  EXPECT_FALSE(validUtf8("\xed\xa0\x80"));      // a surrogate
+  EXPECT_FALSE(validUtf8("\xf4\x90\x80\x80"));  // above U+10FFFF
+  EXPECT_EQ(escapeInvalidUtf8("ok \u00e9"), "ok \u00e9");
+  EXPECT_EQ(escapeInvalidUtf8("a\xff\xc3"), "a\\xFF\\xC3");
+  EXPECT_TRUE(validUtf8(escapeInvalidUtf8("\xe4\xb8\x80\xe4\xb8")));
+  EXPECT_EQ(inputErrorOf([] { requireUtf8("w\xff", "world.yaml", "name"); }),
+            "world.yaml: name: invalid UTF-8 in \"w\\xFF\" (names, ids and paths must be UTF-8)");
+  // JSON output of the escaped text never throws.
+  EXPECT_NO_THROW(Json(escapeInvalidUtf8("\xff\xfe")).dump());
+}
+
 }  // namespace
 }  // namespace navbridge
