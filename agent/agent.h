@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace navbridge::agent {
@@ -67,8 +68,10 @@ struct Observation {
 struct Action {
   bool stop = true;
   int candidate = -1;
+  std::string reason = {};  ///< why an agent stops early (recorded as stop_reason); optional.
 
   static Action Stop() { return {}; }
+  static Action Stop(std::string why) { return {true, -1, std::move(why)}; }
   static Action MoveTo(int k) { return {false, k}; }
 };
 

@@ -6,9 +6,16 @@
 
 namespace navbridge::agent {
 
-void OracleAgent::reset(const EpisodeStart&) { target_.clear(); }
+void OracleAgent::reset(const EpisodeStart&) {
+  target_.clear();
+  failed_.clear();
+}
 
 Action OracleAgent::act(const Observation& obs) {
+  // A move that left the body exactly where it was failed from this pose; it would fail again.
+  if (!target_.empty() && obs.viewpoint_id == last_viewpoint_ && obs.heading_rad == last_heading_) {
+    failed_.insert({obs.viewpoint_id, obs.heading_rad, target_});
+  }
   target_.clear();
   if (reference_.empty() || obs.viewpoint_id == reference_.back()) return Action::Stop();
   // On the reference: its next node. The last occurrence counts, so that a reference that
@@ -22,9 +29,32 @@ Action OracleAgent::act(const Observation& obs) {
     if (path.size() < 2) return Action::Stop();
     next = path[1];
   }
+  auto failedFromHere = [&](const std::string& target) {
+    return failed_.count({obs.viewpoint_id, obs.heading_rad, target}) > 0;
+  };
+  if (failedFromHere(next)) {
+    // Another route: the candidate closest to the goal, if it is closer than here.
+    const std::string& goal = reference_.back();
+    const std::string failed = next;
+    double best = graph_.distance(obs.viewpoint_id, goal);
+    next.clear();
+    for (const Candidate& c : obs.candidates) {
+      const double d = graph_.distance(c.viewpoint_id, goal);
+      if (!failedFromHere(c.viewpoint_id) && d < best) {
+        best = d;
+        next = c.viewpoint_id;
+      }
+    }
+    if (next.empty()) {
+      return Action::Stop("oracle: the move to " + failed +
+                          " failed from this pose, and no other candidate is closer to the goal");
+    }
+  }
   for (std::size_t k = 0; k < obs.candidates.size(); ++k) {
     if (obs.candidates[k].viewpoint_id == next) {
       target_ = next;
+      last_viewpoint_ = obs.viewpoint_id;
+      last_heading_ = obs.heading_rad;
       return Action::MoveTo(static_cast<int>(k));
     }
   }

@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -180,7 +181,7 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                    int max_episodes, int max_actions, bool resume, const py::object& planner,
                    const py::object& controller, const py::object& noise, int threads,
                    const std::string& shard, bool render, const py::object& render_config,
-                   const std::string& features) {
+                   const std::string& features, bool allow_errors) {
   bridge::EvalSettings settings;
   settings.worlds = worldDirsOf(w.path);
   if (settings.worlds.empty()) {
@@ -211,6 +212,9 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
     py::gil_scoped_release release;
     s = bridge::runEvaluation(*w.worlds, episodes, o, out_dir);
   }
+  // As `navbridge eval` exits 1: everything is written, then errored episodes are an error.
+  if (bridge::evalExitStatus(s, allow_errors) != 0)
+    throw std::runtime_error(bridge::erroredText(s, allow_errors));
   return parseJson(bridge::evalSummaryJson(s, o));
 }
 
@@ -297,6 +301,21 @@ PYBIND11_MODULE(navbridge, m) {
           "score",
           [](const Graph& g, const std::vector<std::string>& reference,
              const std::vector<std::string>& path, double success_distance_m) {
+            // Bad arguments raise ValueError (InputError) here: the metrics abort on them.
+            if (reference.empty()) {
+              throw InputError("score", "reference",
+                               "is empty, expected the reference path's viewpoints (at least one)");
+            }
+            if (path.empty()) {
+              throw InputError("score", "path",
+                               "is empty, expected the predicted path's viewpoints (at least the "
+                               "start)");
+            }
+            if (!(success_distance_m >= 0.0 && success_distance_m <= 1.0e5)) {
+              throw InputError(
+                  "score", "success_distance_m",
+                  "expected a distance in [0, 1e5] m, got " + std::to_string(success_distance_m));
+            }
             std::vector<int> r, p;
             for (const auto& id : reference) r.push_back(g.index(id));
             for (const auto& id : path) p.push_back(g.index(id));
@@ -348,8 +367,9 @@ PYBIND11_MODULE(navbridge, m) {
         py::arg("max_actions") = 30, py::arg("resume") = false, py::arg("planner") = py::none(),
         py::arg("controller") = py::none(), py::arg("noise") = py::none(), py::arg("threads") = 0,
         py::arg("shard") = "", py::arg("render") = false, py::arg("render_config") = py::none(),
-        py::arg("features") = "builtin",
+        py::arg("features") = "", py::arg("allow_errors") = false,
         "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
+        "Raises RuntimeError (after writing both) when an episode errored, unless allow_errors.\n"
         "The worlds give the mode and robot; the other settings are eval's options of the same\n"
         "names (planner, controller, noise: settings files; shard 'i/K'; render, render_config,\n"
         "features: rendered observations). docs/python.md.");

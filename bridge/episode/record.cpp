@@ -43,6 +43,13 @@ std::optional<EpisodeEnd> parseEpisodeEnd(std::string_view name) {
   return std::nullopt;
 }
 
+void scoreAsFailure(EpisodeRecord& r) {
+  EpisodeMetrics& d = r.discrete;
+  d.success = d.oracle_success = d.spl = d.spl_ref_length = d.ndtw = d.sdtw = d.cls = 0.0;
+  ContinuousMetrics& c = r.continuous;
+  c.success = c.spl = c.ndtw = 0.0;
+}
+
 std::string recordToJson(const EpisodeRecord& r) {
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
   Json o = Json::object();
@@ -52,6 +59,7 @@ std::string recordToJson(const EpisodeRecord& r) {
   o["agent"] = r.agent;
   o["end"] = episodeEndName(r.end);
   if (!r.error.empty()) o["error"] = r.error;
+  if (!r.stop_reason.empty()) o["stop_reason"] = r.stop_reason;
   o["reference_path"] = r.reference_path;
   o["discrete_path"] = r.discrete_path;
   Json traj = Json::array();
@@ -189,6 +197,7 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
     end.fail("expected stop, max-actions, fell or error, got " + end.asString());
   }
   if (c.has("error")) r.error = c["error"].asString();
+  if (c.has("stop_reason")) r.stop_reason = c["stop_reason"].asString();
   // Written by every version since the field was added; older runs have none.
   if (c.has("reference_path")) r.reference_path = strings(c["reference_path"]);
   r.discrete_path = strings(c["discrete_path"]);

@@ -117,7 +117,8 @@ struct EpisodeRecord {
   std::vector<PoseSample> trajectory;
   std::vector<ActionRecord> actions;
   EpisodeEnd end = EpisodeEnd::kMaxActions;
-  std::string error;  ///< set when end is kError.
+  std::string error;        ///< set when end is kError.
+  std::string stop_reason;  ///< why the agent stopped, when it said (end kStop); else empty.
   int contacts = 0;
   std::vector<ContactRecord> contact_points;  ///< every contact event, in order (physics mode).
   double sim_time_s = 0.0;
@@ -128,6 +129,13 @@ struct EpisodeRecord {
   std::string first_failure;
   bool noisy = false;  ///< noise was on: actions carry their noise draws.
 };
+
+/// Scores `record` as a failed episode (one that ended with EpisodeEnd::kError;
+/// docs/metrics.md): every rate and score of both families is set to 0 (success,
+/// oracle_success, spl, spl_ref_length, ndtw, sdtw, cls), while the distances (navigation and
+/// oracle error, trajectory length), steps and collisions keep what the path and trajectory so
+/// far give.
+void scoreAsFailure(EpisodeRecord& record);
 
 /// The record as one JSON line (no newline). Non-finite metrics are written as null.
 std::string recordToJson(const EpisodeRecord& record);

@@ -167,6 +167,7 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
   const NavGraph& g = *world_.graph;
   State& s = *state_;
   if (action.stop) {
+    out_.stop_reason = action.reason;
     finish(EpisodeEnd::kStop);
   } else if (action.candidate < 0 || action.candidate >= static_cast<int>(obs_.candidates.size())) {
     out_.error =
@@ -228,6 +229,51 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
   return result;
 }
 
+EpisodeRecord EpisodeRunner::abort(const Episode& episode, std::uint64_t seed,
+                                   const std::string& agent_name, const std::string& message) {
+  if (done_ || !state_ || out_.instr_id != episode.instr_id) reset(episode, seed, agent_name);
+  out_.error = message;
+  if (done_) {
+    // reset() ended it already (max_actions 0): only the end and the scores change.
+    out_.end = EpisodeEnd::kError;
+    if (out_.first_failure.empty()) out_.first_failure = "error";
+    scoreAsFailure(out_);
+  } else {
+    finish(EpisodeEnd::kError);
+  }
+  return std::move(out_);
+}
+
+EpisodeRecord errorRecordAtStart(const NavGraph& g, const Episode& episode, BridgeMode mode,
+                                 const std::string& agent_name, const std::string& message) {
+  EpisodeRecord r;
+  r.instr_id = episode.instr_id;
+  r.scan = episode.scan;
+  r.mode = mode;
+  r.agent = agent_name;
+  r.reference_path = episode.path;
+  r.end = EpisodeEnd::kError;
+  r.error = message;
+  r.first_failure = "error";
+  std::vector<int> reference;
+  for (const auto& id : episode.path) {
+    if (const auto ix = g.find(id)) reference.push_back(*ix);
+  }
+  if (reference.size() != episode.path.size() || reference.empty()) {
+    // Not on this graph: nothing can be measured (null, left out of the distance means).
+    const double inf = std::numeric_limits<double>::infinity();
+    r.discrete.navigation_error = r.discrete.oracle_error = inf;
+    r.continuous.navigation_error = inf;
+    return r;
+  }
+  r.discrete_path = {episode.path.front()};
+  r.discrete = scoreEpisode(g, reference, {reference.front()});
+  // Without the body, the graph distance from the start node (teleport mode's continuous NE).
+  r.continuous.navigation_error = r.discrete.navigation_error;
+  scoreAsFailure(r);
+  return r;
+}
+
 void EpisodeRunner::finish(EpisodeEnd end) {
   const NavGraph& g = *world_.graph;
   State& s = *state_;
@@ -237,11 +283,17 @@ void EpisodeRunner::finish(EpisodeEnd end) {
   out_.contacts = s.contacts;
   out_.contact_points = std::move(s.contact_points);
   out_.sim_time_s = s.t_s;
+  out_.discrete_path.clear();  // abort() may finish an episode whose finish() threw
   for (int i : discrete_) out_.discrete_path.push_back(g.viewpointId(i));
   MetricOptions mo;
   mo.success_distance_m = config_.success_distance_m;
   out_.discrete = scoreEpisode(g, reference_, discrete_, mo);
   computeContinuous(episode_, s, out_, seed_);
+  if (end == EpisodeEnd::kError) {
+    // A failed episode is a failure whatever its last pose (docs/metrics.md).
+    if (out_.first_failure.empty()) out_.first_failure = "error";
+    scoreAsFailure(out_);
+  }
   done_ = true;
 }
 
@@ -276,7 +328,9 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
       !c.navigation_error_euclidean && c.navigation_error < config_.success_distance_m ? 1.0 : 0.0;
   const double l_star = g.distance(start, goal);
   const double denom = std::max(c.trajectory_length, l_star);
-  c.spl = c.success * (denom > 0.0 ? l_star / denom : 1.0);
+  // As the discrete SPL (docs/metrics.md): the ratio is 1 when its denominator is L*, also for
+  // L* = 0 or an L* that is infinite (a goal off the start's component: success * NaN before).
+  c.spl = c.success * (denom == l_star ? 1.0 : l_star / denom);
   std::vector<Eigen::Vector3d> ref;
   for (const auto& id : episode.path) ref.push_back(g.floorPoint(*g.find(id)));
   // As VLN-CE, both sequences are dense: the true trajectory and the reference polyline through

@@ -100,6 +100,14 @@ class EpisodeRunner {
   /// nothing and returns done.
   StepResult step(const agent::Action& action);
 
+  /// Ends `episode` with EpisodeEnd::kError and `message`, for an exception that escaped the
+  /// agent or the bridge, and returns its record scored as a failure (scoreAsFailure): the
+  /// paths, trajectory and contacts so far, the distances from the body's last true pose. When
+  /// `episode` is not in progress (the agent could not be made, or reset() failed) it is started
+  /// first, so that the distances are from the start pose. Throws what reset() throws.
+  EpisodeRecord abort(const Episode& episode, std::uint64_t seed, const std::string& agent_name,
+                      const std::string& message);
+
   /// Whether the episode has ended (true before the first reset()).
   bool done() const { return done_; }
   /// What the agent sees now (the last observation before the end).
@@ -166,6 +174,13 @@ class EpisodeRunner {
 /// Reuses the storage of `obs`. (What the runner gives agents; MARVAL's trainer uses it too.)
 void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
                        double heading_rad, int step, agent::Observation& obs);
+
+/// The record of an episode that failed with `message` before the bridge could place the body
+/// (EpisodeRunner::abort failed too): end error, the start node as its path, scored as a
+/// failure with the distances from the start node on `g` (for both families, as in teleport
+/// mode without a scene); infinite (null) when the episode's nodes are not on `g`.
+EpisodeRecord errorRecordAtStart(const NavGraph& g, const Episode& episode, BridgeMode mode,
+                                 const std::string& agent_name, const std::string& message);
 
 /// A per-episode seed from the run seed and the instruction id (FNV-1a of the id, mixed).
 std::uint64_t episodeSeed(std::uint64_t run_seed, const std::string& instr_id);

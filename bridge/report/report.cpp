@@ -173,6 +173,26 @@ std::string img(const std::string& rel, const std::string& alt) {
   return "<img src=\"" + htmlEscape(rel) + "\" alt=\"" + htmlEscape(alt) + "\">\n";
 }
 
+// Why an episode's numbers need reading with care ("" when they do not): an error, or continuous
+// SR 0 next to an NE under the success distance because the NE is the straight-line fallback.
+std::string episodeFlag(const EpisodeRecord& r) {
+  if (r.end == EpisodeEnd::kError) {
+    return "errored (scored as a failure): " + r.error.substr(0, r.error.find('\n'));
+  }
+  if (r.continuous.navigation_error_euclidean && r.continuous.success < 0.5 &&
+      r.continuous.navigation_error < 3.0) {
+    return "SR 0 with NE < 3 m: no path for the body to the goal (NE is the straight-line "
+           "distance)";
+  }
+  return {};
+}
+
+// The number at `key` of summary.json (0 when an older summary has none).
+int summaryCount(const Json& s, const char* key, const char* sub) {
+  if (!s.contains(key) || !s[key].is_object() || !s[key].contains(sub)) return 0;
+  return s[key][sub].is_number_integer() ? s[key][sub].get<int>() : 0;
+}
+
 void evalSection(Context& c) {
   const Json& s = c.summary;
   std::string& h = c.html;
@@ -205,15 +225,41 @@ void evalSection(Context& c) {
   }
   h += "<h3>Metrics (means)</h3>\n<table><tr><th class=\"l\">metric</th><th>discrete</th>"
        "<th>continuous</th></tr>\n";
+  const int episodes = s.value("episodes", 0);
+  // A mean, and over how many episodes when some were left out (summary.json's left_out_of_means).
+  const auto mean = [&](const char* family, const std::string& m) {
+    std::string v = fmtNumber(s[family][m]);
+    const Json& left = s.contains("left_out_of_means") && s["left_out_of_means"].contains(family)
+                           ? s["left_out_of_means"][family]
+                           : Json();
+    if (left.is_object() && left.contains(m) && left[m].is_number_integer())
+      v += fmt::format(" ({}/{})", episodes - left[m].get<int>(), episodes);
+    return v;
+  };
   for (const auto& m : metrics) {
     const bool d = s.contains("discrete") && s["discrete"].contains(m);
     const bool k = s.contains("continuous") && s["continuous"].contains(m);
     if (!d && !k) continue;
-    h += "<tr><td class=\"l\">" + htmlEscape(m) + "</td><td>" +
-         (d ? fmtNumber(s["discrete"][m]) : "-") + "</td><td>" +
-         (k ? fmtNumber(s["continuous"][m]) : "-") + "</td></tr>\n";
+    h += "<tr><td class=\"l\">" + htmlEscape(m) + "</td><td>" + (d ? mean("discrete", m) : "-") +
+         "</td><td>" + (k ? mean("continuous", m) : "-") + "</td></tr>\n";
   }
   h += "</table>\n";
+  h += "<p class=\"muted\">Rates and scores are means over every episode, an errored or "
+       "unreachable one counting 0; distances (NE, OE, TL) over the episodes where they are "
+       "finite, (n/N) when some are not (docs/metrics.md).</p>\n";
+  std::vector<std::string> notes;
+  if (const int e = summaryCount(s, "errored", "count"); e > 0)
+    notes.push_back(fmt::format("{} of {} episodes errored (scored as failures)", e, episodes));
+  const int ud = summaryCount(s, "unreachable", "discrete");
+  const int uc = summaryCount(s, "unreachable", "continuous");
+  if (ud > 0 || uc > 0)
+    notes.push_back(fmt::format("goal unreachable: {} on the graph, {} for the body", ud, uc));
+  if (const int k = summaryCount(s, "continuous_ne_euclidean", "count"); k > 0) {
+    notes.push_back(fmt::format(
+        "the continuous NE is the straight-line distance in {} episodes (no path for the body)",
+        k));
+  }
+  for (const auto& note : notes) h += "<p><strong>" + htmlEscape(note) + ".</strong></p>\n";
 
   // Per-episode facts.
   const std::string jsonl = (c.run / "episodes.jsonl").string();
@@ -301,6 +347,8 @@ void evalSection(Context& c) {
         fmtNumber(metric(r.discrete.success)), fmtNumber(metric(r.continuous.success)),
         fmtNumber(metric(r.discrete.navigation_error)),
         fmtNumber(metric(r.continuous.navigation_error)), fmtNumber(Json(r.contacts)));
+    if (const std::string flag = episodeFlag(r); !flag.empty())
+      h += "<p><strong>" + htmlEscape(flag) + "</strong></p>\n";
     if (shown[k].size() > 1) {
       std::string others;
       for (std::size_t m = 1; m < shown[k].size(); ++m)
@@ -326,7 +374,7 @@ void evalSection(Context& c) {
                    n > c.options.max_rows ? fmt::format(" (first {})", c.options.max_rows) : "");
   h += "<table><tr><th class=\"l\">instr_id</th><th class=\"l\">scan</th><th class=\"l\">end</th>"
        "<th class=\"l\">first failure</th><th>SR disc.</th><th>SR cont.</th><th>NE disc.</th>"
-       "<th>NE cont.</th><th>nDTW cont.</th><th>contacts</th></tr>\n";
+       "<th>NE cont.</th><th>nDTW cont.</th><th>contacts</th><th class=\"l\">note</th></tr>\n";
   for (int i = 0; i < std::min(n, c.options.max_rows); ++i) {
     const EpisodeRecord& r = records[static_cast<std::size_t>(i)];
     const bool bad = r.continuous.success < 0.5;
@@ -339,7 +387,7 @@ void evalSection(Context& c) {
          fmtNumber(metric(r.discrete.navigation_error)) + "</td><td>" +
          fmtNumber(metric(r.continuous.navigation_error)) + "</td><td>" +
          fmtNumber(metric(r.continuous.ndtw)) + "</td><td>" + fmtNumber(Json(r.contacts)) +
-         "</td></tr>\n";
+         "</td><td class=\"l\">" + htmlEscape(episodeFlag(r)) + "</td></tr>\n";
   }
   h += "</table>\n";
 }
@@ -527,6 +575,33 @@ std::string runKind(const std::string& run_dir) {
   return out;
 }
 
+namespace {
+
+// Pictures of an earlier report must not linger, but only what a report writes is removed:
+// the .png files directly in report/images/. Links there are refused, never followed.
+void clearReportImages(const fs::path& out, const fs::path& images) {
+  auto refuseLink = [](const fs::path& p) {
+    std::error_code ec;
+    if (fs::is_symlink(fs::symlink_status(p, ec))) {
+      throw InputError(p.string(), "",
+                       "is a symbolic link: a report writes only its own files (remove the link "
+                       "and run report again)");
+    }
+  };
+  refuseLink(out);
+  refuseLink(out / "index.html");
+  refuseLink(images);
+  if (fs::is_directory(images)) {
+    for (const auto& entry : fs::directory_iterator(images)) refuseLink(entry.path());
+    for (const auto& entry : fs::directory_iterator(images)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".png") fs::remove(entry.path());
+    }
+  }
+  fs::create_directories(images);
+}
+
+}  // namespace
+
 std::string writeReport(const std::string& run_dir, const ReportOptions& options) {
   const std::string kind = runKind(run_dir);
   Context c;
@@ -535,9 +610,7 @@ std::string writeReport(const std::string& run_dir, const ReportOptions& options
   c.images = c.out / "images";
   c.options = options;
   c.summary = readSummary(c.run);
-  // report/ is ours: pictures of an earlier report must not linger.
-  fs::remove_all(c.images);
-  fs::create_directories(c.images);
+  clearReportImages(c.out, c.images);
 
   std::vector<std::string> world_dirs;
   std::string robot = options.robot;

@@ -1,21 +1,98 @@
 #include "bridge/run/eval_setup.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "bridge/run/agent_factory.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
+#include "sim/core/json_input.h"
 #include "sim/render/render.h"
 #include "sim/scene.h"
 
 namespace navbridge::bridge {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+std::string absolutePath(const std::string& p) {
+  return fs::absolute(p).lexically_normal().string();
+}
+
+// A settings file as run.json records it: where it is and what it held (FNV-1a of its bytes),
+// so that a resume notices a file edited in between.
+std::string fileSetting(const std::string& p) {
+  std::uint64_t h = 14695981039346656037ull;
+  std::error_code ec;
+  if (fs::is_regular_file(p, ec)) {
+    for (const char c : readFileText(p)) {
+      h ^= static_cast<unsigned char>(c);
+      h *= 1099511628211ull;
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return absolutePath(p) + " (fnv1a " + hex + ")";
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& i : items) out += (out.empty() ? "" : ", ") + i;
+  return out;
+}
+
+// What decides the records beyond EvalOptions' own fields (run.json, bridge/run/run_folder.h).
+std::map<std::string, std::string> runInputs(const EvalSettings& o) {
+  std::map<std::string, std::string> in;
+  std::vector<std::string> files;
+  for (const auto& f : o.episodes) files.push_back(fileSetting(f));
+  in["episodes"] = joined(files);
+  in["episode_sets"] = joined(o.episode_sets);
+  std::vector<std::string> worlds;
+  for (const auto& w : o.worlds) worlds.push_back(absolutePath(w));
+  in["worlds"] = joined(worlds);
+  in["connectivity"] = o.connectivity.empty() ? "" : absolutePath(o.connectivity);
+  in["scenes"] = o.scenes.empty() ? "" : absolutePath(o.scenes);
+  in["scene_up"] = o.connectivity.empty() ? "" : o.scene_up;
+  in["robot_file"] = o.robot.empty() ? "" : fileSetting(o.robot);
+  in["planner"] = o.planner.empty() ? "" : fileSetting(o.planner);
+  in["controller"] = o.controller.empty() ? "" : fileSetting(o.controller);
+  in["noise_file"] = o.noise.empty() ? "" : fileSetting(o.noise);
+  in["render"] = o.render ? "on" : "";
+  in["render_config"] = o.render_config.empty() ? "" : fileSetting(o.render_config);
+  in["features"] = o.features;
+  return in;
+}
+
+// Episodes of several files (a worldgen world's sets and `navbridge sample` both number paths
+// from 0) must not share an id: found here, before anything runs, naming both files.
+void addEpisodes(std::vector<Episode>& episodes, std::map<std::string, std::string>& origin,
+                 const std::string& file) {
+  for (auto& e : loadEpisodes(file)) {
+    const auto [it, added] = origin.emplace(e.instr_id, file);
+    if (!added) {
+      throw InputError(
+          file, "instr_id " + e.instr_id,
+          it->second == file
+              ? "appears twice (the file holds it twice, or is given twice): episode ids must be "
+                "unique"
+              : "is also in " + it->second +
+                    ": episode ids must be unique across the episode files of a "
+                    "run (renumber one, e.g. with navbridge sample --first-id)");
+    }
+    episodes.push_back(std::move(e));
+  }
+}
+
+}  // namespace
 
 EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   EvalOptions eo;
@@ -26,6 +103,14 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   eo.max_episodes = o.max_episodes;
   eo.threads = o.threads;
   if (o.threads < 0) throw InputError("--threads", "", "must be 0 (all cores) or more");
+  if (o.threads > 256) {
+    throw InputError("--threads", "", "must be at most 256, got " + std::to_string(o.threads));
+  }
+  if (o.max_actions < 1 || o.max_actions > 10000) {
+    throw InputError(
+        "--max-actions", "",
+        "must be 1 to 10000 actions per episode, got " + std::to_string(o.max_actions));
+  }
   if (!o.shard.empty()) {
     if (o.mpi) throw InputError("--shard", "", "--mpi chooses the shards itself");
     eo.shard = parseShard(o.shard);
@@ -46,6 +131,7 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   // What `navbridge report` needs to draw maps of the run.
   for (const auto& w : o.worlds) eo.worlds.push_back(fs::absolute(w).lexically_normal().string());
   if (!o.robot.empty()) eo.robot_file = fs::absolute(o.robot).lexically_normal().string();
+  eo.inputs = runInputs(o);
   return eo;
 }
 
@@ -53,10 +139,8 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
   EvalSetup s;
   s.options = evalOptions(o, s.body);
   checkWorldSource(o);
-  for (const auto& f : o.episodes) {
-    auto more = loadEpisodes(f);
-    s.episodes.insert(s.episodes.end(), more.begin(), more.end());
-  }
+  std::map<std::string, std::string> origin;  // instruction id -> its episode file
+  for (const auto& f : o.episodes) addEpisodes(s.episodes, origin, f);
   for (const auto& set : o.episode_sets) {
     if (o.worlds.empty()) throw InputError("--episode-set", "", "needs --world");
     bool found = false;
@@ -66,8 +150,7 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
       const World w = loadWorld(dir, wo);
       if (!w.spec.episodes.count(set)) continue;
       found = true;
-      auto more = loadEpisodes(w.episodesPath(set));
-      s.episodes.insert(s.episodes.end(), more.begin(), more.end());
+      addEpisodes(s.episodes, origin, w.episodesPath(set));
     }
     if (!found) throw InputError("--episode-set", "", "no world given has a set named " + set);
   }
@@ -83,6 +166,9 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
     s.worlds = EvalWorlds::fromConnectivity(o.connectivity, o.scenes, o.scene_up, scans, s.body,
                                             embodied, physics);
   }
+  // A reference hop that is not an edge would be scored as if it were: refused before running.
+  validateEpisodes(s.episodes, s.worlds.graphs());
+  validateReferenceHops(s.episodes, s.worlds.graphs());
   return s;
 }
 
@@ -123,20 +209,50 @@ std::shared_ptr<const ObservationRendering> makeRendering(const WorldSource& src
 
 std::shared_ptr<const ObservationRendering> observationRendering(
     const EvalSettings& o, const std::vector<Episode>& episodes, const sim::BodySpec& body) {
-  if (o.render) {
+  if (!o.render && !o.render_config.empty()) {
+    throw InputError("--render-config", "", "needs --render");
+  }
+  if (!o.render && !o.features.empty()) throw InputError("--features", "", "needs --render");
+  const auto features = AgentFactory::viewsNeeded(o.agent);
+  if (!features) {
+    if (!o.render) return nullptr;
     ObservationConfig config;
     if (!o.render_config.empty()) config.render = sim::loadRenderConfig(o.render_config);
-    config.features = o.features;
+    config.features = o.features.empty() ? "builtin" : o.features;
     return makeRendering(o, episodes, config);
   }
-  if (!o.render_config.empty()) throw InputError("--render-config", "", "needs --render");
-  const auto features = AgentFactory::viewsNeeded(o.agent);
-  if (!features) return nullptr;
+  // The agent reads the views it was trained on: another size, field of view or extractor would
+  // change its scores without a word, so a request for one is refused.
   ObservationConfig config;
   config.render.width = features->width;
   config.render.height = features->height;
   config.render.vfov_deg = features->vfov_deg;
   config.features = features->extractor;
+  if (!o.features.empty() && o.features != features->extractor) {
+    throw InputError("--features", "",
+                     o.agent + " was trained on '" + features->extractor + "' features, not '" +
+                         o.features + "': leave --features out (the checkpoint's are used)");
+  }
+  if (!o.render_config.empty()) {
+    const sim::RenderConfig asked = sim::loadRenderConfig(o.render_config);
+    const sim::RenderConfig& trained = config.render;
+    const bool same = asked.width == trained.width && asked.height == trained.height &&
+                      asked.vfov_deg == trained.vfov_deg && asked.near_m == trained.near_m &&
+                      asked.far_m == trained.far_m && asked.panorama == trained.panorama &&
+                      asked.cube_face_px == trained.cube_face_px &&
+                      asked.equirect_width == trained.equirect_width &&
+                      asked.cull_back_faces == trained.cull_back_faces &&
+                      asked.textures == trained.textures;
+    if (!same) {
+      throw InputError(o.render_config, "",
+                       fmt::format("{} was trained on {}x{} views ({} deg vertical field of view, "
+                                   "the renderer's other defaults), this file asks for other "
+                                   "settings ({}x{}, {} deg): leave --render-config out (the "
+                                   "checkpoint's views are used)",
+                                   o.agent, trained.width, trained.height, trained.vfov_deg,
+                                   asked.width, asked.height, asked.vfov_deg));
+    }
+  }
   auto rendering = makeRendering(o, episodes, config);
   if (std::abs(body.camera_height_m - features->camera_height_m) > 1e-6) {
     std::fprintf(stderr,

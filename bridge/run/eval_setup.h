@@ -36,7 +36,10 @@ struct EvalSettings : WorldSource {
   bool quiet = false;                     ///< no progress bar (--quiet).
   bool render = false;                    ///< rendered views in the observations (--render).
   std::string render_config;              ///< renderer settings YAML with render.
-  std::string features = "builtin";       ///< view features with render: builtin, onnx:PATH.
+  std::string features;  ///< view features with render: builtin (empty: the default), onnx:PATH.
+  /// Exit 0 even when episodes errored (--allow-errors; eval only): they are still failures in
+  /// the summary. Without it `navbridge eval` exits 1 after writing everything.
+  bool allow_errors = false;
 };
 
 /// The loaded inputs of a run.
@@ -49,11 +52,14 @@ struct EvalSetup {
 
 /// The run's options from the settings, without worlds or episodes: mode, actions, agent,
 /// seed, threads, shard, planner, controller, noise and the robot (into `body`, when given),
-/// with the checks the command line makes. InputError naming the option or file.
+/// with the checks the command line makes, and `inputs` (what else decides the records, for
+/// run.json: episode files and sets, worlds, settings files with a digest of their bytes).
+/// InputError naming the option or file.
 EvalOptions evalOptions(const EvalSettings& settings, sim::BodySpec& body);
 
-/// Loads everything: evalOptions, the episodes, the worlds (InputError for bad input). No
-/// rendering: see observationRendering.
+/// Loads everything: evalOptions, the episodes, the worlds (InputError for bad input; an
+/// instruction id in two episode files, or twice in one, names both). No rendering: see
+/// observationRendering.
 EvalSetup loadEvalSetup(const EvalSettings& settings);
 
 /// The scenes of `episodes` (from the worlds, or --scenes), rendered with `config`.
@@ -62,8 +68,10 @@ std::shared_ptr<const ObservationRendering> makeRendering(const WorldSource& sou
                                                           const ObservationConfig& config);
 
 /// The rendered observations a run needs: with `render`, as render_config and features say;
-/// for an agent that needs views (marval:CHECKPOINT), as it was trained (with a note on stderr
-/// when the body's camera height differs from the training one's); otherwise null.
+/// for an agent that needs views (marval:CHECKPOINT), as it was trained, with or without
+/// `render` (with a note on stderr when the body's camera height differs from the training
+/// one's): `features` or a render_config that differ from its training views are an InputError
+/// naming the checkpoint, never silently used; otherwise null.
 std::shared_ptr<const ObservationRendering> observationRendering(
     const EvalSettings& settings, const std::vector<Episode>& episodes, const sim::BodySpec& body);
 

@@ -130,21 +130,43 @@ int resolveThreads(int threads) {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
+// The record of episode `e` after `message` escaped it: from `runner` (null when none could be
+// made), else, when the runner fails again, from the start node alone.
+EpisodeRecord failedEpisodeRecord(const EvalWorlds& worlds, EpisodeRunner* runner, const Episode& e,
+                                  std::uint64_t seed, const std::string& agent_name,
+                                  const std::string& message, const EvalOptions& options) {
+  if (runner) {
+    try {
+      return runner->abort(e, seed, agent_name, message);
+    } catch (const std::exception&) {
+      // The bridge cannot place the body either: measured from the start node below.
+    }
+  }
+  return errorRecordAtStart(*worlds.world(e.scan).graph, e, options.bridge.mode, agent_name,
+                            message);
+}
+
 }  // namespace
 
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir) {
   validateEpisodes(episodes, worlds.graphs());
   const AgentFactory agents(options.agent, episodes);
-  fs::create_directories(out_dir);
+  // One process owns the folder for the run's life; its files are never written through links.
+  const RunFolderLock folder_lock(out_dir);
+  refuseSymlinkedRunFiles(out_dir);
   const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
+  const RunSettings settings = runSettings(options);
   std::set<std::string> done;
   if (options.resume) {
+    // Records first: a file that is no run's is named as such, whatever its settings.
     done = recoverRun(jsonl);
+    checkResumeSettings(out_dir, settings);
   } else if (fs::exists(jsonl)) {
     throw InputError(jsonl, "",
                      "exists already: use --resume to continue that run, or another --out");
   }
+  writeRunSettings(out_dir, settings);
   std::ofstream out(jsonl, std::ios::binary | std::ios::app);
   if (!out) throw InputError(jsonl, "", "cannot open for writing");
 
@@ -177,23 +199,20 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
       const Episode& e = *pending[i];
       EpisodeRecord rec;
       std::string agent_name = options.agent;
+      const std::uint64_t seed = episodeSeed(options.seed, e.instr_id);
+      EpisodeRunner* runner = nullptr;
       try {
         const EmbodiedWorld& w = worlds.world(e.scan);
-        auto& runner = runners[e.scan];
-        if (!runner) runner = std::make_unique<EpisodeRunner>(w, options.bridge);
+        auto& owned = runners[e.scan];
+        if (!owned) owned = std::make_unique<EpisodeRunner>(w, options.bridge);
+        runner = owned.get();
         std::unique_ptr<agent::Agent> a = agents.make(e, *views.at(e.scan));
         agent_name = a->name();
-        rec = runner->run(e, *a, episodeSeed(options.seed, e.instr_id));
+        rec = runner->run(e, *a, seed);
       } catch (const std::exception& ex) {
-        // A failure inside an episode is recorded, never dropped, and never ends the run.
-        rec = EpisodeRecord{};
-        rec.instr_id = e.instr_id;
-        rec.scan = e.scan;
-        rec.mode = options.bridge.mode;
-        rec.agent = agent_name;
-        rec.end = EpisodeEnd::kError;
-        rec.error = ex.what();
-        rec.first_failure = "error";
+        // A failure inside an episode is recorded, never dropped, and never ends the run. It
+        // scores as a failure, measured from the body's last true pose (docs/metrics.md).
+        rec = failedEpisodeRecord(worlds, runner, e, seed, agent_name, ex.what(), options);
       }
       const std::string line = recordToJson(rec) + "\n";
       std::lock_guard<std::mutex> lock(out_mutex);
@@ -227,6 +246,8 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
   std::map<std::string, std::string> lines;
   Json first;
   std::string first_path;
+  RunSettings first_run;
+  std::string first_run_path;
   for (const auto& dir : run_dirs) {
     const std::string summary_path = (fs::path(dir) / "summary.json").string();
     const std::string jsonl = (fs::path(dir) / "episodes.jsonl").string();
@@ -248,9 +269,20 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
         }
       }
     }
+    RunSettings run;
+    if (readRunSettings(dir, run)) {
+      const std::string run_path = (fs::path(dir) / "run.json").string();
+      if (first_run_path.empty()) {
+        first_run = run;
+        first_run_path = run_path;
+      } else {
+        checkSameRunSettings(run_path, run, first_run_path, first_run);
+      }
+    }
     readRecordLines(jsonl, lines);
   }
-  fs::create_directories(out_dir);
+  const RunFolderLock folder_lock(out_dir);
+  refuseSymlinkedRunFiles(out_dir);
   const std::string jsonl = (fs::path(out_dir) / "episodes.jsonl").string();
   writeSortedRecords(jsonl, lines);
   EvalSummary summary = summarizeLines(lines, jsonl);

@@ -70,9 +70,15 @@ struct EvalOptions {
   /// Recorded in summary.json for `navbridge report` (absolute paths; empty: not written).
   std::vector<std::string> worlds;
   std::string robot_file;
+  /// What else decides the records, by name (episode files and sets, worlds, planner,
+  /// controller and render settings; evalOptions fills it): written to RUN_DIR/run.json with
+  /// the fields above, and a resume must repeat it (bridge/run/run_folder.h).
+  std::map<std::string, std::string> inputs;
 };
 
-/// Runs the evaluation into `out_dir` (created if needed). Throws InputError for bad input
+/// Runs the evaluation into `out_dir` (created if needed), which it owns for the run's life
+/// (RunFolderLock: a second process is refused). Writes RUN_DIR/run.json, the run's settings,
+/// before any episode; a resume with other settings is refused. Throws InputError for bad input
 /// (found before any episode runs).
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir);
@@ -80,7 +86,9 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
 /// Merges finished runs of the same settings (shards, job-array parts, MPI ranks) into
 /// `out_dir`: the union of their records (an episode in several runs must have the same
 /// record), sorted by instruction id, and the summary. Throws InputError naming the run folder
-/// for a missing or unfinished run, conflicting records or different settings.
+/// for a missing or unfinished run, conflicting records or different settings (summary.json's,
+/// and run.json's but the shard where both runs have one). `out_dir` is locked while it is
+/// written; `navbridge merge` also requires it new (requireNewOutputFolder).
 EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::string& out_dir);
 
 }  // namespace navbridge::bridge

@@ -1,9 +1,17 @@
 #include "bridge/run/run_folder.h"
 
+#include <errno.h>
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "bridge/episode/record.h"
+#include "bridge/run/evaluation.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 
@@ -11,27 +19,237 @@ namespace navbridge::bridge {
 
 namespace fs = std::filesystem;
 
-std::set<std::string> recoverRun(const std::string& path) {
-  std::set<std::string> done;
-  if (!fs::exists(path)) return done;
-  const std::string text = readFileText(path);
-  std::string kept;
-  std::size_t start = 0;
-  while (start < text.size()) {
-    const std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) break;  // no newline: cut short
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    try {
-      done.insert(recordFromJson(line, path).instr_id);
-      kept += line + "\n";
-    } catch (const std::exception&) {
-      break;
+namespace {
+
+bool isSymlink(const fs::path& p) {
+  std::error_code ec;
+  return fs::is_symlink(fs::symlink_status(p, ec));
+}
+
+std::string noiseSetting(const std::string& profile, double actuation, double slip, double drift,
+                         double localisation, double start) {
+  return fmt::format("profile {}, actuation {}, slip {}, drift {}, localisation {}, start {}",
+                     profile, actuation, slip, drift, localisation, start);
+}
+
+// The settings summary.json holds, for a folder from before run.json.
+RunSettings settingsOfSummary(const Json& s) {
+  RunSettings out;
+  auto text = [&](const char* key) {
+    if (!s.contains(key)) return;
+    const Json& v = s[key];
+    out[key] = v.is_string() ? v.get<std::string>() : v.dump();
+  };
+  for (const char* key : {"mode", "agent", "robot", "seed"}) text(key);
+  if (s.contains("noise") && s["noise"].is_object()) {
+    const Json& n = s["noise"];
+    out["noise"] =
+        noiseSetting(n.value("profile", ""), n.value("actuation", 0.0), n.value("slip", 0.0),
+                     n.value("drift", 0.0), n.value("localisation", 0.0), n.value("start", 0.0));
+  } else {
+    out["noise"] = "";
+  }
+  return out;
+}
+
+std::string shown(const std::string& v) { return v.empty() ? "(none)" : "'" + v + "'"; }
+
+}  // namespace
+
+RunFolderLock::RunFolderLock(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, "", "cannot create the run folder: " + ec.message());
+  const std::string path = (fs::path(dir) / ".lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd_ < 0) {
+    const int err = errno;
+    if (err == ELOOP) throw InputError(path, "", "is a symbolic link: refusing to use it");
+    throw InputError(path, "",
+                     std::string("cannot open the run folder's lock: ") + std::strerror(err));
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (err != EWOULDBLOCK) {
+      throw InputError(path, "", std::string("cannot lock the run folder: ") + std::strerror(err));
+    }
+    std::string pid(buf, n > 0 ? static_cast<std::size_t>(n) : 0);
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+    throw InputError(dir, "",
+                     "the run folder is in use by another navbridge process" +
+                         (pid.empty() ? std::string() : " (pid " + pid + ")") +
+                         ": wait for it to end, or use another --out");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 ||
+      ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    // The pid is only for the message of a refused process; the lock itself holds.
+  }
+}
+
+RunFolderLock::~RunFolderLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+}
+
+void refuseSymlinkedRunFiles(const std::string& dir) {
+  for (const char* name : {"episodes.jsonl", "episodes.jsonl.tmp", "summary.json",
+                           "summary.json.tmp", "run.json", "run.json.tmp", ".lock"}) {
+    const fs::path p = fs::path(dir) / name;
+    if (isSymlink(p)) {
+      throw InputError(p.string(), "",
+                       "is a symbolic link: a run writes its own files only (remove the link, or "
+                       "use another --out)");
     }
   }
-  if (kept.size() != text.size()) {
+}
+
+RunSettings runSettings(const EvalOptions& o) {
+  RunSettings s = o.inputs;
+  s["mode"] = bridgeModeName(o.bridge.mode);
+  s["agent"] = o.agent;
+  s["robot"] = o.robot_name;
+  s["seed"] = std::to_string(o.seed);
+  s["max_actions"] = std::to_string(o.bridge.max_actions);
+  s["shard"] =
+      o.shard.count > 1 ? std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count) : "";
+  const NoiseConfig& n = o.bridge.noise;
+  s["noise"] =
+      n.off() ? "" : noiseSetting(n.name, n.actuation, n.slip, n.drift, n.localisation, n.start);
+  return s;
+}
+
+void writeRunSettings(const std::string& dir, const RunSettings& settings) {
+  Json j = Json::object();
+  for (const auto& [k, v] : settings) j[k] = v;
+  const fs::path path = fs::path(dir) / "run.json";
+  const fs::path tmp = fs::path(dir) / "run.json.tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << j.dump(2) << "\n";
+    out.flush();
+    if (!out) throw InputError(tmp.string(), "", "write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+bool readRunSettings(const std::string& dir, RunSettings& settings) {
+  const std::string path = (fs::path(dir) / "run.json").string();
+  if (!fs::exists(path)) return false;
+  const Json j = parseJson(readFileText(path), path);
+  if (!j.is_object()) throw InputError(path, "", "expected the settings of a run (an object)");
+  settings.clear();
+  for (const auto& [k, v] : j.items()) {
+    if (!v.is_string()) throw InputError(path, k, "expected a string, got " + jsonTypeName(v));
+    settings[k] = v.get<std::string>();
+  }
+  return true;
+}
+
+void checkResumeSettings(const std::string& dir, const RunSettings& now) {
+  RunSettings then;
+  std::string source = (fs::path(dir) / "run.json").string();
+  // From summary.json only the fields it has are compared.
+  bool all = true;
+  if (!readRunSettings(dir, then)) {
+    all = false;
+    const std::string summary = (fs::path(dir) / "summary.json").string();
+    if (fs::exists(summary)) {
+      then = settingsOfSummary(parseJson(readFileText(summary), summary));
+      source = summary;
+    } else if (std::error_code ec; fs::file_size(fs::path(dir) / "episodes.jsonl", ec) > 0 && !ec) {
+      throw InputError(dir, "",
+                       "has records but no run.json (a run from an older navbridge, unfinished): "
+                       "its settings cannot be checked, so it cannot be resumed; start the run "
+                       "again in a new --out");
+    } else {
+      return;  // nothing written yet: a fresh run
+    }
+  }
+  std::set<std::string> keys;
+  for (const auto& [k, v] : then) keys.insert(k);
+  if (all) {
+    for (const auto& [k, v] : now) keys.insert(k);
+  }
+  for (const auto& k : keys) {
+    const auto a = then.find(k);
+    const auto b = now.find(k);
+    const std::string was = a == then.end() ? "" : a->second;
+    const std::string is = b == now.end() ? "" : b->second;
+    if (was != is) {
+      throw InputError(source, k,
+                       "the run was started with " + shown(was) + ", this resume has " + shown(is) +
+                           ": resume with the run's settings, or use another --out");
+    }
+  }
+}
+
+void checkSameRunSettings(const std::string& run_json, const RunSettings& a,
+                          const std::string& other_run_json, const RunSettings& b) {
+  std::set<std::string> keys;
+  for (const auto& [k, v] : a) keys.insert(k);
+  for (const auto& [k, v] : b) keys.insert(k);
+  for (const auto& k : keys) {
+    if (k == "shard") continue;
+    const auto x = a.find(k);
+    const auto y = b.find(k);
+    const std::string va = x == a.end() ? "" : x->second;
+    const std::string vb = y == b.end() ? "" : y->second;
+    if (va != vb) {
+      throw InputError(run_json, k,
+                       shown(va) + " differs from " + shown(vb) + " in " + other_run_json +
+                           ": runs of different settings cannot be merged");
+    }
+  }
+}
+
+std::set<std::string> recoverRun(const std::string& path) {
+  std::set<std::string> done;
+  if (isSymlink(path)) {
+    throw InputError(path, "", "is a symbolic link: a run writes its own files only");
+  }
+  if (!fs::exists(path)) return done;
+  const std::string text = readFileText(path);
+  std::size_t start = 0;
+  std::size_t kept = 0;  // bytes of complete lines
+  int line_no = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    const bool cut = end == std::string::npos;
+    if (cut) end = text.size();
+    const std::string line = text.substr(start, end - start);
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) {
+      if (!cut) kept = end + 1;
+      start = end + 1;
+      continue;
+    }
+    try {
+      const EpisodeRecord r = recordFromJson(line, path);
+      if (cut) break;  // a whole record without its newline: dropped too, and run again
+      done.insert(r.instr_id);
+      kept = end + 1;
+    } catch (const std::exception& e) {
+      if (cut) break;  // the last line, cut short by a kill
+      const auto* ie = dynamic_cast<const InputError*>(&e);
+      const std::string why =
+          ie ? (ie->field().empty() ? ie->message() : ie->field() + ": " + ie->message())
+             : std::string(e.what());
+      throw InputError(path, "line " + std::to_string(line_no),
+                       "not an episode record of a navbridge run (" + why +
+                           "); only a last line cut short is dropped on --resume: fix or remove "
+                           "the line");
+    }
+    start = end + 1;
+  }
+  if (kept != text.size()) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << kept;
+    out << text.substr(0, kept);
+    out.flush();
+    if (!out) throw InputError(path, "", "write failed");
   }
   return done;
 }
@@ -73,6 +291,25 @@ void writeSortedRecords(const std::string& path, const std::map<std::string, std
     if (!out) throw InputError(tmp, "", "write failed");
   }
   fs::rename(tmp, path);
+}
+
+void requireNewOutputFolder(const std::string& dir, const std::string& option) {
+  if (isSymlink(dir)) {
+    throw InputError(option, "",
+                     dir +
+                         " is a symbolic link: give a new folder (nothing is written through "
+                         "a link)");
+  }
+  if (!fs::exists(dir)) return;
+  if (!fs::is_directory(dir)) {
+    throw InputError(option, "", dir + " is a file: give a new folder");
+  }
+  if (!fs::is_empty(dir)) {
+    throw InputError(option, "",
+                     dir +
+                         " exists and is not empty: give a new folder (or remove this one "
+                         "first); nothing there is replaced");
+  }
 }
 
 }  // namespace navbridge::bridge

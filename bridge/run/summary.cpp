@@ -1,5 +1,7 @@
 #include "bridge/run/summary.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,48 @@ namespace navbridge::bridge {
 
 namespace fs = std::filesystem;
 
+// "SR 0 with NE < 3 m": the success distance d_th of docs/metrics.md.
+constexpr double kFlagDistanceM = 3.0;
+
+namespace {
+
+// Distances are averaged where finite (docs/metrics.md, "Summary means"); every other metric
+// (rates, scores, counts) over every episode, a non-finite value counting 0.
+bool isDistance(const std::string& metric) {
+  return metric == "trajectory_length" || metric == "navigation_error" || metric == "oracle_error";
+}
+
+// Adds one record's metrics to the sums of its family.
+void addMetrics(const std::vector<std::pair<std::string, double>>& values,
+                std::map<std::string, double>& sum, std::map<std::string, int>& count) {
+  for (const auto& [k, v] : values) {
+    if (std::isfinite(v)) {
+      sum[k] += v;
+      ++count[k];
+    } else if (!isDistance(k)) {
+      sum[k] += 0.0;
+      ++count[k];
+    } else {
+      sum.try_emplace(k, 0.0);
+      count.try_emplace(k, 0);
+    }
+  }
+}
+
+void takeMeans(const std::map<std::string, double>& sum, const std::map<std::string, int>& count,
+               int episodes, std::map<std::string, double>& means,
+               std::map<std::string, int>& left_out) {
+  for (const auto& [k, v] : sum) {
+    const int n = count.at(k);
+    if (n > 0) means[k] = v / n;
+    if (n < episodes) left_out[k] = episodes - n;
+  }
+}
+
+std::string firstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
+
+}  // namespace
+
 EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
                            const std::string& episodes_jsonl) {
   EvalSummary s;
@@ -24,24 +68,28 @@ EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
   for (const auto& [id, line] : lines) {
     const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": episode " + id);
     ++s.episodes;
-    // Null metrics (non-finite: an unreachable goal) are left out of the means.
-    for (const auto& [k, v] : metricValues(r.discrete)) {
-      if (std::isfinite(v)) {
-        dsum[k] += v;
-        ++dcount[k];
-      }
-    }
-    for (const auto& [k, v] : metricValues(r.continuous)) {
-      if (std::isfinite(v)) {
-        csum[k] += v;
-        ++ccount[k];
-      }
-    }
+    addMetrics(metricValues(r.discrete), dsum, dcount);
+    addMetrics(metricValues(r.continuous), csum, ccount);
     for (const auto& a : r.actions) {
       ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
       if (a.off_graph) ++s.outcomes["off-graph"];
     }
-    if (r.end == EpisodeEnd::kError) ++s.outcomes["episode-error"];
+    if (r.end == EpisodeEnd::kError) {
+      ++s.outcomes["episode-error"];
+      if (++s.errored <= EvalSummary::kListed)
+        s.errored_episodes.push_back({r.instr_id, firstLine(r.error)});
+    }
+    if (!std::isfinite(r.discrete.navigation_error)) ++s.unreachable_discrete;
+    const ContinuousMetrics& c = r.continuous;
+    if (c.navigation_error_euclidean || !std::isfinite(c.navigation_error))
+      ++s.unreachable_continuous;
+    if (c.navigation_error_euclidean) {
+      ++s.ne_euclidean;
+      if (c.success < 0.5 && c.navigation_error < kFlagDistanceM &&
+          ++s.near_without_path <= EvalSummary::kListed) {
+        s.near_without_path_episodes.push_back(r.instr_id);
+      }
+    }
     const bool ds = r.discrete.success > 0.5;
     const bool cs = r.continuous.success > 0.5;
     if (ds != cs) {
@@ -49,8 +97,8 @@ EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
       ++s.disagreement_causes[r.first_failure.empty() ? "final-position" : r.first_failure];
     }
   }
-  for (const auto& [k, v] : dsum) s.discrete[k] = v / dcount[k];
-  for (const auto& [k, v] : csum) s.continuous[k] = v / ccount[k];
+  takeMeans(dsum, dcount, s.episodes, s.discrete, s.discrete_left_out);
+  takeMeans(csum, ccount, s.episodes, s.continuous, s.continuous_left_out);
   return s;
 }
 
@@ -91,7 +139,94 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
   o["outcomes"] = s.outcomes;
   o["success_disagreements"] = {{"count", s.success_disagreements},
                                 {"by_cause", s.disagreement_causes}};
+  Json errored = Json::array();
+  for (const auto& e : s.errored_episodes)
+    errored.push_back({{"instr_id", e.instr_id}, {"error", e.message}});
+  o["errored"] = {{"count", s.errored}, {"first", std::move(errored)}};
+  o["unreachable"] = {{"discrete", s.unreachable_discrete},
+                      {"continuous", s.unreachable_continuous}};
+  o["left_out_of_means"] = {{"discrete", s.discrete_left_out},
+                            {"continuous", s.continuous_left_out}};
+  o["continuous_ne_euclidean"] = {
+      {"count", s.ne_euclidean},
+      {"sr0_ne_below_3m",
+       {{"count", s.near_without_path}, {"first", s.near_without_path_episodes}}}};
   return o.dump(2) + "\n";
+}
+
+namespace {
+
+std::string row(const std::string& metric, const std::string& d, const std::string& c) {
+  return fmt::format("{:<20} {:>14} {:>14}\n", metric, d, c);
+}
+
+// A mean as the table shows it; a distance left out of some episodes says over how many.
+std::string cell(const std::map<std::string, double>& means, const std::map<std::string, int>& left,
+                 const std::string& metric, int episodes) {
+  const auto it = means.find(metric);
+  const auto l = left.find(metric);
+  const int out = l == left.end() ? 0 : l->second;
+  if (it == means.end()) return out > 0 ? fmt::format("- (0/{})", episodes) : "-";
+  if (out == 0) return fmt::format("{:.4f}", it->second);
+  return fmt::format("{:.4f} ({}/{})", it->second, episodes - out, episodes);
+}
+
+}  // namespace
+
+std::string evalSummaryText(const EvalSummary& s) {
+  std::string t = row("metric", "discrete", "continuous");
+  for (const char* m : {"success", "spl", "ndtw", "navigation_error", "trajectory_length"}) {
+    t += row(m, cell(s.discrete, s.discrete_left_out, m, s.episodes),
+             cell(s.continuous, s.continuous_left_out, m, s.episodes));
+  }
+  t += row("collisions", "-", cell(s.continuous, s.continuous_left_out, "collisions", s.episodes));
+  t += "rates and scores: mean over every episode, an errored or unreachable one counting 0;\n"
+       "distances (NE, TL): mean over the episodes where finite, (n/N) when some are not\n";
+  if (s.unreachable_discrete > 0 || s.unreachable_continuous > 0) {
+    t += fmt::format(
+        "goal unreachable: {} on the graph, {} for the body (no path from its final pose)\n",
+        s.unreachable_discrete, s.unreachable_continuous);
+  }
+  if (s.ne_euclidean > 0) {
+    t += fmt::format(
+        "continuous navigation_error is the straight-line distance in {} episodes (no path for "
+        "the body)\n",
+        s.ne_euclidean);
+  }
+  if (s.near_without_path > 0) {
+    t += fmt::format("SR 0 with NE < 3 m (straight-line distance, no path for the body): {}",
+                     s.near_without_path);
+    for (const auto& id : s.near_without_path_episodes) t += " " + id;
+    if (s.near_without_path > EvalSummary::kListed) t += " ...";
+    t += "\n";
+  }
+  t += fmt::format("episodes: {}; discrete and continuous success differ in {}\n", s.episodes,
+                   s.success_disagreements);
+  for (const auto& [cause, n] : s.disagreement_causes) t += fmt::format("  {:<20} {}\n", cause, n);
+  t += "action outcomes:";
+  for (const auto& [k, n] : s.outcomes) t += fmt::format(" {} {}", k, n);
+  t += "\n";
+  if (s.errored > 0) {
+    t += fmt::format("errored: {} of {} episodes (scored as failures)\n", s.errored, s.episodes);
+  }
+  return t;
+}
+
+std::string erroredText(const EvalSummary& s, bool allow_errors) {
+  if (s.errored == 0) return {};
+  std::string t = fmt::format("navbridge: {} of {} episodes errored (scored as failures); {}:\n",
+                              s.errored, s.episodes,
+                              s.errored > static_cast<int>(s.errored_episodes.size())
+                                  ? fmt::format("the first {}", s.errored_episodes.size())
+                                  : std::string("each"));
+  for (const auto& e : s.errored_episodes) t += fmt::format("  {}: {}\n", e.instr_id, e.message);
+  t += allow_errors ? "navbridge: --allow-errors: exit status 0\n"
+                    : "navbridge: exit status 1 (--allow-errors to accept errored episodes)\n";
+  return t;
+}
+
+int evalExitStatus(const EvalSummary& s, bool allow_errors) {
+  return s.errored > 0 && !allow_errors ? 1 : 0;
 }
 
 }  // namespace navbridge::bridge

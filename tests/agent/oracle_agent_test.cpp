@@ -56,6 +56,52 @@ TEST(OracleAgent, FollowsTheReferenceThenTheShortestPathBack) {
   EXPECT_TRUE(a.act(at("c", {"b"})).stop);
 }
 
+// A diamond s - p - g, s - q - g: two equal routes to the goal.
+class DiamondGraph : public GraphView {
+ public:
+  std::vector<std::string> shortestPath(const std::string& from,
+                                        const std::string& to) const override {
+    if (from == to) return {from};
+    if (from == "s" && to == "g") return {"s", "p", "g"};
+    if (to == "g") return {from, "g"};
+    return {from, "s", to};
+  }
+  double distance(const std::string& a, const std::string& b) const override {
+    return static_cast<double>(shortestPath(a, b).size()) - 1.0;
+  }
+};
+
+TEST(OracleAgent, AMoveThatLeftItInPlaceIsNotRetriedFromThatPose) {
+  const DiamondGraph g;
+  OracleAgent a(g, {"s", "p", "g"});
+  a.reset({"1_0", "s", "go", "s", 0.0, 1});
+  EXPECT_EQ(a.act(at("s", {"p", "q"})).candidate, 0);
+  // The move to p left the body where it was (same node, same heading): the other route.
+  EXPECT_EQ(a.act(at("s", {"p", "q"})).candidate, 1);
+  EXPECT_EQ(a.target(), "q");
+  // That failed too: no candidate left that is closer to the goal, so it stops and says why.
+  const Action stop = a.act(at("s", {"p", "q"}));
+  EXPECT_TRUE(stop.stop);
+  EXPECT_NE(stop.reason.find("failed from this pose"), std::string::npos) << stop.reason;
+  // From another heading the failed move is worth trying again.
+  a.reset({"1_0", "s", "go", "s", 0.0, 1});
+  EXPECT_EQ(a.act(at("s", {"p", "q"})).candidate, 0);
+  Observation turned = at("s", {"p", "q"});
+  turned.heading_rad = 0.5;
+  EXPECT_EQ(a.act(turned).candidate, 0);
+}
+
+TEST(OracleAgent, AFailedMoveDoesNotMakeItStopWhereAnotherCandidateIsNoCloser) {
+  const LineGraph g;
+  OracleAgent a(g, {"a", "b", "c", "d"});
+  a.reset({"1_0", "s", "go", "a", 0.0, 1});
+  EXPECT_EQ(a.act(at("b", {"a", "x", "c"})).candidate, 2);
+  // a and x are farther from d than b: moving there would be no progress.
+  const Action stop = a.act(at("b", {"a", "x", "c"}));
+  EXPECT_TRUE(stop.stop);
+  EXPECT_FALSE(stop.reason.empty());
+}
+
 TEST(NoisyOracleAgent, ZeroNoiseIsTheOracleAndNoiseIsSeeded) {
   const LineGraph g;
   NoisyOracleAgent exact(g, {"a", "b", "c", "d"}, 0.0);

@@ -46,11 +46,15 @@ TEST_F(ExternalAgentCli, ExampleOracleMatchesTheOracleAndDaggerToo) {
 
 TEST_F(ExternalAgentCli, ACrashingAgentFailsItsEpisodesAndTheRunFinishes) {
   // `python3 -c` cannot be given code with spaces (no quoting); a missing script crashes at once.
+  // Every episode errored: the run finishes, writes everything, says so and exits 1.
   const auto r = eval("cmd:python3 " + path("missing.py"), "crash");
-  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(r.status, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("10 of 10 episodes errored"));
   const Json s = summary("crash");
   EXPECT_EQ(s["episodes"], 10);
   EXPECT_EQ(s["outcomes"]["episode-error"], 10);
+  EXPECT_EQ(s["errored"]["count"], 10);
+  EXPECT_EQ(s["discrete"]["success"], 0.0);
   const auto lines = readFileText(path("crash/episodes.jsonl"));
   EXPECT_THAT(lines, HasSubstr("exited with status 2"));
 }

@@ -245,5 +245,38 @@ TEST_F(ReportCli, AFolderThatIsNoRunIsAnInputError) {
   EXPECT_THAT(r.output, HasSubstr("not a run folder"));
 }
 
+TEST_F(ReportCli, RemovesOnlyTheImagesItWroteAndNeverFollowsALink) {
+  const std::string demo = navbridge::testing::sourceDir() + "/worlds/demo_scoring";
+  auto r = runCommand(nb() + " eval --quiet --mode teleport --connectivity " +
+                      shellQuote(demo + "/connectivity") + " --episodes " +
+                      shellQuote(demo + "/episodes.json") + " --max-episodes 3 --out " +
+                      shellQuote(path("run")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  // report/images a link to someone's pictures: refused, and they stay.
+  fs::create_directories(path("pictures"));
+  std::ofstream(path("pictures/holiday.png")) << "mine";
+  fs::create_directories(path("run/report"));
+  fs::create_symlink(path("pictures"), path("run/report/images"));
+  r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(path("run/report/images") + ": is a symbolic link"));
+  EXPECT_EQ(readFileText(path("pictures/holiday.png")), "mine");
+  // In a real images folder, an earlier report's pictures go, anything else stays.
+  fs::remove(path("run/report/images"));
+  fs::create_directories(path("run/report/images/notes"));
+  std::ofstream(path("run/report/images/old.png")) << "an earlier report's map";
+  std::ofstream(path("run/report/images/notes.txt")) << "mine";
+  r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(path("run/report/images/old.png")));
+  EXPECT_EQ(readFileText(path("run/report/images/notes.txt")), "mine");
+  EXPECT_TRUE(fs::is_directory(path("run/report/images/notes")));
+  fs::create_symlink(path("pictures/holiday.png"), path("run/report/images/map.png"));
+  r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("map.png: is a symbolic link"));
+  EXPECT_EQ(readFileText(path("pictures/holiday.png")), "mine");
+}
+
 }  // namespace
 }  // namespace navbridge

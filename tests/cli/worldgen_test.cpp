@@ -90,6 +90,33 @@ TEST_F(WorldgenCli, SameSeedGivesIdenticalFiles) {
   EXPECT_EQ(w.spec.provenance.at("seed"), "9");
 }
 
+TEST_F(WorldgenCli, AnExistingWorldOrFolderIsNeverReplaced) {
+  const std::string args = "--seed 9 --rooms 6-8 --r2r 2 --rxr 1 --quiet --out ";
+  fs::create_directories(path("taken"));
+  std::ofstream(path("taken/world.yaml")) << "mine";
+  auto r = worldgen(args + shellQuote(path("taken")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--out: " + path("taken") +
+                                  " exists and is not empty: give a new folder (or remove this "
+                                  "one first); an existing world is never replaced"));
+  EXPECT_EQ(readFileText(path("taken/world.yaml")), "mine");
+  fs::create_directories(path("real"));
+  fs::create_symlink(path("real"), path("link"));
+  r = worldgen(args + shellQuote(path("link")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(path("link") + " is a symbolic link"));
+  EXPECT_TRUE(fs::is_empty(path("real")));
+  r = runCommand(nb() + " worldgen --from-scene " + shellQuote(path("none.glb")) + " --graph " +
+                 shellQuote(path("none.json")) + " --out " + shellQuote(path("taken")));
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("exists and is not empty"));
+  // An empty folder is fine.
+  fs::create_directories(path("empty"));
+  r = worldgen(args + shellQuote(path("empty")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(path("empty/world.yaml")));
+}
+
 TEST_F(WorldgenCli, SampleWritesEpisodesWithAndWithoutObjects) {
   ASSERT_EQ(worldgen("--seed 3 --rooms 7-9 --r2r 5 --rxr 5 --out " + shellQuote(path("w"))).status,
             0);

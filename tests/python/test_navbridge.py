@@ -50,6 +50,12 @@ def main():
     assert rec["end"] == "stop" and rec["discrete"]["success"] == 1.0, rec["end"]
     assert rec["discrete_path"] == e.path
     assert g.score(e.path, rec["discrete_path"])["ndtw"] == 1.0
+    for reference, path, field in (([], e.path, "reference"), (e.path, [], "path")):
+        try:
+            g.score(reference, path)
+            sys.exit("score with an empty %s did not raise" % field)
+        except ValueError as err:
+            assert "score: %s: is empty" % field in str(err), str(err)
     try:
         session.step(99)
         sys.exit("bad action did not raise")

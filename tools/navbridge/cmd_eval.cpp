@@ -10,6 +10,7 @@
 #include "bridge/graph/episodes.h"
 #include "bridge/run/agent_factory.h"
 #include "bridge/run/evaluation.h"
+#include "bridge/run/run_folder.h"
 #include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/core/error.h"
@@ -23,28 +24,14 @@ namespace navbridge::tools {
 namespace {
 
 void printSummary(const bridge::EvalSummary& s) {
-  std::printf("%s\n",
-              fmt::format("{:<20} {:>12} {:>12}", "metric", "discrete", "continuous").c_str());
-  for (const char* m : {"success", "spl", "ndtw", "navigation_error", "trajectory_length"}) {
-    auto get = [&](const std::map<std::string, double>& x) {
-      auto it = x.find(m);
-      return it == x.end() ? std::string("-") : fmt::format("{:.4f}", it->second);
-    };
-    std::printf("%s\n",
-                fmt::format("{:<20} {:>12} {:>12}", m, get(s.discrete), get(s.continuous)).c_str());
-  }
-  auto it = s.continuous.find("collisions");
-  std::printf("%s\n", fmt::format("{:<20} {:>12} {:>12}", "collisions", "-",
-                                  it == s.continuous.end() ? std::string("-")
-                                                           : fmt::format("{:.4f}", it->second))
-                          .c_str());
-  std::printf("episodes: %d; discrete and continuous success differ in %d\n", s.episodes,
-              s.success_disagreements);
-  for (const auto& [cause, n] : s.disagreement_causes)
-    std::printf("  %-20s %d\n", cause.c_str(), n);
-  std::printf("action outcomes:");
-  for (const auto& [k, n] : s.outcomes) std::printf(" %s %d", k.c_str(), n);
-  std::printf("\n");
+  std::printf("%s", bridge::evalSummaryText(s).c_str());
+}
+
+// The count and first messages of errored episodes (stderr), and the exit status.
+int errorStatus(const bridge::EvalSummary& s, bool allow_errors) {
+  std::fflush(stdout);
+  std::fprintf(stderr, "%s", bridge::erroredText(s, allow_errors).c_str());
+  return bridge::evalExitStatus(s, allow_errors);
 }
 
 }  // namespace
@@ -57,15 +44,18 @@ Command addEval(CLI::App& app) {
   auto o = std::make_shared<Options>();
   addEvalSetupOptions(app, *o);
   app.add_option("--out", o->out, "Run folder: episodes.jsonl and summary.json")->required();
-  app.add_flag("--resume", o->resume, "Continue the run in --out, skipping finished episodes");
+  app.add_flag("--resume", o->resume,
+               "Continue the run in --out, skipping finished episodes (with the settings it was "
+               "started with: run.json)");
   app.add_flag("--render", o->render,
                "Render the 36 views and the candidates' views at the true pose into each "
                "observation (off by default; docs/rendering.md)");
   app.add_option("--render-config", o->render_config,
                  "Renderer settings with --render (configs/render/*.yaml)");
   app.add_option("--features", o->features,
-                 "View features with --render: builtin or onnx:PATH (an ONNX image encoder)")
-      ->default_val("builtin");
+                 "View features with --render: builtin (the default) or onnx:PATH (an ONNX image "
+                 "encoder). A marval: agent renders the views it was trained on; a different "
+                 "--features or --render-config is an error");
   app.footer(
       "Modes: teleport jumps to the chosen node (Matterport3D); kinematic follows the planned,\n"
       "collision-checked path exactly; physics drives the Bullet body along it. Discrete metrics\n"
@@ -80,7 +70,7 @@ Command addEval(CLI::App& app) {
     if (o->mpi) mpi = std::make_unique<MpiSession>();
     const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());
     printSummary(summary);
-    return 0;
+    return errorStatus(summary, o->allow_errors);
   };
 }
 
@@ -91,12 +81,14 @@ Command addMerge(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   app.add_option("runs", o->runs, "Finished run folders of the same settings (shards)")->required();
-  app.add_option("--out", o->out, "Folder for the merged run")->required();
+  app.add_option("--out", o->out, "Folder for the merged run (new or empty)")->required();
   app.footer(
       "Joins the runs of `eval --shard i/K` (or any runs of the same mode, agent, robot and seed)\n"
       "into one run folder: records sorted by instruction id, summary recomputed. An episode in\n"
-      "two runs must have the same record.");
+      "two runs must have the same record. --out must be a new (or empty) folder: an existing\n"
+      "run or world there is never replaced.");
   return [o] {
+    bridge::requireNewOutputFolder(o->out, "--out");
     printSummary(bridge::mergeRuns(o->runs, o->out));
     return 0;
   };

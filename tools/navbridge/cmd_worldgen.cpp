@@ -52,7 +52,9 @@ Command addWorldgen(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   CLI::Option* seed =
       app.add_option("--seed", opt->gen.seed, "Seed of every random draw (0..9999999999)");
-  app.add_option("--out", opt->out, "Folder to write the world into (created when missing)")
+  app.add_option("--out", opt->out,
+                 "New folder to write the world into (created; an existing non-empty folder is "
+                 "refused)")
       ->required();
   app.add_option("--floors", opt->gen.floors, "Storeys: 1, or 2 joined by a straight staircase")
       ->check(CLI::IsMember({1, 2}))
@@ -87,6 +89,7 @@ Command addWorldgen(CLI::App& app) {
       "random nodes in the shortest order (at most 40 m and 16 steps), as MARVAL samples Gibson.\n"
       "See docs/worldgen.md.");
   return [opt, seed] {
+    bridge::worldgen::requireNewWorldFolder(opt->out);
     if (!opt->from_scene.empty()) {
       bridge::worldgen::SceneWorldOptions so;
       so.scene = opt->from_scene;

@@ -16,6 +16,19 @@
 
 namespace navbridge::tools {
 
+namespace {
+
+// CLI11 turns "-1" into 2^64 - 1 for an unsigned option: a seed must be written as digits.
+const CLI::Validator kSeedDigits(
+    [](std::string& text) -> std::string {
+      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+        return "expected an integer in [0, 18446744073709551615], got " + text;
+      return "";
+    },
+    "UINT64");
+
+}  // namespace
+
 namespace fs = std::filesystem;
 
 void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
@@ -41,7 +54,8 @@ void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
                  "Noise profile (configs/noise/*.yaml): actuation, slip, drift, localisation and "
                  "start-pose noise; kinematic and physics modes (docs/robustness.md)");
   app.add_option("--seed", o.seed, "Run seed (every draw is seeded from it and the episode id)")
-      ->default_val(1);
+      ->default_val(1)
+      ->check(kSeedDigits);
   app.add_option("--max-episodes", o.max_episodes, "Run at most this many episodes (of a shard)");
   app.add_option("--max-actions", o.max_actions, "Agent actions per episode before it is stopped")
       ->default_val(30);
@@ -56,6 +70,12 @@ void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
                "Run as one rank of `mpirun -np K navbridge ...`: each rank takes its shard, "
                "rank 0 merges into --out");
   app.add_flag("--quiet", o.quiet, "No progress bar");
+  if (!curves) {
+    // Robustness averages its runs' records, where errored episodes are already failures.
+    app.add_flag("--allow-errors", o.allow_errors,
+                 "Exit 0 even when episodes ended with an error (they still score as failures; "
+                 "without it the run exits 1 after writing everything)");
+  }
 }
 
 namespace {

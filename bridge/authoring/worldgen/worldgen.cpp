@@ -224,4 +224,21 @@ void writeWorld(const GeneratedWorld& world, const std::string& dir) {
   }
 }
 
+void requireNewWorldFolder(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(dir, ec))) {
+    throw InputError("--out", "", dir + " is a symbolic link: give a new folder for the world");
+  }
+  if (!fs::exists(dir, ec)) return;
+  if (!fs::is_directory(dir, ec))
+    throw InputError("--out", "", dir + " is a file: give a new folder");
+  if (!fs::is_empty(dir, ec)) {
+    throw InputError("--out", "",
+                     dir +
+                         " exists and is not empty: give a new folder (or remove this one "
+                         "first); an existing world is never replaced");
+  }
+}
+
 }  // namespace navbridge::bridge::worldgen

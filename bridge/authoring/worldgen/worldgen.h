@@ -69,4 +69,9 @@ std::vector<std::pair<std::string, std::string>> worldFiles(const GeneratedWorld
 /// alone). Throws InputError naming a file that cannot be written.
 void writeWorld(const GeneratedWorld& world, const std::string& dir);
 
+/// For `navbridge worldgen --out DIR` (generated or --from-scene): throws InputError naming
+/// --out and `dir` when `dir` is a symbolic link, a file, or a folder that is not empty, so that
+/// an existing world (or anything else) is never replaced. A missing or empty folder is fine.
+void requireNewWorldFolder(const std::string& dir);
+
 }  // namespace navbridge::bridge::worldgen

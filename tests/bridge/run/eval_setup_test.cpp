@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "sim/core/error.h"
 #include "tests/common/input_error.h"
@@ -95,6 +96,13 @@ TEST(EvalOptions, BadOptionsNameTheOption) {
   s = teleportOnTheWorld();
   s.threads = -1;
   EXPECT_EQ(optionsError(s), "--threads: must be 0 (all cores) or more");
+  s.threads = 100000;
+  EXPECT_EQ(optionsError(s), "--threads: must be at most 256, got 100000");
+  s = teleportOnTheWorld();
+  s.max_actions = 0;
+  EXPECT_EQ(optionsError(s), "--max-actions: must be 1 to 10000 actions per episode, got 0");
+  s.max_actions = -1;
+  EXPECT_EQ(optionsError(s), "--max-actions: must be 1 to 10000 actions per episode, got -1");
   s = teleportOnTheWorld();
   s.shard = "2/2";
   EXPECT_THAT(optionsError(s), HasSubstr("--shard: expected i/K"));
@@ -168,6 +176,68 @@ TEST(EvalSetup, OnlyRenderingRunsAndViewAgentsGetRendering) {
   mp3d.scenes = "/nonexistent/scenes";
   EXPECT_THAT(fx::inputErrorOf([&] { makeRendering(mp3d, setup.episodes, {}); }),
               HasSubstr("/nonexistent/scenes: no mesh house_0001/house_0001.glb"));
+}
+
+TEST(EvalSetup, AMarvalCheckpointAlwaysSeesTheViewsItWasTrainedOn) {
+  EvalSettings s = teleportOnTheWorld();
+  s.agent = "marval:" + fx::sourceDir() + "/agent/models/marval_tiny.pt";
+  const EvalSetup setup = loadEvalSetup(s);
+  const auto trained = observationRendering(s, setup.episodes, setup.body);
+  ASSERT_NE(trained, nullptr);
+  EXPECT_EQ(trained->config().features, "semantic");
+  EXPECT_EQ(trained->config().render.width, 112);
+  // --render changes nothing for it.
+  s.render = true;
+  const auto rendered = observationRendering(s, setup.episodes, setup.body);
+  EXPECT_EQ(rendered->config().features, "semantic");
+  EXPECT_EQ(rendered->config().render.width, 112);
+  // Settings that differ are refused, naming the checkpoint; those that agree are accepted.
+  s.features = "builtin";
+  EXPECT_THAT(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
+              HasSubstr("--features: " + s.agent + " was trained on 'semantic' features"));
+  s.features = "semantic";
+  EXPECT_NE(observationRendering(s, setup.episodes, setup.body), nullptr);
+  s.render_config = kConfigs + "/render/default.yaml";
+  EXPECT_THAT(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
+              HasSubstr(s.render_config + ": " + s.agent + " was trained on 112x112 views"));
+  // --features without --render means nothing for other agents: refused.
+  s = teleportOnTheWorld();
+  s.features = "builtin";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
+            "--features: needs --render");
+}
+
+class EvalSetupFiles : public fx::TempDirTest {};
+
+TEST_F(EvalSetupFiles, AnIdInTwoEpisodeFilesIsFoundBeforeTheRunNamingBoth) {
+  // worldgen --from-scene and sample both number paths from 0: the same ids in two files.
+  const std::string set_file = kWorld + "/episodes/val_seen_r2r.json";
+  fs::copy_file(set_file, path("sampled.json"));
+  EvalSettings s = teleportOnTheWorld();
+  s.episodes = {path("sampled.json")};
+  const std::string e = fx::inputErrorOf([&] { loadEvalSetup(s); });
+  EXPECT_THAT(e, HasSubstr(set_file + ": instr_id "));
+  EXPECT_THAT(e, HasSubstr(": is also in " + path("sampled.json") +
+                           ": episode ids must be unique across the episode files of a run"));
+  s = teleportOnTheWorld();
+  s.episode_sets = {};
+  s.episodes = {path("sampled.json"), path("sampled.json")};
+  EXPECT_THAT(fx::inputErrorOf([&] { loadEvalSetup(s); }),
+              HasSubstr("appears twice (the file holds it twice, or is given twice)"));
+}
+
+TEST_F(EvalSetupFiles, TheRunsInputsNameItsFilesAndWhatTheyHeld) {
+  std::ofstream(path("planner.yaml")) << "max_iterations: 500\n";
+  EvalSettings s = teleportOnTheWorld();
+  s.planner = path("planner.yaml");
+  sim::BodySpec body;
+  const EvalOptions a = evalOptions(s, body);
+  EXPECT_EQ(a.inputs.at("episode_sets"), "val_seen_r2r");
+  EXPECT_EQ(a.inputs.at("worlds"), fs::absolute(kWorld).lexically_normal().string());
+  EXPECT_THAT(a.inputs.at("planner"), HasSubstr(path("planner.yaml") + " (fnv1a "));
+  std::ofstream(path("planner.yaml")) << "max_iterations: 600\n";
+  const EvalOptions b = evalOptions(s, body);
+  EXPECT_NE(a.inputs.at("planner"), b.inputs.at("planner")) << "an edited file looks the same";
 }
 
 }  // namespace

@@ -7,9 +7,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
+#include "bridge/run/run_folder.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
@@ -183,6 +185,72 @@ TEST_F(Evaluation, ConflictingOrBrokenRecordsNameTheLine) {
   }
 }
 
+TEST_F(Evaluation, EpisodesWhoseAgentFailsAreFailuresMeasuredFromTheStart) {
+  // The external agent crashes in the first episode and answers a candidate that does not exist
+  // in the second; the third runs as the oracle.
+  ASSERT_GE(episodes_.size(), 3u);
+  const std::string crash = episodes_[0].instr_id;
+  const std::string bad_index = episodes_[1].instr_id;
+  const std::string agent = "cmd:python3 " + fx::sourceDir() + "/tests/agent/misbehaving_agent.py";
+  EvalOptions o = teleport(agent + " crash " + crash);
+  o.max_episodes = 3;
+  const EvalSummary s = run(o, "crash");
+  EXPECT_EQ(s.episodes, 3);
+  EXPECT_EQ(s.errored, 1);
+  ASSERT_EQ(s.errored_episodes.size(), 1u);
+  EXPECT_EQ(s.errored_episodes[0].instr_id, crash);
+  EXPECT_THAT(s.errored_episodes[0].message, HasSubstr("exited with status 3"));
+  EXPECT_DOUBLE_EQ(s.discrete.at("success"), 2.0 / 3);
+  EXPECT_DOUBLE_EQ(s.continuous.at("success"), 2.0 / 3);
+  EXPECT_EQ(evalExitStatus(s, false), 1);
+
+  o = teleport(agent + " badindex " + bad_index);
+  o.max_episodes = 3;
+  const EvalSummary b = run(o, "badindex");
+  EXPECT_EQ(b.errored, 1);
+  EXPECT_EQ(b.errored_episodes.at(0).instr_id, bad_index);
+
+  const NavGraph& g = worlds_.graphs().scan(episodes_[0].scan);
+  for (const auto& [dir, id] : {std::pair<std::string, std::string>{"crash", crash},
+                                std::pair<std::string, std::string>{"badindex", bad_index}}) {
+    const Episode& e = *std::find_if(episodes_.begin(), episodes_.end(),
+                                     [&](const Episode& x) { return x.instr_id == id; });
+    const double d_start_goal = g.distance(*g.find(e.path.front()), *g.find(e.path.back()));
+    ASSERT_GT(d_start_goal, 0.0);
+    bool found = false;
+    for (const EpisodeRecord& r : readRecordFile(path(dir + "/episodes.jsonl"))) {
+      if (r.instr_id != id) {
+        EXPECT_EQ(r.end, EpisodeEnd::kStop) << r.instr_id;
+        continue;
+      }
+      found = true;
+      EXPECT_EQ(r.end, EpisodeEnd::kError) << dir;
+      EXPECT_FALSE(r.error.empty());
+      EXPECT_EQ(r.first_failure, "error");
+      EXPECT_EQ(r.discrete_path, std::vector<std::string>{e.path.front()}) << dir;
+      EXPECT_EQ(r.discrete.success, 0.0);
+      EXPECT_EQ(r.discrete.spl, 0.0);
+      EXPECT_EQ(r.discrete.ndtw, 0.0);
+      EXPECT_EQ(r.discrete.cls, 0.0);
+      EXPECT_DOUBLE_EQ(r.discrete.navigation_error, d_start_goal) << dir;  // not 0
+      EXPECT_DOUBLE_EQ(r.discrete.oracle_error, d_start_goal);
+      EXPECT_EQ(r.discrete.trajectory_length, 0.0);
+      EXPECT_EQ(r.continuous.success, 0.0);
+      EXPECT_EQ(r.continuous.ndtw, 0.0);
+      EXPECT_DOUBLE_EQ(r.continuous.navigation_error, d_start_goal);
+      EXPECT_EQ(r.continuous.trajectory_length, 0.0);
+    }
+    EXPECT_TRUE(found) << dir;
+  }
+  // The summary written is the one read back, errored episodes included.
+  const Json j = parseJson(readFileText(path("crash/summary.json")), "summary.json");
+  EXPECT_EQ(j["errored"]["count"], 1);
+  EXPECT_EQ(j["errored"]["first"][0]["instr_id"], crash);
+  EXPECT_EQ(evalSummaryJson(summarizeRun(path("crash/episodes.jsonl")),
+                            teleport(agent + " crash " + crash)),
+            readFileText(path("crash/summary.json")));
+}
+
 TEST_F(Evaluation, BadInputIsFoundBeforeAnyEpisodeRuns) {
   std::vector<Episode> elsewhere = episodes_;
   elsewhere[0].scan = "no_such_scan";
@@ -193,6 +261,77 @@ TEST_F(Evaluation, BadInputIsFoundBeforeAnyEpisodeRuns) {
   EXPECT_EQ(fx::inputErrorOf([&] { worlds_.world("no_such_scan"); }),
             "worlds: unknown scan no_such_scan");
   EXPECT_NO_THROW(worlds_.world("house_0001"));
+}
+
+TEST_F(Evaluation, AResumeWithOtherSettingsIsRefusedAndTheRecordsKept) {
+  EvalOptions first = teleport("oracle", 1);
+  first.max_episodes = 4;
+  run(first, "run");
+  const std::string before = records("run");
+  const Json settings = parseJson(readFileText(path("run/run.json")), "run.json");
+  EXPECT_EQ(settings["mode"], "teleport");
+  EXPECT_EQ(settings["agent"], "oracle");
+  EXPECT_EQ(settings["seed"], "1");
+  EXPECT_EQ(settings["max_actions"], "30");
+  EvalOptions other = teleport("random", 7);
+  other.resume = true;
+  EXPECT_EQ(fx::inputErrorOf([&] { run(other, "run"); }),
+            path("run/run.json") +
+                ": agent: the run was started with 'oracle', this resume has 'random': resume "
+                "with the run's settings, or use another --out");
+  other = teleport("oracle", 1);
+  other.resume = true;
+  other.bridge.max_actions = 5;
+  EXPECT_THAT(fx::inputErrorOf([&] { run(other, "run"); }),
+              HasSubstr("max_actions: the run was started with '30', this resume has '5'"));
+  other.bridge.max_actions = 30;
+  other.shard = {1, 2};
+  EXPECT_THAT(fx::inputErrorOf([&] { run(other, "run"); }),
+              HasSubstr("shard: the run was started with (none), this resume has '1/2'"));
+  EXPECT_EQ(records("run"), before);
+  // A folder from before run.json is checked against its summary.json.
+  fs::remove(path("run/run.json"));
+  other = teleport("oracle", 7);
+  other.resume = true;
+  EXPECT_THAT(fx::inputErrorOf([&] { run(other, "run"); }),
+              HasSubstr(path("run/summary.json") + ": seed: the run was started with '1'"));
+  other.seed = 1;
+  EXPECT_EQ(run(other, "run").episodes, static_cast<int>(episodes_.size()));
+  EXPECT_TRUE(fs::exists(path("run/run.json")));
+}
+
+TEST_F(Evaluation, AResumeOfAFileThatIsNoRunFileNamesTheLine) {
+  fs::create_directories(path("run"));
+  std::ofstream(path("run/episodes.jsonl")) << "{\"scan\": \"house_0001\"}\n";
+  EvalOptions o = teleport("oracle", 1);
+  o.resume = true;
+  EXPECT_THAT(
+      fx::inputErrorOf([&] { run(o, "run"); }),
+      HasSubstr(path("run/episodes.jsonl") + ": line 1: not an episode record of a navbridge run"));
+}
+
+TEST_F(Evaluation, ARunIsRefusedWhileAnotherOwnsTheFolder) {
+  const RunFolderLock other(path("run"));
+  EXPECT_THAT(fx::inputErrorOf([&] { run(teleport("oracle", 1), "run"); }),
+              HasSubstr(path("run") + ": the run folder is in use by another navbridge process"));
+  EXPECT_FALSE(fs::exists(path("run/episodes.jsonl")));
+  EXPECT_THAT(fx::inputErrorOf([&] { mergeRuns({path("none")}, path("run")); }),
+              HasSubstr("not a finished run folder"));
+}
+
+TEST_F(Evaluation, MergeComparesRunSettingsButTheShard) {
+  EvalOptions a = teleport("random", 3);
+  a.shard = {0, 2};
+  run(a, "a");
+  EvalOptions b = teleport("random", 3);
+  b.shard = {1, 2};
+  b.bridge.max_actions = 4;
+  run(b, "b");
+  EXPECT_THAT(fx::inputErrorOf([&] {
+                mergeRuns({path("a"), path("b")}, path("m"));
+              }),
+              HasSubstr(path("b/run.json") + ": max_actions: '4' differs from '30'"));
+  EXPECT_FALSE(fs::exists(path("m")));
 }
 
 }  // namespace

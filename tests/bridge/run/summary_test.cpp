@@ -1,5 +1,7 @@
 #include "bridge/run/summary.h"
 
+#include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <limits>
@@ -12,6 +14,9 @@
 
 namespace navbridge::bridge {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 EpisodeRecord record(const std::string& id, double success, double ne) {
   EpisodeRecord r;
@@ -60,6 +65,103 @@ TEST(Summary, JsonHoldsTheRunSettingsAndBothFamilies) {
   EXPECT_EQ(j.at("discrete").at("success"), 1.0);
   EXPECT_EQ(j.at("continuous").at("navigation_error"), 0.5);
   EXPECT_FALSE(j.contains("noise"));
+}
+
+// An episode whose goal the graph cannot reach and the body has no path to: discrete
+// distances infinite (null), the continuous NE the straight-line distance, `straight_m`.
+EpisodeRecord unreachable(const std::string& id, double straight_m) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EpisodeRecord r = record(id, 0.0, inf);
+  r.discrete.oracle_error = inf;
+  r.continuous.navigation_error = straight_m;
+  r.continuous.navigation_error_euclidean = true;
+  return r;
+}
+
+TEST(Summary, UnreachableGoalsCountAsFailuresInEveryRateAndAreCounted) {
+  std::map<std::string, std::string> lines;
+  EpisodeRecord ok = record("1_0", 1.0, 1.0);
+  ok.discrete.spl = ok.continuous.spl = 1.0;
+  lines["1_0"] = recordToJson(ok);
+  lines["2_0"] = recordToJson(unreachable("2_0", 2.0));
+  lines["3_0"] = recordToJson(unreachable("3_0", 2.5));
+  lines["4_0"] = recordToJson(unreachable("4_0", 7.0));
+  ASSERT_NE(lines["2_0"].find("\"navigation_error\":null"), std::string::npos);
+  const EvalSummary s = summarizeLines(lines, "e.jsonl");
+  EXPECT_EQ(s.episodes, 4);
+  // Rates and scores: every episode, the 3 unreachable ones as 0.
+  EXPECT_DOUBLE_EQ(s.discrete.at("success"), 0.25);
+  EXPECT_DOUBLE_EQ(s.discrete.at("spl"), 0.25);
+  EXPECT_DOUBLE_EQ(s.continuous.at("success"), 0.25);
+  EXPECT_DOUBLE_EQ(s.continuous.at("spl"), 0.25);
+  // Distances: discrete over the one finite episode, the others counted as left out;
+  // continuous over every episode, with the straight-line distances the records state.
+  EXPECT_DOUBLE_EQ(s.discrete.at("navigation_error"), 1.0);
+  EXPECT_EQ(s.discrete_left_out.at("navigation_error"), 3);
+  EXPECT_EQ(s.discrete_left_out.at("oracle_error"), 3);
+  EXPECT_FALSE(s.discrete_left_out.count("trajectory_length"));
+  EXPECT_DOUBLE_EQ(s.continuous.at("navigation_error"), (1.0 + 2.0 + 2.5 + 7.0) / 4);
+  EXPECT_TRUE(s.continuous_left_out.empty());
+  EXPECT_EQ(s.unreachable_discrete, 3);
+  EXPECT_EQ(s.unreachable_continuous, 3);
+  EXPECT_EQ(s.ne_euclidean, 3);
+  EXPECT_EQ(s.near_without_path, 2);
+  EXPECT_EQ(s.near_without_path_episodes, (std::vector<std::string>{"2_0", "3_0"}));
+  EXPECT_EQ(s.errored, 0);
+  EXPECT_EQ(evalExitStatus(s, false), 0);
+  EXPECT_EQ(erroredText(s, false), "");
+
+  const Json j = parseJson(evalSummaryJson(s, EvalOptions{}), "summary");
+  EXPECT_EQ(j["unreachable"]["discrete"], 3);
+  EXPECT_EQ(j["unreachable"]["continuous"], 3);
+  EXPECT_EQ(j["left_out_of_means"]["discrete"]["navigation_error"], 3);
+  EXPECT_EQ(j["continuous_ne_euclidean"]["count"], 3);
+  EXPECT_EQ(j["continuous_ne_euclidean"]["sr0_ne_below_3m"]["count"], 2);
+  EXPECT_EQ(j["discrete"]["spl"], 0.25);
+
+  const std::string text = evalSummaryText(s);
+  EXPECT_THAT(text, HasSubstr("1.0000 (1/4)"));
+  EXPECT_THAT(text, HasSubstr("goal unreachable: 3 on the graph, 3 for the body"));
+  EXPECT_THAT(text, HasSubstr("straight-line distance in 3 episodes"));
+  EXPECT_THAT(text, HasSubstr("SR 0 with NE < 3 m (straight-line distance, no path for the "
+                              "body): 2 2_0 3_0"));
+}
+
+TEST(Summary, ErroredEpisodesAreFailuresListedWithTheirFirstLineAndFailTheExitStatus) {
+  std::map<std::string, std::string> lines;
+  lines["00_0"] = recordToJson(record("00_0", 1.0, 0.5));
+  for (int i = 1; i <= 12; ++i) {
+    const std::string id = fmt::format("{:02d}_0", i);
+    EpisodeRecord r = record(id, 0.0, 4.0);
+    r.end = EpisodeEnd::kError;
+    r.error = "agent " + id + " exited with status 3\nTraceback (most recent call last):";
+    r.first_failure = "error";
+    lines[id] = recordToJson(r);
+  }
+  const EvalSummary s = summarizeLines(lines, "e.jsonl");
+  EXPECT_EQ(s.errored, 12);
+  EXPECT_EQ(s.outcomes.at("episode-error"), 12);
+  ASSERT_EQ(s.errored_episodes.size(), 10u);
+  EXPECT_EQ(s.errored_episodes[0].instr_id, "01_0");
+  EXPECT_EQ(s.errored_episodes[0].message, "agent 01_0 exited with status 3");
+  EXPECT_DOUBLE_EQ(s.discrete.at("success"), 1.0 / 13);
+  EXPECT_DOUBLE_EQ(s.discrete.at("navigation_error"), (0.5 + 12 * 4.0) / 13);
+  EXPECT_EQ(evalExitStatus(s, false), 1);
+  EXPECT_EQ(evalExitStatus(s, true), 0);
+  const std::string failed = erroredText(s, false);
+  EXPECT_THAT(failed, HasSubstr("12 of 13 episodes errored (scored as failures); the first 10:"));
+  EXPECT_THAT(failed, HasSubstr("  01_0: agent 01_0 exited with status 3\n"));
+  EXPECT_THAT(failed, HasSubstr("10_0"));
+  EXPECT_THAT(failed, Not(HasSubstr("11_0")));
+  EXPECT_THAT(failed, Not(HasSubstr("Traceback")));
+  EXPECT_THAT(failed, HasSubstr("exit status 1 (--allow-errors"));
+  EXPECT_THAT(erroredText(s, true), HasSubstr("--allow-errors: exit status 0"));
+  EXPECT_THAT(evalSummaryText(s), HasSubstr("errored: 12 of 13 episodes (scored as failures)"));
+  const Json j = parseJson(evalSummaryJson(s, EvalOptions{}), "summary");
+  EXPECT_EQ(j["errored"]["count"], 12);
+  ASSERT_EQ(j["errored"]["first"].size(), 10u);
+  EXPECT_EQ(j["errored"]["first"][0]["instr_id"], "01_0");
+  EXPECT_EQ(j["errored"]["first"][0]["error"], "agent 01_0 exited with status 3");
 }
 
 }  // namespace
