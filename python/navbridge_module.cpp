@@ -29,7 +29,7 @@ namespace {
 namespace py = pybind11;
 using bridge::BridgeMode;
 
-py::object parseJson(const std::string& text) {
+py::object pyJson(const std::string& text) {
   return py::module_::import("json").attr("loads")(text);
 }
 
@@ -153,7 +153,7 @@ class Session {
     const auto* r = session_->lastAction();
     return r ? py::object(actionDict(*r)) : py::object(py::none());
   }
-  py::object record() const { return parseJson(bridge::recordToJson(session_->record())); }
+  py::object record() const { return pyJson(bridge::recordToJson(session_->record())); }
 
  private:
   std::shared_ptr<const bridge::EvalWorlds> worlds_;
@@ -215,7 +215,7 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
   // As `navbridge eval` exits 1: everything is written, then errored episodes are an error.
   if (bridge::evalExitStatus(s, allow_errors) != 0)
     throw std::runtime_error(bridge::erroredText(s, allow_errors));
-  return parseJson(bridge::evalSummaryJson(s, o));
+  return pyJson(bridge::evalSummaryJson(s, o));
 }
 
 }  // namespace
@@ -377,14 +377,13 @@ PYBIND11_MODULE(navbridge, m) {
       "read_results",
       [](const std::string& run_dir) {
         const std::string text = readFileText(run_dir + "/episodes.jsonl");
+        const std::string path = run_dir + "/episodes.jsonl";
         py::list records;
-        std::size_t start = 0;
-        while (start < text.size()) {
-          std::size_t end = text.find('\n', start);
-          if (end == std::string::npos) end = text.size();
-          if (end > start) records.append(parseJson(text.substr(start, end - start)));
-          start = end + 1;
-        }
+        forEachNonBlankLine(text, [&](std::string_view line, int line_no) {
+          const std::string text_line(line);
+          parseJson(text_line, path + ": line " + std::to_string(line_no));  // names a bad line
+          records.append(pyJson(text_line));
+        });
         return records;
       },
       py::arg("run"), "The episode records of a run folder (RUN/episodes.jsonl), as dicts.");

@@ -291,17 +291,9 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
 std::vector<EpisodeRecord> readRecordFile(const std::string& path) {
   const std::string text = readFileText(path);
   std::vector<EpisodeRecord> out;
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view line(text.data() + start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+  forEachNonBlankLine(text, [&](std::string_view line, int line_no) {
     out.push_back(recordFromJson(line, path + ": line " + std::to_string(line_no)));
-  }
+  });
   return out;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -96,19 +97,15 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
 MapEpisode loadMapEpisode(const std::string& episodes_jsonl, const std::string& instr_id) {
   const std::string text = readFileText(episodes_jsonl);
   const std::string key = "\"instr_id\":" + Json(instr_id).dump();
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    ++line_no;
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    if (line.find(key) == std::string::npos) continue;
-    MapEpisode e = parseMapEpisode(line, episodes_jsonl + ": line " + std::to_string(line_no));
-    if (e.instr_id == instr_id) return e;
-  }
-  throw InputError(episodes_jsonl, "", "no episode with instr_id " + instr_id);
+  std::optional<MapEpisode> found;
+  forEachNonBlankLine(text, [&](std::string_view line, int line_no) {
+    if (found || line.find(key) == std::string_view::npos) return;
+    MapEpisode e =
+        parseMapEpisode(std::string(line), episodes_jsonl + ": line " + std::to_string(line_no));
+    if (e.instr_id == instr_id) found = std::move(e);
+  });
+  if (!found) throw InputError(episodes_jsonl, "", "no episode with instr_id " + instr_id);
+  return std::move(*found);
 }
 
 }  // namespace navbridge::bridge

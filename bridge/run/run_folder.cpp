@@ -256,15 +256,8 @@ std::set<std::string> recoverRun(const std::string& path) {
 
 void readRecordLines(const std::string& path, std::map<std::string, std::string>& lines) {
   const std::string text = readFileText(path);
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.empty()) continue;
+  forEachNonBlankLine(text, [&](std::string_view line_view, int line_no) {
+    const std::string line(line_view);
     // The id alone: summarizeLines reads every record whole (and names a bad one).
     std::string id;
     try {
@@ -278,7 +271,7 @@ void readRecordLines(const std::string& path, std::map<std::string, std::string>
       throw InputError(path, "line " + std::to_string(line_no),
                        "episode " + id + " is already in the run with a different record");
     }
-  }
+  });
 }
 
 void writeSortedRecords(const std::string& path, const std::map<std::string, std::string>& lines) {

@@ -246,15 +246,7 @@ PathValidation validatePath(const GraphValidation& edges, const NavGraph& graph,
 std::vector<Trajectory> loadTrajectories(const std::string& path) {
   const std::string text = readFileText(path);
   std::vector<Trajectory> out;
-  std::size_t start = 0;
-  int line_no = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  forEachNonBlankLine(text, [&](std::string_view line, int line_no) {
     const std::string where = "line " + std::to_string(line_no);
     Json j;
     try {
@@ -277,7 +269,7 @@ std::vector<Trajectory> loadTrajectories(const std::string& path) {
       t.points_W.emplace_back(s[1].asDouble(), s[2].asDouble(), s[3].asDouble());
     }
     out.push_back(std::move(t));
-  }
+  });
   if (out.empty()) throw InputError(path, "", "no trajectories in the file");
   return out;
 }

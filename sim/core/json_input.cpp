@@ -153,17 +153,24 @@ Json parseJson(const std::string& text, const std::string& source) {
   }
 }
 
-std::vector<Json> parseJsonLines(const std::string& text, const std::string& source) {
-  std::vector<Json> docs;
+void forEachNonBlankLine(std::string_view text,
+                         const std::function<void(std::string_view line, int line_no)>& fn) {
   std::size_t start = 0;
-  std::size_t line_no = 0;
+  int line_no = 0;
   while (start < text.size()) {
     std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
+    if (end == std::string_view::npos) end = text.size();
     ++line_no;
-    const std::string line = text.substr(start, end - start);
+    const std::string_view line = text.substr(start, end - start);
     start = end + 1;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+    fn(line, line_no);
+  }
+}
+
+std::vector<Json> parseJsonLines(const std::string& text, const std::string& source) {
+  std::vector<Json> docs;
+  forEachNonBlankLine(text, [&](std::string_view line, int line_no) {
     try {
       docs.push_back(Json::parse(line));
     } catch (const Json::parse_error& e) {
@@ -177,7 +184,7 @@ std::vector<Json> parseJsonLines(const std::string& text, const std::string& sou
       if (pos != std::string::npos) what = what.substr(pos + 2);
       throw InputError(source, "line " + std::to_string(line_no), "malformed JSON: " + what);
     }
-  }
+  });
   if (docs.empty()) throw InputError(source, "", "empty file, expected JSON lines");
   return docs;
 }

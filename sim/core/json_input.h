@@ -7,6 +7,7 @@
 // number, got a string"). Numbers must be finite.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,6 +42,13 @@ void requireUtf8(std::string_view text, const std::string& source, const std::st
 /// Parses `text` as one JSON document. Throws InputError with line and column on a syntax
 /// error, and for empty input. `source` names the input in messages.
 Json parseJson(const std::string& text, const std::string& source);
+
+/// Calls `fn(line, line_no)` for every line of `text` that is not blank (spaces, tabs, "\r"),
+/// numbering lines from 1; the last line may lack its newline. The one JSON-lines loop: records,
+/// trajectories, RxR files and run folders are all read through it. `line` is valid during the
+/// call only.
+void forEachNonBlankLine(std::string_view text,
+                         const std::function<void(std::string_view line, int line_no)>& fn);
 
 /// Parses JSON Lines: one document per non-blank line. Errors name the line ("line 17").
 std::vector<Json> parseJsonLines(const std::string& text, const std::string& source);

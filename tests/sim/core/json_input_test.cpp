@@ -102,5 +102,19 @@ TEST(JsonInput, Utf8Checks) {
   EXPECT_NO_THROW(Json(escapeInvalidUtf8("\xff\xfe")).dump());
 }
 
+TEST(JsonInput, EveryNonBlankLineWithItsNumberAndALastLineWithoutNewline) {
+  std::vector<std::pair<std::string, int>> seen;
+  forEachNonBlankLine("a\n\n  \t\r\nb\r\nc", [&](std::string_view line, int n) {
+    seen.emplace_back(std::string(line), n);
+  });
+  EXPECT_EQ(seen, (std::vector<std::pair<std::string, int>>{{"a", 1}, {"b\r", 4}, {"c", 5}}));
+  seen.clear();
+  forEachNonBlankLine(
+      "", [&](std::string_view line, int n) { seen.emplace_back(std::string(line), n); });
+  EXPECT_TRUE(seen.empty());
+  EXPECT_EQ(inputErrorOf([] { parseJsonLines("{}\n\n{", "f.jsonl"); }).substr(0, 20),
+            "f.jsonl: line 3: mal");
+}
+
 }  // namespace
 }  // namespace navbridge
