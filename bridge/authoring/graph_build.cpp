@@ -197,6 +197,7 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
   BuiltGraph out;
   out.walkable_area_m2 = grid.walkableAreaM2();
   out.dropped_area_m2 = grid.droppedAreaM2();
+  out.dropped_regions = grid.droppedRegions();
 
   // Poisson-disk dart throwing over the walkable cells in a seeded random order.
   // Panoramas stand where the body has node_clearance_m to spare (not in the slot behind a

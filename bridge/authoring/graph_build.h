@@ -68,6 +68,14 @@ void validateGraphBuildConfig(const GraphBuildConfig& config, const std::string&
 using GraphBuildProgress =
     std::function<void(const char* stage, std::size_t done, std::size_t total)>;
 
+/// A walkable region that largest_region_only dropped: where it is and how large.
+struct DroppedRegion {
+  double area_m2 = 0.0;
+  Eigen::Vector3d centroid_W = Eigen::Vector3d::Zero();  ///< mean floor point of its cells.
+  Eigen::Vector2d min_W = Eigen::Vector2d::Zero();       ///< bounding box corners (x, y), m.
+  Eigen::Vector2d max_W = Eigen::Vector2d::Zero();
+};
+
 /// The walkable floor of a scene for a body.
 class WalkableGrid {
  public:
@@ -106,6 +114,8 @@ class WalkableGrid {
   double walkableAreaM2() const { return walkable_count_ * cell_m_ * cell_m_; }
   /// Walkable area in regions dropped by largest_region_only, m^2.
   double droppedAreaM2() const { return dropped_area_m2_; }
+  /// The dropped regions, largest first (empty when every region is kept).
+  const std::vector<DroppedRegion>& droppedRegions() const { return dropped_regions_; }
   int regionCount() const { return region_count_; }
 
   /// Walks the straight floor segment from cell a to cell b on the grid: true when every sample
@@ -129,6 +139,7 @@ class WalkableGrid {
   int walkable_count_ = 0;
   int region_count_ = 0;
   double dropped_area_m2_ = 0.0;
+  std::vector<DroppedRegion> dropped_regions_;
 };
 
 /// What an edge-probability source sees of a node pair.
@@ -245,6 +256,7 @@ struct BuiltGraph {
   BuiltGraphStats stats;
   double walkable_area_m2 = 0.0;
   double dropped_area_m2 = 0.0;
+  std::vector<DroppedRegion> dropped_regions;  ///< largest first.
   int sampled_nodes = 0;  ///< before dropping nodes outside the largest component.
   /// Pairs the planner could not execute, excluded (verify_edges).
   int unexecutable_dropped = 0;

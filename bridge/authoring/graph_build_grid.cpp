@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <queue>
 #include <utility>
 #include <vector>
@@ -183,13 +184,35 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
   region_count_ = static_cast<int>(sizes.size());
   if (config.largest_region_only && !sizes.empty()) {
     const int keep = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
-    for (Cell& cell : cells_) {
+    std::vector<DroppedRegion> regions(sizes.size());
+    const double inf = std::numeric_limits<double>::infinity();
+    for (DroppedRegion& r : regions) {
+      r.min_W = Eigen::Vector2d::Constant(inf);
+      r.max_W = Eigen::Vector2d::Constant(-inf);
+    }
+    for (std::size_t c = 0; c < cells_.size(); ++c) {
+      Cell& cell = cells_[c];
       if (cell.walkable && cell.region != keep) {
+        DroppedRegion& r = regions[static_cast<std::size_t>(cell.region)];
+        const Eigen::Vector3d p = floorPoint(static_cast<int>(c));
+        r.area_m2 += cell_m_ * cell_m_;
+        r.centroid_W += p;
+        r.min_W = r.min_W.cwiseMin(p.head<2>());
+        r.max_W = r.max_W.cwiseMax(p.head<2>());
         cell.walkable = false;
         cell.next.fill(-1);
         dropped_area_m2_ += cell_m_ * cell_m_;
       }
     }
+    for (std::size_t id = 0; id < regions.size(); ++id) {
+      if (static_cast<int>(id) == keep) continue;
+      DroppedRegion r = regions[id];
+      r.centroid_W /= static_cast<double>(sizes[id]);
+      dropped_regions_.push_back(r);
+    }
+    std::stable_sort(
+        dropped_regions_.begin(), dropped_regions_.end(),
+        [](const DroppedRegion& x, const DroppedRegion& y) { return x.area_m2 > y.area_m2; });
     region_count_ = 1;
   }
   walkable_count_ = 0;

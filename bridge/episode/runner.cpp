@@ -79,7 +79,6 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
                                                const std::string& agent_name) {
   const NavGraph& g = *world_.graph;
   episode_ = episode;
-  seed_ = seed;
   out_ = EpisodeRecord{};
   out_.instr_id = episode.instr_id;
   out_.scan = episode.scan;
@@ -180,17 +179,15 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     rec.target = g.viewpointId(target);
     const double t0 = s.t_s;
     const int contacts0 = s.contacts;
-    const std::uint64_t action_seed =
-        seed_ + 0x9E3779B97F4A7C15ull * static_cast<std::uint64_t>(step_ + 1);
     switch (config_.mode) {
       case BridgeMode::kTeleport:
         executeTeleport(s, target, rec);
         break;
       case BridgeMode::kKinematic:
-        executeKinematic(s, target, rec, action_seed);
+        executeKinematic(s, target, rec);
         break;
       case BridgeMode::kPhysics:
-        executePhysics(s, target, rec, action_seed);
+        executePhysics(s, target, rec);
         break;
     }
     rec.sim_time_s = s.t_s - t0;
@@ -288,7 +285,7 @@ void EpisodeRunner::finish(EpisodeEnd end) {
   MetricOptions mo;
   mo.success_distance_m = config_.success_distance_m;
   out_.discrete = scoreEpisode(g, reference_, discrete_, mo);
-  computeContinuous(episode_, s, out_, seed_);
+  computeContinuous(episode_, s, out_);
   if (end == EpisodeEnd::kError) {
     // A failed episode is a failure whatever its last pose (docs/metrics.md).
     if (out_.first_failure.empty()) out_.first_failure = "error";
@@ -297,8 +294,7 @@ void EpisodeRunner::finish(EpisodeEnd end) {
   done_ = true;
 }
 
-void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeRecord& out,
-                                      std::uint64_t seed) {
+void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeRecord& out) {
   const NavGraph& g = *world_.graph;
   const int start = *g.find(episode.path.front());
   const int goal = *g.find(episode.path.back());
@@ -311,7 +307,7 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
   c.collisions = out.contacts;
   const Eigen::Vector3d goal_floor = g.floorPoint(goal);
   if (planner_) {
-    const PlanResult to_goal = planner_->plan(s.p_W, goal_floor, seed ^ 0xC0FFEEull);
+    const PlanResult to_goal = planner_->plan(s.p_W, goal_floor, poseSeed(s.p_W, goal));
     if (to_goal.status == PlanStatus::kPlanned) {
       c.navigation_error = to_goal.length_m;
     } else {

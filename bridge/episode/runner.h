@@ -128,11 +128,14 @@ class EpisodeRunner {
   /// Ends the episode with `end`: the last pose sample, the paths and the metrics.
   void finish(EpisodeEnd end);
   void executeTeleport(State& s, int target, ActionRecord& rec);
-  void executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed);
-  void executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed);
-  PlanResult planTo(State& s, int target, std::uint64_t seed);
+  void executeKinematic(State& s, int target, ActionRecord& rec);
+  void executePhysics(State& s, int target, ActionRecord& rec);
+  PlanResult planTo(State& s, int target);
+  // A failed plan from an arrival pose near s.node, again by the node: the leg there, then the
+  // edge's plan; nullopt when either fails.
+  std::optional<PlanResult> planViaNode(State& s, const Eigen::Vector3d& from, int target);
   /// Plans an action and records the plan in `rec`; nullopt (outcome recorded) without a plan.
-  std::optional<PlanResult> planAction(State& s, int target, ActionRecord& rec, std::uint64_t seed);
+  std::optional<PlanResult> planAction(State& s, int target, ActionRecord& rec);
   void record(State& s, bool force);
   bool noisy() const;
   /// The believed pose from the true one (a fresh localisation error when that noise is on).
@@ -146,7 +149,7 @@ class EpisodeRunner {
                                             const std::vector<Eigen::Vector3d>& path,
                                             const MotionError& e) const;
   MotionError drawMotionError(State& s, const std::vector<Eigen::Vector3d>& path);
-  void computeContinuous(const Episode& episode, State& s, EpisodeRecord& out, std::uint64_t seed);
+  void computeContinuous(const Episode& episode, State& s, EpisodeRecord& out);
 
   const EmbodiedWorld& world_;
   BridgeConfig config_;
@@ -158,7 +161,6 @@ class EpisodeRunner {
   // The episode in progress.
   std::unique_ptr<State> state_;
   Episode episode_;
-  std::uint64_t seed_ = 0;
   std::vector<int> reference_;  // the reference path's nodes
   std::vector<int> discrete_;   // the nodes the body was localised on, start first
   int step_ = 0;

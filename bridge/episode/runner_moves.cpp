@@ -31,12 +31,13 @@ void EpisodeRunner::record(State& s, bool force) {
   s.next_record_s = s.t_s + config_.record_period_s;
 }
 
-PlanResult EpisodeRunner::planTo(State& s, int target, std::uint64_t seed) {
+PlanResult EpisodeRunner::planTo(State& s, int target) {
   const NavGraph& g = *world_.graph;
   // The bridge plans from where it believes the body is (the true pose without noise).
   const Eigen::Vector3d& from = s.p_W_believed;
   if (target == s.failed_target && from == s.failed_from) return s.failed_plan;
   const bool cacheable = s.on_node && from == s.p_W;
+  std::uint64_t seed = poseSeed(from, target);
   if (cacheable) {
     if (auto cached = world_.plan_cache->find(s.node, target)) return *cached;
     // Cached plans must not depend on which episode planned first: seed them by the edge.
@@ -44,12 +45,43 @@ PlanResult EpisodeRunner::planTo(State& s, int target, std::uint64_t seed) {
   }
   PlanResult plan = planner_->plan(from, g.floorPoint(target), seed);
   if (cacheable) world_.plan_cache->store(s.node, target, plan);
+  if (plan.status != PlanStatus::kPlanned && !cacheable && s.node >= 0 &&
+      (from - g.floorPoint(s.node)).norm() <= config_.controller.goal_tolerance_m + 1e-9) {
+    // Arrived within the tolerance of a node, the body may stand where no plan to the target
+    // exists from (build-graph and validate check the edge from the node itself). Then it goes
+    // by the node: the short leg there, seeded by the pose, and the edge's own plan (cached,
+    // seeded by the edge), so the result depends on the pose only, never on the episode.
+    if (std::optional<PlanResult> via = planViaNode(s, from, target)) plan = std::move(*via);
+  }
   if (plan.status != PlanStatus::kPlanned) {
     s.failed_target = target;
     s.failed_from = from;
     s.failed_plan = plan;
   }
   return plan;
+}
+
+std::optional<PlanResult> EpisodeRunner::planViaNode(State& s, const Eigen::Vector3d& from,
+                                                     int target) {
+  const NavGraph& g = *world_.graph;
+  const Eigen::Vector3d node_W = g.floorPoint(s.node);
+  const PlanResult leg = planner_->plan(from, node_W, poseSeed(from, s.node));
+  if (leg.status != PlanStatus::kPlanned) return std::nullopt;
+  std::optional<PlanResult> edge = world_.plan_cache->find(s.node, target);
+  if (!edge) {
+    const std::uint64_t edge_seed =
+        (static_cast<std::uint64_t>(s.node) << 32) ^ static_cast<std::uint64_t>(target);
+    edge = planner_->plan(node_W, g.floorPoint(target), edge_seed);
+    world_.plan_cache->store(s.node, target, *edge);
+  }
+  if (edge->status != PlanStatus::kPlanned) return std::nullopt;
+  PlanResult via;
+  via.status = PlanStatus::kPlanned;
+  via.path_W = leg.path_W;
+  via.path_W.insert(via.path_W.end(), edge->path_W.begin() + 1, edge->path_W.end());
+  via.length_m = leg.length_m + edge->length_m;
+  via.straight = false;
+  return via;
 }
 
 bool EpisodeRunner::noisy() const {
@@ -170,9 +202,8 @@ void EpisodeRunner::executeTeleport(State& s, int target, ActionRecord& rec) {
   record(s, true);
 }
 
-std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, ActionRecord& rec,
-                                                    std::uint64_t seed) {
-  PlanResult plan = planTo(s, target, seed);
+std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, ActionRecord& rec) {
+  PlanResult plan = planTo(s, target);
   rec.plan = planStatusName(plan.status);
   rec.straight = plan.straight;
   rec.blocking_object = plan.blocking_object;
@@ -184,8 +215,8 @@ std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, Action
   return std::nullopt;
 }
 
-void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
-  const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
+void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec) {
+  const std::optional<PlanResult> planned = planAction(s, target, rec);
   if (!planned) return;
   PlanResult plan = *planned;
   const bool noise = noisy();
@@ -248,8 +279,8 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec, st
   record(s, true);
 }
 
-void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec, std::uint64_t seed) {
-  const std::optional<PlanResult> planned = planAction(s, target, rec, seed);
+void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec) {
+  const std::optional<PlanResult> planned = planAction(s, target, rec);
   if (!planned) return;
   std::vector<Eigen::Vector3d> path = planned->path_W;
   DriveSlip slip;

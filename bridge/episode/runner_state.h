@@ -4,13 +4,29 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
 
 #include "bridge/episode/runner.h"
+#include "sim/core/rng.h"
 
 namespace navbridge::bridge {
+
+// The seed of a plan from `from_W` toward node `target`: from the pose's bits and the target,
+// never from the episode, so that the same pose gives the same plan in every episode (the
+// instructions of one path get one verdict; docs/planning.md).
+inline std::uint64_t poseSeed(const Eigen::Vector3d& from_W, int target) {
+  std::uint64_t seed = mixSeed(static_cast<std::uint64_t>(target) + 0x706F7365ull);
+  for (int i = 0; i < 3; ++i) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &from_W[i], sizeof bits);
+    seed = combineSeed(seed, bits);
+  }
+  return seed;
+}
 
 struct EpisodeRunner::State {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  // body floor point (true)

@@ -115,6 +115,15 @@ ControllerConfig loadControllerConfig(const std::string& path) {
   return c;
 }
 
+double actionBudgetS(const ControllerConfig& config, const sim::BodySpec& body,
+                     const std::vector<Eigen::Vector3d>& path_W) {
+  double length_m = 0.0;
+  for (std::size_t i = 1; i < path_W.size(); ++i) length_m += (path_W[i] - path_W[i - 1]).norm();
+  const double nominal_s =
+      length_m / body.max_linear_velocity_mps + kPi / body.max_angular_velocity_radps;
+  return std::max(config.action_timeout_s, kActionBudgetFactor * nominal_s);
+}
+
 DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3d>& path_W,
                       const ControllerConfig& config,
                       const std::function<void(const sim::BodyState&)>& on_step,
@@ -127,6 +136,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
   const sim::BodySpec& body = world.body();
   const Eigen::Vector2d goal = path_W.back().head<2>();
   const double t_start = world.state().time_s;
+  const double budget_s = actionBudgetS(config, body, path_W);
   std::size_t segment = 0;
   double best_goal_dist = (world.state().pose.p_WB().head<2>() - goal).norm();
   double last_progress_t = t_start;
@@ -227,9 +237,9 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       result.blocking_object = last_object;
       return result;
     }
-    if (after.time_s - t_start > config.action_timeout_s) {
+    if (after.time_s - t_start > budget_s) {
       result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
-      if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", config.action_timeout_s);
+      if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", budget_s);
       return result;
     }
   }

@@ -24,7 +24,7 @@ struct ControllerConfig {
   double lookahead_m = 0.5;         ///< pure-pursuit look-ahead along the path.
   double turn_in_place_rad = 0.35;  ///< heading error above which the body turns on the spot.
   double heading_gain_per_s = 4.0;  ///< heading rate command per radian of error.
-  double action_timeout_s = 30.0;   ///< simulated time budget of one action.
+  double action_timeout_s = 30.0;   ///< least simulated time budget of one action (actionBudgetS).
   double blocked_time_s = 1.0;      ///< contact without progress for this long: blocked.
   double progress_m = 0.05;         ///< what counts as progress towards the goal.
   double fall_drop_m = 0.5;         ///< below the path by more than this: fell.
@@ -48,6 +48,15 @@ struct DriveSlip {
   double linear_scale = 1.0;
   double angular_scale = 1.0;
 };
+
+/// How much longer than the nominal drive time an action may take before it times out.
+inline constexpr double kActionBudgetFactor = 2.0;
+
+/// The simulated time one action may take along `path_W`: action_timeout_s, or, for a body
+/// too slow for it, kActionBudgetFactor times the nominal time (path length at the speed limit
+/// plus a half turn at the turn-rate limit), whichever is longer.
+double actionBudgetS(const ControllerConfig& config, const sim::BodySpec& body,
+                     const std::vector<Eigen::Vector3d>& path_W);
 
 /// Drives the body of `world` along `path_W` (floor points, the first near the body). Calls
 /// `on_step` after every physics step. Does not reset the world. `slip` null: no slip, the

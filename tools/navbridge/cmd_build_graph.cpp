@@ -111,16 +111,37 @@ BuiltSceneGraph buildSceneGraph(const std::string& scene_path, const std::string
 
 std::string graphSummary(const bridge::BuiltGraph& g) {
   const bridge::BuiltGraphStats& s = g.stats;
-  return fmt::format(
-      "{} nodes, {} edges, {} component(s); edge length mean {:.2f} m, median {:.2f} m; degree "
-      "mean {:.2f}, median {:.1f}, min {}, max {}\n"
-      "walkable floor {:.1f} m2 ({:.1f} m2 in smaller regions dropped); rule edges {}, spanning "
-      "tree added {}, joining links {}; {} pair(s) the planner cannot execute excluded; {} sampled "
-      "node(s) outside the largest component dropped",
-      s.nodes, s.edges, s.components, s.mean_edge_m, s.median_edge_m, s.mean_degree,
-      s.median_degree, s.min_degree, s.max_degree, g.walkable_area_m2, g.dropped_area_m2,
-      g.selection.rule_edges, g.selection.mst_added, g.selection.bridge_added,
-      g.unexecutable_dropped, g.sampled_nodes - s.nodes);
+  std::string regions;
+  const std::size_t shown = std::min<std::size_t>(g.dropped_regions.size(), 10);
+  for (std::size_t i = 0; i < shown; ++i) {
+    const bridge::DroppedRegion& r = g.dropped_regions[i];
+    regions += fmt::format(
+        "\n  dropped region {}: {:.2f} m2 around ({:.2f}, {:.2f}, {:.2f}), x {:.2f}..{:.2f}, "
+        "y {:.2f}..{:.2f}",
+        i + 1, r.area_m2, r.centroid_W.x(), r.centroid_W.y(), r.centroid_W.z(), r.min_W.x(),
+        r.max_W.x(), r.min_W.y(), r.max_W.y());
+  }
+  if (g.dropped_regions.size() > shown) {
+    double rest = 0.0;
+    for (std::size_t i = shown; i < g.dropped_regions.size(); ++i)
+      rest += g.dropped_regions[i].area_m2;
+    regions += fmt::format("\n  and {} smaller region(s), {:.2f} m2 in all",
+                           g.dropped_regions.size() - shown, rest);
+  }
+  return regions.insert(
+      0,
+      fmt::format(
+          "{} nodes, {} edges, {} component(s); edge length mean {:.2f} m, median {:.2f} m; degree "
+          "mean {:.2f}, median {:.1f}, min {}, max {}\n"
+          "walkable floor {:.1f} m2 ({:.1f} m2 in smaller regions dropped); rule edges {}, "
+          "spanning "
+          "tree added {}, joining links {}; {} pair(s) the planner cannot execute excluded; {} "
+          "sampled "
+          "node(s) outside the largest component dropped",
+          s.nodes, s.edges, s.components, s.mean_edge_m, s.median_edge_m, s.mean_degree,
+          s.median_degree, s.min_degree, s.max_degree, g.walkable_area_m2, g.dropped_area_m2,
+          g.selection.rule_edges, g.selection.mst_added, g.selection.bridge_added,
+          g.unexecutable_dropped, g.sampled_nodes - s.nodes));
 }
 
 Command addBuildGraph(CLI::App& app) {

@@ -72,6 +72,28 @@ TEST(WalkableGrid, StepsWithinTheStepHeightJoinRegionsAndHigherOnesDoNot) {
   }
 }
 
+TEST(WalkableGrid, DroppedRegionsSayWhereTheyAreAndHowLarge) {
+  // Two floors apart: 8 x 8 m kept, a 2 x 3 m island 2 m to its east dropped.
+  const sim::Scene scene = navbridge::testing::SceneBuilder()
+                               .floorRect(0, 0, 8, 8, 0.0)
+                               .floorRect(10, 1, 12, 4, 0.0)
+                               .build("two_floors");
+  GraphBuildConfig c;
+  c.exclude_roofs = false;
+  const Built b(scene, vlnce(), c);
+  ASSERT_EQ(b.grid.droppedRegions().size(), 1u);
+  const DroppedRegion& r = b.grid.droppedRegions()[0];
+  EXPECT_NEAR(r.area_m2, b.grid.droppedAreaM2(), 1e-9);
+  // The body's radius keeps the rim: somewhat under 2 x 3 m.
+  EXPECT_GT(r.area_m2, 3.0);
+  EXPECT_LT(r.area_m2, 6.0);
+  EXPECT_NEAR(r.centroid_W.x(), 11.0, 0.1);
+  EXPECT_NEAR(r.centroid_W.y(), 2.5, 0.1);
+  EXPECT_GT(r.min_W.x(), 10.0);
+  EXPECT_LT(r.max_W.y(), 4.0);
+  EXPECT_TRUE(Built(scene, vlnce(), allRegions()).grid.droppedRegions().empty());
+}
+
 TEST(WalkableGrid, SlopesUpToTheMaxSlopeAreWalkable) {
   {
     const Built b(navbridge::testing::rampScene(degToRad(30.0)), vlnce(), allRegions());

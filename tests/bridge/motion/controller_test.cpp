@@ -33,9 +33,9 @@ struct Drive {
 // Drives a default body (radius 0.1 m, 1 m/s, 1 m/s^2) in `scene` from `start` along `path`.
 Drive drive(const sim::Scene& scene, const sim::PlanarPose& start,
             const std::vector<Vector3d>& path, const ControllerConfig& config = {},
-            const DriveSlip* slip = nullptr) {
+            const DriveSlip* slip = nullptr, const sim::BodySpec& body = {}) {
   const sim::PhysicsScene physics(scene);
-  sim::PhysicsWorld world(physics, sim::BodySpec{}, config.physics);
+  sim::PhysicsWorld world(physics, body, config.physics);
   world.reset(start);
   Drive d;
   d.result = drivePath(
@@ -99,13 +99,31 @@ TEST(Controller, AWallAcrossThePathBlocksItAndIsNamed) {
   EXPECT_TRUE(end.in_contact);
 }
 
+TEST(Controller, TheBudgetIsTheTimeoutOrTwiceTheNominalDriveForASlowBody) {
+  ControllerConfig config;
+  const sim::BodySpec body;  // 1 m/s, 90 deg/s: 6 m and a half turn take 8 s
+  const std::vector<Vector3d> path{{0, 0, 0}, {0, 6, 0}};
+  EXPECT_DOUBLE_EQ(actionBudgetS(config, body, path), 30.0);
+  config.action_timeout_s = 1.0;
+  EXPECT_NEAR(actionBudgetS(config, body, path), kActionBudgetFactor * 8.0, 1e-9);
+  sim::BodySpec locobot;  // 0.2 m/s, 28.6 deg/s: 30 s + 6.3 s
+  locobot.max_linear_velocity_mps = 0.2;
+  locobot.max_angular_velocity_radps = 0.5;
+  config.action_timeout_s = 30.0;
+  EXPECT_NEAR(actionBudgetS(config, locobot, path), 2.0 * (30.0 + kPi / 0.5), 1e-9);
+}
+
 TEST(Controller, ABudgetSpentIsATimeout) {
   ControllerConfig config;
   config.action_timeout_s = 1.0;
-  const Drive d = drive(fx::flatFloorScene(), {0, 0, 0, 0}, {{0, 0, 0}, {0, 6, 0}}, config);
+  // A body that accelerates at 0.02 m/s^2 needs 24.5 s for 6 m: past its 16 s budget.
+  sim::BodySpec sluggish;
+  sluggish.max_linear_acceleration_mps2 = 0.02;
+  const Drive d =
+      drive(fx::flatFloorScene(), {0, 0, 0, 0}, {{0, 0, 0}, {0, 6, 0}}, config, nullptr, sluggish);
   EXPECT_EQ(d.result.outcome, ActionOutcome::kTimeout);
-  EXPECT_EQ(d.result.reason, "1 s budget spent");
-  EXPECT_NEAR(d.states.back().time_s, 1.0, 0.02);
+  EXPECT_EQ(d.result.reason, "16 s budget spent");
+  EXPECT_NEAR(d.states.back().time_s, 16.0, 0.02);
   EXPECT_GT(d.states.back().pose.y_m, 0.2);
 }
 
