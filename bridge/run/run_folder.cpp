@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <set>
 
 #include "bridge/episode/record.h"
 #include "bridge/run/evaluation.h"
@@ -53,6 +55,29 @@ RunSettings settingsOfSummary(const Json& s) {
 }
 
 std::string shown(const std::string& v) { return v.empty() ? "(none)" : "'" + v + "'"; }
+
+struct Difference {
+  std::string key, a, b;  // an absent setting is ""
+};
+
+// The first setting (by name, `skip` aside) whose values differ: over the keys of `a`, and of
+// `b` too when `both_keys`.
+std::optional<Difference> firstDifference(const RunSettings& a, const RunSettings& b,
+                                          bool both_keys, const std::string& skip) {
+  std::set<std::string> keys;
+  for (const auto& [k, v] : a) keys.insert(k);
+  if (both_keys) {
+    for (const auto& [k, v] : b) keys.insert(k);
+  }
+  for (const auto& k : keys) {
+    if (k == skip) continue;
+    const auto x = a.find(k);
+    const auto y = b.find(k);
+    Difference d{k, x == a.end() ? "" : x->second, y == b.end() ? "" : y->second};
+    if (d.a != d.b) return d;
+  }
+  return std::nullopt;
+}
 
 }  // namespace
 
@@ -169,40 +194,19 @@ void checkResumeSettings(const std::string& dir, const RunSettings& now) {
       return;  // nothing written yet: a fresh run
     }
   }
-  std::set<std::string> keys;
-  for (const auto& [k, v] : then) keys.insert(k);
-  if (all) {
-    for (const auto& [k, v] : now) keys.insert(k);
-  }
-  for (const auto& k : keys) {
-    const auto a = then.find(k);
-    const auto b = now.find(k);
-    const std::string was = a == then.end() ? "" : a->second;
-    const std::string is = b == now.end() ? "" : b->second;
-    if (was != is) {
-      throw InputError(source, k,
-                       "the run was started with " + shown(was) + ", this resume has " + shown(is) +
-                           ": resume with the run's settings, or use another --out");
-    }
+  if (const auto d = firstDifference(then, now, all, "")) {
+    throw InputError(source, d->key,
+                     "the run was started with " + shown(d->a) + ", this resume has " +
+                         shown(d->b) + ": resume with the run's settings, or use another --out");
   }
 }
 
 void checkSameRunSettings(const std::string& run_json, const RunSettings& a,
                           const std::string& other_run_json, const RunSettings& b) {
-  std::set<std::string> keys;
-  for (const auto& [k, v] : a) keys.insert(k);
-  for (const auto& [k, v] : b) keys.insert(k);
-  for (const auto& k : keys) {
-    if (k == "shard") continue;
-    const auto x = a.find(k);
-    const auto y = b.find(k);
-    const std::string va = x == a.end() ? "" : x->second;
-    const std::string vb = y == b.end() ? "" : y->second;
-    if (va != vb) {
-      throw InputError(run_json, k,
-                       shown(va) + " differs from " + shown(vb) + " in " + other_run_json +
-                           ": runs of different settings cannot be merged");
-    }
+  if (const auto d = firstDifference(a, b, true, "shard")) {
+    throw InputError(run_json, d->key,
+                     shown(d->a) + " differs from " + shown(d->b) + " in " + other_run_json +
+                         ": runs of different settings cannot be merged");
   }
 }
 

@@ -21,19 +21,6 @@
 
 namespace navbridge::tools {
 
-namespace {
-
-// CLI11 turns "-1" into 2^64 - 1 for an unsigned option: a seed must be written as digits.
-const CLI::Validator kSeedDigits(
-    [](std::string& text) -> std::string {
-      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
-        return "expected an integer in [0, 18446744073709551615], got " + text;
-      return "";
-    },
-    "UINT64");
-
-}  // namespace
-
 // The shared progress bar (sim/core/progress.h), one bar per stage of the build.
 class GraphProgressBar {
  public:
@@ -76,7 +63,7 @@ void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
       ->default_val(o.config.lambda_p);
   app.add_option("--seed", o.config.seed, "Seed of the panorama sampling and the ids")
       ->default_val(o.config.seed)
-      ->check(kSeedDigits);
+      ->check(seedDigits());
   app.add_option("--cell", o.config.cell_m, "Walkable-grid cell size, m")
       ->default_val(o.config.cell_m);
   app.add_option("--body-margin", o.config.body_margin_m,

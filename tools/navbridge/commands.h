@@ -17,6 +17,10 @@
 
 namespace navbridge::tools {
 
+/// A CLI11 check for a seed option: digits only, so that "-1" is refused instead of becoming
+/// 2^64 - 1 (CLI11's conversion for an unsigned option).
+const CLI::Validator& seedDigits();
+
 using Command = std::function<int()>;
 
 /// One sub-command: `navbridge NAME ...` runs the program libexec/navbridge/navbridge-NAME

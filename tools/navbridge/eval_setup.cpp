@@ -16,19 +16,6 @@
 
 namespace navbridge::tools {
 
-namespace {
-
-// CLI11 turns "-1" into 2^64 - 1 for an unsigned option: a seed must be written as digits.
-const CLI::Validator kSeedDigits(
-    [](std::string& text) -> std::string {
-      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
-        return "expected an integer in [0, 18446744073709551615], got " + text;
-      return "";
-    },
-    "UINT64");
-
-}  // namespace
-
 namespace fs = std::filesystem;
 
 void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
@@ -55,7 +42,7 @@ void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
                  "start-pose noise; kinematic and physics modes (docs/robustness.md)");
   app.add_option("--seed", o.seed, "Run seed (every draw is seeded from it and the episode id)")
       ->default_val(1)
-      ->check(kSeedDigits);
+      ->check(seedDigits());
   app.add_option("--max-episodes", o.max_episodes, "Run at most this many episodes (of a shard)");
   app.add_option("--max-actions", o.max_actions, "Agent actions per episode before it is stopped")
       ->default_val(30);

@@ -8,6 +8,17 @@
 
 namespace navbridge::tools {
 
+const CLI::Validator& seedDigits() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+          return "expected an integer in [0, 18446744073709551615], got " + text;
+        return "";
+      },
+      "UINT64");
+  return check;
+}
+
 int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, char** argv) {
   CLI::App app{info.help, std::string("navbridge ") + info.name};
   Command run = add(app);
