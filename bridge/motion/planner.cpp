@@ -253,34 +253,41 @@ SurfaceWalk Planner::walkStraight(const Eigen::Vector3d& from, const Eigen::Vect
     walk.object_id = object;
     return walk;
   };
+  // First the surface alone (no floor, a rise above the step height), then collisions: a
+  // segment across a too-high step is a `step` wherever on it the walk starts, even where the
+  // body would touch something before reaching the step (one cause per physical reason, the
+  // same in eval and validate).
   const auto start = surfacePoint(from.x(), from.y(), top);
   if (!start) return fail("no-floor", -1);
   walk.points_W.push_back(*start);
-  const sim::CollisionCheck c0 = world_.check(body_, at(*start));
-  if (c0.colliding) return fail("collision", c0.object_id);
-  std::size_t run_start = 0;  // first sample of the current level run
   for (int i = 1; i <= n; ++i) {
     const double t = static_cast<double>(i) / n;
     const auto p = surfacePoint(from.x() + t * d.x(), from.y() + t * d.y(), top);
     if (!p) return fail("no-floor", -1);
-    const Eigen::Vector3d& prev = walk.points_W.back();
-    if (std::abs(p->z() - prev.z()) > body_.max_step_height_m) return fail("step", -1);
-    const bool level = std::abs(p->z() - prev.z()) < 1e-6;
-    if (!level) {
-      // Close the level run with one continuous sweep, then check the new level's first pose.
-      if (walk.points_W.size() - 1 > run_start) {
-        const auto s = world_.sweep(body_, at(walk.points_W[run_start]), at(prev));
-        if (s.hit) return fail("collision", s.object_id);
-      }
-      const sim::CollisionCheck c = world_.check(body_, at(*p));
-      if (c.colliding) return fail("collision", c.object_id);
-      run_start = walk.points_W.size();
+    if (std::abs(p->z() - walk.points_W.back().z()) > body_.max_step_height_m) {
+      return fail("step", -1);
     }
     walk.points_W.push_back(*p);
   }
+  const sim::CollisionCheck c0 = world_.check(body_, at(walk.points_W.front()));
+  if (c0.colliding) return fail("collision", c0.object_id);
+  std::size_t run_start = 0;  // first sample of the current level run
+  for (std::size_t i = 1; i < walk.points_W.size(); ++i) {
+    const Eigen::Vector3d& prev = walk.points_W[i - 1];
+    const Eigen::Vector3d& p = walk.points_W[i];
+    if (std::abs(p.z() - prev.z()) < 1e-6) continue;
+    // Close the level run with one continuous sweep, then check the new level's first pose.
+    if (i - 1 > run_start) {
+      const auto sw = world_.sweep(body_, at(walk.points_W[run_start]), at(prev));
+      if (sw.hit) return fail("collision", sw.object_id);
+    }
+    const sim::CollisionCheck c = world_.check(body_, at(p));
+    if (c.colliding) return fail("collision", c.object_id);
+    run_start = i;
+  }
   if (walk.points_W.size() - 1 > run_start) {
-    const auto s = world_.sweep(body_, at(walk.points_W[run_start]), at(walk.points_W.back()));
-    if (s.hit) return fail("collision", s.object_id);
+    const auto sw = world_.sweep(body_, at(walk.points_W[run_start]), at(walk.points_W.back()));
+    if (sw.hit) return fail("collision", sw.object_id);
   }
   return walk;
 }

@@ -77,7 +77,8 @@ struct SurfaceWalk {
   bool ok = true;
   std::string cause;                      ///< "collision", "step", "no-floor".
   int object_id = -1;                     ///< the colliding object, when known.
-  std::vector<Eigen::Vector3d> points_W;  ///< the surface samples walked (start included).
+  std::vector<Eigen::Vector3d> points_W;  ///< surface samples (start included): all of them, or
+                                          ///< up to the missing floor or the step.
 };
 
 class Planner {

@@ -130,6 +130,36 @@ TEST(Planner, StepsAndLedges) {
   EXPECT_EQ(blocked.blocking_cause, "step");
 }
 
+TEST(Planner, AStepTooHighIsAStepWhereverTheWalkStartsEvenPastSomethingInTheWay) {
+  // A short wall at y = 1, a 0.1 m tread at y = 1.5 (a step the body takes) and a 0.3 m rise
+  // onto a platform at y = 2 (one it does not). Walked in order, the tread's level change would
+  // sweep into the wall first and call the segment `collision`; the rise decides.
+  const sim::Scene scene = fx::SceneBuilder()
+                               .floorRect(-3, -3, 3, 1.5, 0.0)
+                               .box({-3, 1.5, 0}, {3, 2, 0.1})
+                               .box({-3, 2, 0}, {3, 8, 0.4}, 3)
+                               .wallAlongX(-0.3, 0.3, 1.0, 0.2, 0.0, 2.5, 5)
+                               .build("ledge_behind_a_wall");
+  const sim::CollisionWorld world(scene);
+  const Planner planner(world, body(0.1, 1.5, 0.2));
+  for (const double y0 : {0.0, -0.5, 1.3}) {
+    const SurfaceWalk w = planner.walkStraight({0, y0, 0}, {0, 4, 0.4}, planner.surfaceTop(0, 0.4));
+    EXPECT_FALSE(w.ok);
+    EXPECT_EQ(w.cause, "step") << "from y " << y0;
+  }
+  // Without the ledge the wall is what stops it.
+  const sim::Scene flat = fx::SceneBuilder()
+                              .floorRect(-3, -3, 3, 8, 0.0)
+                              .wallAlongX(-0.3, 0.3, 1.0, 0.2, 0.0, 2.5, 5)
+                              .build("wall");
+  const sim::CollisionWorld flat_world(flat);
+  const Planner flat_planner(flat_world, body(0.1, 1.5, 0.2));
+  const SurfaceWalk w =
+      flat_planner.walkStraight({0, 0, 0}, {0, 4, 0}, flat_planner.surfaceTop(0, 0));
+  EXPECT_EQ(w.cause, "collision");
+  EXPECT_EQ(w.object_id, 5);
+}
+
 TEST(Planner, StairsArePlannedOnTheTreads) {
   const auto stairs = fx::staircaseScene(0.17, 0.28, 16);
   const sim::CollisionWorld world(stairs.scene);
