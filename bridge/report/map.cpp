@@ -85,7 +85,17 @@ MapEpisode mapEpisode(const EpisodeRecord& r) {
   e.summary.push_back("success: discrete " + num(r.discrete.success) + ", continuous " +
                       num(r.continuous.success));
   e.summary.push_back("nav. error: discrete " + num(r.discrete.navigation_error) + " m,");
-  e.summary.push_back("    continuous " + num(r.continuous.navigation_error) + " m");
+  // Which distance the continuous NE is (docs/eval.md), where it can read as a near miss.
+  e.summary.push_back(
+      "    continuous " + num(r.continuous.navigation_error) + " m" +
+      (r.continuous.navigation_error_euclidean ? " (straight line: no path for the body)" : ""));
+  if (r.end == EpisodeEnd::kError) {
+    e.summary.push_back("errored, scored as a failure:");
+    e.summary.push_back("    " + r.error.substr(0, std::min<std::size_t>(r.error.find('\n'), 60)));
+  }
+  if (!r.stop_reason.empty()) {
+    e.summary.push_back("stop: " + r.stop_reason.substr(0, 60));
+  }
   e.summary.push_back(fmt::format("contacts: {}", r.contacts));
   return e;
 }

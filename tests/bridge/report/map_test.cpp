@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -191,6 +192,18 @@ TEST(MapEpisode, OffGraphActionEndsAreTheSamplesAtThoseEnds) {
   EXPECT_TRUE(e.contacts.empty());
   EXPECT_EQ(e.summary.at(1), "first failure: off-graph");
   EXPECT_THROW(parseMapEpisode(R"({"instr_id":"1_0"})", "record"), InputError);
+  // A straight-line NE says so, and an errored episode says it is a failure and why.
+  r.continuous.navigation_error = 1.9;
+  r.continuous.navigation_error_euclidean = true;
+  r.end = EpisodeEnd::kError;
+  r.error = "agent died\nstack";
+  const MapEpisode flagged = parseMapEpisode(recordToJson(r), "record");
+  const auto has = [&](const std::string& text) {
+    return std::find(flagged.summary.begin(), flagged.summary.end(), text) != flagged.summary.end();
+  };
+  EXPECT_TRUE(has("    continuous 1.9 m (straight line: no path for the body)"));
+  EXPECT_TRUE(has("errored, scored as a failure:"));
+  EXPECT_TRUE(has("    agent died"));
 }
 
 class EpisodeMap : public navbridge::testing::TempDirTest {};
