@@ -148,7 +148,17 @@ EdgeValidation validateEdge(const sim::CollisionWorld& world, const NavGraph& gr
     return out;
   }
   out.blocking_object = walk.object_id;
+  // What is in the way: the object's label, else the kind of structure.
   out.blocking_label = labelOf(objects, walk.object_id);
+  if (out.blocking_label.empty()) {
+    if (walk.cause == "step") {
+      out.blocking_label = "step (stairs or a ledge)";
+    } else if (walk.cause == "no-floor") {
+      out.blocking_label = "no floor";
+    } else if (walk.object_id < 0) {
+      out.blocking_label = "structure (a wall or door frame)";
+    }
+  }
   // The seed of node-to-node plans in the embodied bridge (bridge/episode/runner.cpp), so that the
   // verdict is the plan a driven body would follow.
   const std::uint64_t seed =

@@ -195,7 +195,15 @@ TEST_F(ValidateCli, MatterportLayoutGivesTheSameVerdictsAsTheWorldFolder) {
   ASSERT_EQ(mp.size(), world.size());
   for (std::size_t i = 0; i < mp.size(); ++i) {
     EXPECT_EQ(mp[i]["verdict"], world[i]["verdict"]) << i;
-    EXPECT_TRUE(mp[i]["blocking_label"].is_null());  // no objects.json in this layout
+    // No objects.json in this layout: no object's label, only the kind of structure in the way.
+    const Json& label = mp[i]["blocking_label"];
+    if (!label.is_null()) {
+      EXPECT_THAT(label.get<std::string>(),
+                  ::testing::AnyOf("step (stairs or a ledge)", "no floor",
+                                   "structure (a wall or door frame)"))
+          << i;
+      EXPECT_EQ(label, world[i]["blocking_label"]) << i;
+    }
   }
 }
 
