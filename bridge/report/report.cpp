@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -187,6 +188,40 @@ std::string episodeFlag(const EpisodeRecord& r) {
   return {};
 }
 
+// What an episode failed of, for picking distinct failures: the first failure, or the end.
+std::string failureCause(const EpisodeRecord& r) {
+  if (r.end == EpisodeEnd::kError) return "error";
+  return r.first_failure.empty() ? std::string(episodeEndName(r.end)) : r.first_failure;
+}
+
+// a < b with runs of digits compared as numbers: "2_0" < "10_0" ("natural" order).
+bool naturalLess(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const bool da = std::isdigit(static_cast<unsigned char>(a[i])) != 0;
+    const bool db = std::isdigit(static_cast<unsigned char>(b[j])) != 0;
+    if (da && db) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      // Compare the numbers without leading zeros by length, then digit by digit.
+      std::size_t ia = i, jb = j;
+      while (ia + 1 < ie && a[ia] == '0') ++ia;
+      while (jb + 1 < je && b[jb] == '0') ++jb;
+      if (ie - ia != je - jb) return ie - ia < je - jb;
+      const int cmp = a.compare(ia, ie - ia, b, jb, je - jb);
+      if (cmp != 0) return cmp < 0;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
 // The number at `key` of summary.json (0 when an older summary has none).
 int summaryCount(const Json& s, const char* key, const char* sub) {
   if (!s.contains(key) || !s[key].is_object() || !s[key].contains(sub)) return 0;
@@ -298,10 +333,15 @@ void evalSection(Context& c) {
   h += countTable("episode end", ends, n);
   h += countTable("first failure", first, n);
 
-  // Worst episodes: continuous failures first, then disagreements, then the largest
-  // continuous navigation error.
-  std::vector<std::size_t> order(records.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // Worst episodes: failed ones only (continuous or discrete), the worst of each distinct cause
+  // first (ordered by continuous success, then disagreement, then continuous NE), then the rest
+  // in that order.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    if (records[i].continuous.success < 0.5 || records[i].discrete.success < 0.5) {
+      order.push_back(i);
+    }
+  }
   auto key = [&](std::size_t i) {
     const EpisodeRecord& r = records[i];
     const double cs = r.continuous.success;
@@ -311,6 +351,16 @@ void evalSection(Context& c) {
   };
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  {
+    std::vector<std::size_t> first_of_cause;
+    std::vector<std::size_t> rest;
+    std::set<std::string> seen_causes;
+    for (std::size_t i : order) {
+      (seen_causes.insert(failureCause(records[i])).second ? first_of_cause : rest).push_back(i);
+    }
+    order = std::move(first_of_cause);
+    order.insert(order.end(), rest.begin(), rest.end());
+  }
   // Episodes with the same path and the same outcome (an R2R path's three instructions, for an
   // oracle) are shown once.
   std::vector<std::vector<std::size_t>> shown;
@@ -329,9 +379,11 @@ void evalSection(Context& c) {
     shown.push_back({i});
   }
   h += fmt::format("<h3>Worst {} episodes</h3>\n", shown.size());
-  h += "<p class=\"muted\">Ordered by continuous success, then discrete/continuous "
-       "disagreement, then continuous navigation error; episodes with the same reference path, "
-       "localised path and end are shown once.</p>\n";
+  h += "<p class=\"muted\">Failed episodes only (continuous or discrete): the worst of each "
+       "distinct cause (first failure, or error) first, then the others; worst means by "
+       "continuous success, then discrete/continuous disagreement, then continuous navigation "
+       "error. Episodes with the same reference path, localised path and end are shown "
+       "once.</p>\n";
   ProgressBar bar(shown.size(), "maps", c.options.quiet);
   for (std::size_t k = 0; k < shown.size(); ++k) {
     const EpisodeRecord& r = records[shown[k].front()];
@@ -375,8 +427,14 @@ void evalSection(Context& c) {
   h += "<table><tr><th class=\"l\">instr_id</th><th class=\"l\">scan</th><th class=\"l\">end</th>"
        "<th class=\"l\">first failure</th><th>SR disc.</th><th>SR cont.</th><th>NE disc.</th>"
        "<th>NE cont.</th><th>nDTW cont.</th><th>contacts</th><th class=\"l\">note</th></tr>\n";
+  // In natural order of the ids (0_0, 0_1, 2_0, 1000_0), not the file's lexicographic one.
+  std::vector<std::size_t> by_id(records.size());
+  for (std::size_t i = 0; i < by_id.size(); ++i) by_id[i] = i;
+  std::stable_sort(by_id.begin(), by_id.end(), [&](std::size_t a, std::size_t b) {
+    return naturalLess(records[a].instr_id, records[b].instr_id);
+  });
   for (int i = 0; i < std::min(n, c.options.max_rows); ++i) {
-    const EpisodeRecord& r = records[static_cast<std::size_t>(i)];
+    const EpisodeRecord& r = records[by_id[static_cast<std::size_t>(i)]];
     const bool bad = r.continuous.success < 0.5;
     h += std::string(bad ? "<tr class=\"bad\">" : "<tr>") + "<td class=\"l\">" +
          htmlEscape(r.instr_id) + "</td><td class=\"l\">" + htmlEscape(r.scan) +

@@ -92,6 +92,13 @@ class ReportCli : public navbridge::testing::TempDirTest {
   }
 };
 
+std::size_t countOf(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1))
+    ++n;
+  return n;
+}
+
 TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
   runEval();
   const Json summary = parseJson(readFileText(path("run/summary.json")), "summary.json");
@@ -117,8 +124,10 @@ TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
   EXPECT_THAT(html, HasSubstr("action outcome"));
   EXPECT_THAT(html, HasSubstr("first failure"));
   EXPECT_THAT(html, HasSubstr("Worst "));
+  // One map per worst episode shown: the run's failures, never its successes.
   const auto srcs = expectImagesArePngs(report, html);
-  EXPECT_GE(srcs.size(), 3u);
+  EXPECT_GE(srcs.size(), 1u);
+  EXPECT_EQ(srcs.size(), countOf(html, "<div class=\"episode\">"));
 }
 
 TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
@@ -235,7 +244,9 @@ TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {
   ASSERT_EQ(given.status, 0) << given.output;
   html = readFileText(path("run/report/index.html"));
   EXPECT_EQ(html.find("No map"), std::string::npos);
-  EXPECT_EQ(expectImagesArePngs(path("run/report"), html).size(), 2u);
+  EXPECT_EQ(expectImagesArePngs(path("run/report"), html).size(),
+            countOf(html, "<div class=\"episode\">"));
+  EXPECT_GE(countOf(html, "<div class=\"episode\">"), 1u);
 }
 
 TEST_F(ReportCli, AFolderThatIsNoRunIsAnInputError) {

@@ -6,11 +6,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <set>
 
+#include "bridge/episode/record.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
@@ -110,6 +112,53 @@ TEST_F(Report, AnEvalReportHasItsTablesAndEveryImageBesideIt) {
     ASSERT_TRUE(fs::exists(file)) << src;
     EXPECT_TRUE(isPng(file)) << src;
   }
+}
+
+// The ids in the order they appear between `marker` and `end` in `html`.
+std::vector<std::string> idsAfter(const std::string& html, const std::string& marker,
+                                  const std::string& end, const std::vector<std::string>& ids) {
+  std::vector<std::pair<std::size_t, std::string>> at;
+  for (const auto& id : ids) {
+    std::size_t pos = 0;
+    while ((pos = html.find(marker + id + end, pos)) != std::string::npos) {
+      at.emplace_back(pos, id);
+      ++pos;
+    }
+  }
+  std::sort(at.begin(), at.end());
+  std::vector<std::string> out;
+  for (const auto& [pos, id] : at) out.push_back(id);
+  return out;
+}
+
+TEST_F(Report, WorstEpisodesAreDistinctFailuresNeverSuccessesAndIdsSortNaturally) {
+  const std::string run = evalRun("run");
+  std::vector<EpisodeRecord> records = readRecordFile(run + "/episodes.jsonl");
+  ASSERT_EQ(records.size(), 4u);
+  const std::vector<std::string> ids = {"10_0", "2_0", "2_1", "3_0"};
+  const std::vector<std::string> causes = {"", "no-plan", "no-plan", "blocked"};
+  const std::vector<double> ne = {0.5, 6.0, 8.0, 4.0};
+  std::string lines;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    EpisodeRecord& r = records[i];
+    r.instr_id = ids[i];
+    r.first_failure = causes[i];
+    r.end = EpisodeEnd::kStop;
+    const double ok = i == 0 ? 1.0 : 0.0;
+    r.discrete.success = r.continuous.success = ok;
+    r.continuous.navigation_error = ne[i];
+    r.discrete_path.push_back(r.discrete_path.front());  // no two alike
+    for (std::size_t k = 0; k < i; ++k) r.discrete_path.push_back(r.discrete_path.front());
+    lines += recordToJson(r) + "\n";
+  }
+  std::ofstream(run + "/episodes.jsonl", std::ios::trunc) << lines;
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  // Two shown: the worst no-plan (NE 8) and the blocked one, not the second no-plan, never the
+  // success.
+  EXPECT_EQ(idsAfter(html, "<div class=\"episode\"><h3>", " ", ids),
+            (std::vector<std::string>{"2_1", "3_0"}));
+  EXPECT_EQ(idsAfter(html, "<td class=\"l\">", "</td>", ids),
+            (std::vector<std::string>{"2_0", "2_1", "3_0", "10_0"}));
 }
 
 TEST_F(Report, ARobustnessReportHasTheEscapedTableAndEveryPlot) {
