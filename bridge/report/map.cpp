@@ -86,16 +86,30 @@ MapEpisode mapEpisode(const EpisodeRecord& r) {
                       num(r.continuous.success));
   e.summary.push_back("nav. error: discrete " + num(r.discrete.navigation_error) + " m,");
   // Which distance the continuous NE is (docs/eval.md), where it can read as a near miss.
-  e.summary.push_back(
-      "    continuous " + num(r.continuous.navigation_error) + " m" +
-      (r.continuous.navigation_error_euclidean ? " (straight line: no path for the body)" : ""));
+  e.summary.push_back("    continuous " + num(r.continuous.navigation_error) + " m" +
+                      (r.continuous.navigation_error_euclidean ? " (straight" : ""));
+  if (r.continuous.navigation_error_euclidean)
+    e.summary.push_back("    line: no path for the body)");
+  // Long texts wrapped to the legend's width.
+  const auto wrapped = [&](const std::string& first, const std::string& text) {
+    constexpr std::size_t kWidth = 30;
+    std::string line = first;
+    std::size_t pos = 0;
+    const std::string one_line = text.substr(0, text.find('\n'));
+    for (int lines = 0; pos < one_line.size() && lines < 3; ++lines) {
+      const std::size_t room = kWidth > line.size() ? kWidth - line.size() : 8;
+      line += one_line.substr(pos, room);
+      pos += room;
+      e.summary.push_back(line);
+      line = "    ";
+    }
+    if (pos < one_line.size()) e.summary.back() += "...";
+  };
   if (r.end == EpisodeEnd::kError) {
     e.summary.push_back("errored, scored as a failure:");
-    e.summary.push_back("    " + r.error.substr(0, std::min<std::size_t>(r.error.find('\n'), 60)));
+    wrapped("    ", r.error);
   }
-  if (!r.stop_reason.empty()) {
-    e.summary.push_back("stop: " + r.stop_reason.substr(0, 60));
-  }
+  if (!r.stop_reason.empty()) wrapped("stop: ", r.stop_reason);
   e.summary.push_back(fmt::format("contacts: {}", r.contacts));
   return e;
 }

@@ -201,7 +201,8 @@ TEST(MapEpisode, OffGraphActionEndsAreTheSamplesAtThoseEnds) {
   const auto has = [&](const std::string& text) {
     return std::find(flagged.summary.begin(), flagged.summary.end(), text) != flagged.summary.end();
   };
-  EXPECT_TRUE(has("    continuous 1.9 m (straight line: no path for the body)"));
+  EXPECT_TRUE(has("    continuous 1.9 m (straight"));
+  EXPECT_TRUE(has("    line: no path for the body)"));
   EXPECT_TRUE(has("errored, scored as a failure:"));
   EXPECT_TRUE(has("    agent died"));
 }
