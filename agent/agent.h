@@ -11,6 +11,7 @@
 // relative headings in (-pi, pi], positive to the right.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,10 +55,22 @@ struct EpisodeStart {
 };
 
 /// What the agent sees at each step.
+/// What became of the agent's last action, as the bridge recorded it (docs/eval.md).
+struct ActionFeedback {
+  std::string target;      ///< the viewpoint the agent chose.
+  std::string outcome;     ///< reached, blocked, no-plan, stuck, fell, timeout, ... (enum name).
+  std::string reason;      ///< why, when not reached; empty otherwise.
+  bool off_graph = false;  ///< the body was localised farther than the off-graph distance.
+  int contacts = 0;        ///< contact events during the action (physics mode).
+  /// The body's true pose after the action: floor point (m, Matterport3D frame) and heading.
+  double x_m = 0.0, y_m = 0.0, z_m = 0.0, heading_rad = 0.0;
+};
+
 struct Observation {
-  int step = 0;              ///< actions taken so far in the episode.
-  std::string viewpoint_id;  ///< the node the agent is localised on.
-  double heading_rad = 0.0;  ///< true heading, [0, 2*pi).
+  int step = 0;                        ///< actions taken so far in the episode.
+  std::optional<ActionFeedback> last;  ///< the last action's outcome; none at step 0.
+  std::string viewpoint_id;            ///< the node the agent is localised on.
+  double heading_rad = 0.0;            ///< true heading, [0, 2*pi).
   double elevation_rad = 0.0;
   std::vector<Candidate> candidates;  ///< adjacent viewpoints (the current node is not listed).
   /// The 36 views, views[view_index]; empty when rendering is off.

@@ -130,10 +130,13 @@ void AgentProcess::handshake() {
       !j["protocol"].is_number_integer()) {
     fail("answered the hello without {\"type\": \"hello\", \"protocol\": N}: " + brief(reply));
   }
-  if (j["protocol"].get<int>() != kAgentProtocolVersion) {
+  const int version = j["protocol"].get<int>();
+  if (version < kOldestAgentProtocolVersion || version > kAgentProtocolVersion) {
     fail("speaks protocol " + j["protocol"].dump() + ", navbridge speaks " +
+         std::to_string(kOldestAgentProtocolVersion) + " to " +
          std::to_string(kAgentProtocolVersion));
   }
+  protocol_ = version;
   if (j.contains("name") && j["name"].is_string()) name_ = j["name"].get<std::string>();
   if (j.contains("reference") && j["reference"].is_boolean()) {
     wants_reference_ = j["reference"].get<bool>();
@@ -332,14 +335,20 @@ Action ExternalAgent::act(const Observation& obs) {
                      {"elevation", c.rel_elevation_rad},
                      {"distance", c.distance_m}});
   }
-  const Json j = {{"type", "step"},
-                  {"episode", episode_},
-                  {"step", obs.step},
-                  {"viewpoint", obs.viewpoint_id},
-                  {"heading", obs.heading_rad},
-                  {"elevation", obs.elevation_rad},
-                  {"candidates", cands},
-                  {"history", history_}};
+  Json j = {{"type", "step"},
+            {"episode", episode_},
+            {"step", obs.step},
+            {"viewpoint", obs.viewpoint_id},
+            {"heading", obs.heading_rad},
+            {"elevation", obs.elevation_rad},
+            {"candidates", cands},
+            {"history", history_}};
+  if (process_->protocol() >= 2 && obs.last) {
+    const ActionFeedback& f = *obs.last;
+    j["last"] = {{"target", f.target},     {"outcome", f.outcome},
+                 {"reason", f.reason},     {"off_graph", f.off_graph},
+                 {"contacts", f.contacts}, {"pose", {f.x_m, f.y_m, f.z_m, f.heading_rad}}};
+  }
   std::string reply;
   const std::string extra = process_->unaskedOutput();
   if (!extra.empty()) {

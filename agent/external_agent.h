@@ -35,7 +35,9 @@
 namespace navbridge::agent {
 
 /// The protocol version navbridge speaks (docs/agent-protocol.md).
-constexpr int kAgentProtocolVersion = 1;
+constexpr int kAgentProtocolVersion = 2;
+/// The oldest protocol still spoken (docs/agent-protocol.md, "Versions").
+constexpr int kOldestAgentProtocolVersion = 1;
 
 /// A failure of an external agent; what() gives the reason.
 class ExternalAgentError : public std::runtime_error {
@@ -74,6 +76,8 @@ class AgentProcess {
   /// From the hello reply.
   const std::string& agentName() const { return name_; }
   bool wantsReference() const { return wants_reference_; }
+  /// The protocol the agent answered the hello with (1 or 2).
+  int protocol() const { return protocol_; }
   int pid() const { return pid_; }
 
  private:
@@ -93,6 +97,7 @@ class AgentProcess {
   std::string buffer_;
   std::string name_;
   bool wants_reference_ = false;
+  int protocol_ = kAgentProtocolVersion;
 };
 
 /// Idle processes of one command, shared by every ExternalAgent made from it.

@@ -88,6 +88,19 @@ py::dict observationDict(const agent::Observation& o) {
     cands.append(cd);
   }
   d["candidates"] = cands;
+  // The last action's outcome (None at step 0), as the cmd: protocol's "last" (version 2).
+  if (o.last) {
+    py::dict last;
+    last["target"] = o.last->target;
+    last["outcome"] = o.last->outcome;
+    last["reason"] = o.last->reason;
+    last["off_graph"] = o.last->off_graph;
+    last["contacts"] = o.last->contacts;
+    last["pose"] = py::make_tuple(o.last->x_m, o.last->y_m, o.last->z_m, o.last->heading_rad);
+    d["last"] = last;
+  } else {
+    d["last"] = py::none();
+  }
   return d;
 }
 

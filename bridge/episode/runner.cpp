@@ -129,6 +129,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   out_.actions.reserve(static_cast<std::size_t>(std::min(config_.max_actions, 64)));
   step_ = 0;
   done_ = false;
+  obs_.last.reset();
   if (config_.max_actions <= 0) {
     finish(EpisodeEnd::kMaxActions);
   } else {
@@ -212,6 +213,18 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     out_.actions.push_back(std::move(rec));
     result.action = &out_.actions.back();
     ++step_;
+    const ActionRecord& done = out_.actions.back();
+    agent::ActionFeedback last;
+    last.target = done.target;
+    last.outcome = actionOutcomeName(done.outcome);
+    last.reason = done.reason;
+    last.off_graph = done.off_graph;
+    last.contacts = done.contacts;
+    last.x_m = s.p_W.x();
+    last.y_m = s.p_W.y();
+    last.z_m = s.p_W.z();
+    last.heading_rad = s.heading_rad;
+    obs_.last = std::move(last);
     if (s.fell) {
       finish(EpisodeEnd::kFell);
     } else if (step_ >= config_.max_actions) {

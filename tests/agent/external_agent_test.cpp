@@ -217,6 +217,45 @@ TEST_F(ExternalAgentTest, WhatTheAgentForksEndsWithTheRun) {
   EXPECT_GE(helpers, 1);
 }
 
+TEST_F(ExternalAgentTest, Protocol2StepsSayWhatBecameOfTheLastActionAndVersion1StaysAsItWas) {
+  const bridge::EvalWorlds kinematic =
+      bridge::EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, true, false);
+  bridge::EvalOptions o;
+  o.bridge.mode = bridge::BridgeMode::kKinematic;
+  o.max_episodes = 3;
+  o.threads = 1;
+  const std::string v2 = path("v2.jsonl");
+  o.agent = "cmd:python3 " + kMisbehaving + " log " + v2;
+  bridge::runEvaluation(kinematic, episodes_, o, path("run2"));
+  const auto messages = parseJsonLines(readFileText(v2), v2);
+  ASSERT_GT(messages.size(), 3u);
+  int with_last = 0;
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    const Json& m = messages[i];
+    if (m["step"] == 0) {
+      EXPECT_FALSE(m.contains("last")) << m.dump();
+      continue;
+    }
+    ASSERT_TRUE(m.contains("last")) << m.dump();
+    ++with_last;
+    const Json& last = m["last"];
+    // The oracle's moves all arrive: where it went is where it stands now.
+    EXPECT_EQ(last["outcome"], "reached");
+    EXPECT_EQ(last["reason"], "");
+    EXPECT_EQ(last["target"], m["viewpoint"]);
+    EXPECT_EQ(last["off_graph"], false);
+    ASSERT_EQ(last["pose"].size(), 4u);
+    EXPECT_NEAR(last["pose"][3].get<double>(), m["heading"].get<double>(), 1e-9);
+  }
+  EXPECT_GT(with_last, 0);
+  // An agent that answers the hello with protocol 1 gets the messages of protocol 1.
+  const std::string v1 = path("v1.jsonl");
+  o.agent = "cmd:python3 " + kMisbehaving + " log " + v1 + " 1";
+  const auto s = bridge::runEvaluation(kinematic, episodes_, o, path("run1"));
+  EXPECT_EQ(s.episodes, 3);
+  for (const Json& m : parseJsonLines(readFileText(v1), v1)) EXPECT_FALSE(m.contains("last"));
+}
+
 TEST_F(ExternalAgentTest, AProgramThatCannotStartFailsEveryEpisode) {
   const auto s = run("cmd:/nonexistent/agent --flag", "missing", 3);
   EXPECT_EQ(s.episodes, 3);

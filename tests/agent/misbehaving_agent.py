@@ -7,6 +7,8 @@ misbehaves at its first step as MODE says:
         MODE: crash | hang | garbage | badindex | badutf8 | longutf8 | extra | wrongstep | ok
     misbehaving_agent.py fork PIDFILE    plays the oracle, after forking a helper that sleeps
                                          for an hour; appends the helper's pid to PIDFILE
+    misbehaving_agent.py log FILE [V]    plays the oracle speaking protocol V (default 2) and
+                                         appends every step message to FILE, one JSON per line
 """
 import json
 import os
@@ -16,6 +18,12 @@ import time
 
 mode = sys.argv[1]
 bad = set(sys.argv[2:])
+log = None
+protocol = 1
+if mode == "log":
+    log = open(sys.argv[2], "a")
+    protocol = int(sys.argv[3]) if len(sys.argv) > 3 else 2
+    bad = set()
 if mode == "fork":
     helper = subprocess.Popen(["sleep", "3600"], stdin=subprocess.DEVNULL,
                               stdout=subprocess.DEVNULL)
@@ -26,12 +34,15 @@ episode = ""
 for line in sys.stdin:
     msg = json.loads(line)
     if msg["type"] == "hello":
-        out = {"type": "hello", "protocol": 1, "name": "misbehaving", "reference": True}
+        out = {"type": "hello", "protocol": protocol, "name": "misbehaving", "reference": True}
     elif msg["type"] == "reset":
         reference = msg.get("reference", [])
         episode = msg["episode"]
         continue
     elif msg["type"] == "step":
+        if log:
+            log.write(json.dumps(msg) + "\n")
+            log.flush()
         if episode in bad:
             if mode == "crash":
                 sys.exit(3)

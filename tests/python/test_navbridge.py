@@ -67,11 +67,18 @@ def main():
                             robot=os.path.join(L.SOURCE, "configs", "robots", "vlnce.yaml"))
     s2 = navbridge.Session(phys, e.scan)
     obs = s2.reset(e, seed=3)
+    assert obs["last"] is None
     first_pose = s2.pose
     ids = [c["viewpoint"] for c in obs["candidates"]]
     s2.step(ids.index(e.path[1]))
     assert s2.last_action["outcome"] in ("reached", "blocked", "stuck", "timeout", "no-plan")
     assert s2.pose != first_pose
+    # The next observation says what became of the move, and where the body really is.
+    if not s2.done:
+        last = s2.observation["last"]
+        assert last["outcome"] == s2.last_action["outcome"], last
+        assert last["target"] == e.path[1], last
+        assert len(last["pose"]) == 4
     s2.step("stop")
     assert s2.done and s2.record()["mode"] == "physics"
 
