@@ -58,8 +58,11 @@ std::string firstLine(const std::string& text) { return text.substr(0, text.find
 
 }  // namespace
 
-EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
-                           const std::string& episodes_jsonl) {
+namespace {
+
+EvalSummary summarizeRecords(const std::map<std::string, std::string>& lines,
+                             const std::string& episodes_jsonl,
+                             std::map<std::string, std::map<std::string, std::string>>* by_scan) {
   EvalSummary s;
   std::map<std::string, double> dsum;
   std::map<std::string, double> csum;
@@ -67,6 +70,7 @@ EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
   std::map<std::string, int> ccount;
   for (const auto& [id, line] : lines) {
     const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": episode " + id);
+    if (by_scan) (*by_scan)[r.scan].emplace(id, line);
     ++s.episodes;
     addMetrics(metricValues(r.discrete), dsum, dcount);
     addMetrics(metricValues(r.continuous), csum, ccount);
@@ -99,6 +103,20 @@ EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
   }
   takeMeans(dsum, dcount, s.episodes, s.discrete, s.discrete_left_out);
   takeMeans(csum, ccount, s.episodes, s.continuous, s.continuous_left_out);
+  return s;
+}
+
+}  // namespace
+
+EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
+                           const std::string& episodes_jsonl) {
+  std::map<std::string, std::map<std::string, std::string>> by_scan;
+  EvalSummary s = summarizeRecords(lines, episodes_jsonl, &by_scan);
+  for (const auto& [scan, scan_lines] : by_scan) {
+    const EvalSummary one = summarizeRecords(scan_lines, episodes_jsonl, nullptr);
+    s.by_scan[scan] = {one.episodes,   one.errored,           one.discrete,
+                       one.continuous, one.discrete_left_out, one.continuous_left_out};
+  }
   return s;
 }
 
@@ -151,6 +169,16 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
       {"count", s.ne_euclidean},
       {"sr0_ne_below_3m",
        {{"count", s.near_without_path}, {"first", s.near_without_path_episodes}}}};
+  Json scans = Json::object();
+  for (const auto& [scan, m] : s.by_scan) {
+    scans[scan] = {{"episodes", m.episodes},
+                   {"errored", m.errored},
+                   {"discrete", m.discrete},
+                   {"continuous", m.continuous},
+                   {"left_out_of_means",
+                    {{"discrete", m.discrete_left_out}, {"continuous", m.continuous_left_out}}}};
+  }
+  o["by_scan"] = std::move(scans);
   return o.dump(2) + "\n";
 }
 

@@ -21,6 +21,16 @@ struct ErroredEpisode {
 };
 
 /// Means of a run, as written to summary.json.
+/// The means of one scan's episodes (summary.json's by_scan), as EvalSummary's.
+struct ScanSummary {
+  int episodes = 0;
+  int errored = 0;
+  std::map<std::string, double> discrete;
+  std::map<std::string, double> continuous;
+  std::map<std::string, int> discrete_left_out;
+  std::map<std::string, int> continuous_left_out;
+};
+
 struct EvalSummary {
   /// How many errored episodes (and "SR 0 with NE < 3 m" ones) are listed by id.
   static constexpr int kListed = 10;
@@ -51,6 +61,8 @@ struct EvalSummary {
   /// goal in a straight line, with no path to it), and the first kListed ids.
   int near_without_path = 0;
   std::vector<std::string> near_without_path_episodes;
+  /// The same means per scan (world), by scan id.
+  std::map<std::string, ScanSummary> by_scan;
 };
 
 /// The summary of `lines` (readRecordLines of the run's episodes.jsonl, named `episodes_jsonl`

@@ -51,6 +51,36 @@ TEST(Summary, MeansOverRecordsAndCountsOutcomesAndDisagreements) {
   EXPECT_EQ(s.disagreement_causes.at("blocked"), 1);
 }
 
+TEST(Summary, EachScanHasItsOwnMeansAndTheyMakeUpTheWhole) {
+  std::map<std::string, std::string> lines;
+  EpisodeRecord a = record("1_0", 1.0, 1.0);
+  EpisodeRecord b = record("2_0", 0.0, 5.0);
+  EpisodeRecord c = record("3_0", 1.0, 2.0);
+  c.scan = "flat";
+  c.end = EpisodeEnd::kError;
+  c.error = "agent died";
+  scoreAsFailure(c);
+  for (const EpisodeRecord* r : {&a, &b, &c}) lines[r->instr_id] = recordToJson(*r);
+  const EvalSummary s = summarizeLines(lines, "run/episodes.jsonl");
+  ASSERT_EQ(s.by_scan.size(), 2u);
+  const ScanSummary& house = s.by_scan.at("house");
+  EXPECT_EQ(house.episodes, 2);
+  EXPECT_EQ(house.errored, 0);
+  EXPECT_DOUBLE_EQ(house.discrete.at("success"), 0.5);
+  EXPECT_DOUBLE_EQ(house.discrete.at("navigation_error"), 3.0);
+  const ScanSummary& flat = s.by_scan.at("flat");
+  EXPECT_EQ(flat.episodes, 1);
+  EXPECT_EQ(flat.errored, 1);
+  EXPECT_DOUBLE_EQ(flat.discrete.at("success"), 0.0);  // errored: a failure
+  // The whole is the episode-weighted mean of the parts.
+  EXPECT_DOUBLE_EQ(s.discrete.at("success"),
+                   (2 * house.discrete.at("success") + flat.discrete.at("success")) / 3.0);
+  const Json j = parseJson(evalSummaryJson(s, EvalOptions{}), "summary.json");
+  EXPECT_EQ(j["by_scan"]["flat"]["errored"], 1);
+  EXPECT_EQ(j["by_scan"]["house"]["episodes"], 2);
+  EXPECT_DOUBLE_EQ(j["by_scan"]["house"]["continuous"]["success"].get<double>(), 0.5);
+}
+
 TEST(Summary, JsonHoldsTheRunSettingsAndBothFamilies) {
   std::map<std::string, std::string> lines;
   lines["1_0"] = recordToJson(record("1_0", 1.0, 0.5));
