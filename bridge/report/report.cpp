@@ -295,6 +295,25 @@ void evalSection(Context& c) {
         k));
   }
   for (const auto& note : notes) h += "<p><strong>" + htmlEscape(note) + ".</strong></p>\n";
+  // Per scan (summary.json's by_scan), when the run has more than one.
+  if (s.contains("by_scan") && s["by_scan"].is_object() && s["by_scan"].size() > 1) {
+    h += "<h3>Per scan</h3>\n<table><tr><th class=\"l\">scan</th><th>episodes</th>"
+         "<th>errored</th><th>SR disc.</th><th>SR cont.</th><th>SPL disc.</th>"
+         "<th>SPL cont.</th><th>nDTW cont.</th></tr>\n";
+    const auto value = [](const Json& scan, const char* family, const char* m) {
+      return scan.contains(family) && scan[family].contains(m) ? fmtNumber(scan[family][m])
+                                                               : std::string("-");
+    };
+    for (const auto& [scan, m] : s["by_scan"].items()) {
+      h += "<tr><td class=\"l\">" + htmlEscape(scan) + "</td><td>" +
+           fmtNumber(m.value("episodes", Json(0))) + "</td><td>" +
+           fmtNumber(m.value("errored", Json(0))) + "</td><td>" + value(m, "discrete", "success") +
+           "</td><td>" + value(m, "continuous", "success") + "</td><td>" +
+           value(m, "discrete", "spl") + "</td><td>" + value(m, "continuous", "spl") + "</td><td>" +
+           value(m, "continuous", "ndtw") + "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
 
   // Per-episode facts.
   const std::string jsonl = (c.run / "episodes.jsonl").string();

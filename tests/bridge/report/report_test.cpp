@@ -161,6 +161,22 @@ TEST_F(Report, WorstEpisodesAreDistinctFailuresNeverSuccessesAndIdsSortNaturally
             (std::vector<std::string>{"2_0", "2_1", "3_0", "10_0"}));
 }
 
+TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
+  const std::string run = evalRun("run");
+  const std::string html_one = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  EXPECT_THAT(html_one, Not(HasSubstr("Per scan")));  // one scan: the means above say it all
+  Json summary = parseJson(readFileText(run + "/summary.json"), "summary.json");
+  ASSERT_TRUE(summary.contains("by_scan"));
+  Json other = summary["by_scan"]["house_0001"];
+  other["errored"] = 1;
+  summary["by_scan"]["<other>"] = other;
+  std::ofstream(run + "/summary.json", std::ios::trunc) << summary.dump(2);
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  EXPECT_THAT(html, HasSubstr("<h3>Per scan</h3>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">house_0001</td><td>4</td><td>0</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">&lt;other&gt;</td><td>4</td><td>1</td>"));
+}
+
 TEST_F(Report, ARobustnessReportHasTheEscapedTableAndEveryPlot) {
   fs::create_directories(path("sweep/plots"));
   std::ofstream(path("sweep/robustness.csv"))
