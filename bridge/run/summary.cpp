@@ -60,17 +60,15 @@ std::string firstLine(const std::string& text) { return text.substr(0, text.find
 
 namespace {
 
-EvalSummary summarizeRecords(const std::map<std::string, std::string>& lines,
-                             const std::string& episodes_jsonl,
-                             std::map<std::string, std::map<std::string, std::string>>* by_scan) {
+// The summary of `records`, in the order given (instruction-id order).
+EvalSummary summarizeRecords(const std::vector<const EpisodeRecord*>& records) {
   EvalSummary s;
   std::map<std::string, double> dsum;
   std::map<std::string, double> csum;
   std::map<std::string, int> dcount;
   std::map<std::string, int> ccount;
-  for (const auto& [id, line] : lines) {
-    const EpisodeRecord r = recordFromJson(line, episodes_jsonl + ": episode " + id);
-    if (by_scan) (*by_scan)[r.scan].emplace(id, line);
+  for (const EpisodeRecord* record : records) {
+    const EpisodeRecord& r = *record;
     ++s.episodes;
     addMetrics(metricValues(r.discrete), dsum, dcount);
     addMetrics(metricValues(r.continuous), csum, ccount);
@@ -110,10 +108,19 @@ EvalSummary summarizeRecords(const std::map<std::string, std::string>& lines,
 
 EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
                            const std::string& episodes_jsonl) {
-  std::map<std::string, std::map<std::string, std::string>> by_scan;
-  EvalSummary s = summarizeRecords(lines, episodes_jsonl, &by_scan);
-  for (const auto& [scan, scan_lines] : by_scan) {
-    const EvalSummary one = summarizeRecords(scan_lines, episodes_jsonl, nullptr);
+  std::vector<EpisodeRecord> records;
+  records.reserve(lines.size());
+  for (const auto& [id, line] : lines)
+    records.push_back(recordFromJson(line, episodes_jsonl + ": episode " + id));
+  std::vector<const EpisodeRecord*> all;
+  std::map<std::string, std::vector<const EpisodeRecord*>> by_scan;
+  for (const EpisodeRecord& r : records) {
+    all.push_back(&r);
+    by_scan[r.scan].push_back(&r);
+  }
+  EvalSummary s = summarizeRecords(all);
+  for (const auto& [scan, scan_records] : by_scan) {
+    const EvalSummary one = summarizeRecords(scan_records);
     s.by_scan[scan] = {one.episodes,   one.errored,           one.discrete,
                        one.continuous, one.discrete_left_out, one.continuous_left_out};
   }
