@@ -27,6 +27,11 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 file(GLOB_RECURSE NAVBRIDGE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${NAVBRIDGE_TEST_SOURCES})
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+  # The sanitizer build runs the unit label only (scripts/test --asan): it does not build the
+  # end-to-end programs of tests/cli.
+  if(NAVBRIDGE_SANITIZE AND rel MATCHES "^cli/")
+    continue()
+  endif()
   string(REGEX REPLACE "\\.cpp$" "" target ${rel})
   string(REPLACE "/" "_" target ${target})
   add_executable(${target} ${src})

@@ -83,7 +83,7 @@ struct SurfaceWalk {
 
 class Planner {
  public:
-  /// `world` and `body` must outlive the planner.
+  /// `world` must outlive the planner; `body` is copied (so a temporary spec is fine).
   Planner(const sim::CollisionWorld& world, const sim::BodySpec& body, PlannerConfig config = {});
   ~Planner();
   Planner(const Planner&) = delete;
@@ -111,7 +111,7 @@ class Planner {
 
  private:
   const sim::CollisionWorld& world_;
-  const sim::BodySpec& body_;
+  const sim::BodySpec body_;
   PlannerConfig config_;
 };
 

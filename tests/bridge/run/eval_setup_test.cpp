@@ -179,6 +179,9 @@ TEST(EvalSetup, OnlyRenderingRunsAndViewAgentsGetRendering) {
 }
 
 TEST(EvalSetup, AMarvalCheckpointAlwaysSeesTheViewsItWasTrainedOn) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
+#endif
   EvalSettings s = teleportOnTheWorld();
   s.agent = "marval:" + fx::sourceDir() + "/agent/models/marval_tiny.pt";
   const EvalSetup setup = loadEvalSetup(s);
@@ -200,8 +203,11 @@ TEST(EvalSetup, AMarvalCheckpointAlwaysSeesTheViewsItWasTrainedOn) {
   s.render_config = kConfigs + "/render/default.yaml";
   EXPECT_THAT(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
               HasSubstr(s.render_config + ": " + s.agent + " was trained on 112x112 views"));
-  // --features without --render means nothing for other agents: refused.
-  s = teleportOnTheWorld();
+}
+
+TEST(EvalSetup, FeaturesWithoutRenderAreRefusedForOtherAgents) {
+  EvalSettings s = teleportOnTheWorld();
+  const EvalSetup setup = loadEvalSetup(s);
   s.features = "builtin";
   EXPECT_EQ(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
             "--features: needs --render");
