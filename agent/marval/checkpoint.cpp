@@ -83,7 +83,8 @@ void saveCheckpoint(const std::string& path, const Policy& policy) {
                                  {"width", policy.features.width},
                                  {"height", policy.features.height},
                                  {"vfov_deg", policy.features.vfov_deg},
-                                 {"camera_height_m", policy.features.camera_height_m}}},
+                                 {"camera_height_m", policy.features.camera_height_m},
+                                 {"candidates", policy.features.candidates}}},
                                {"info", policy.info}};
   archive.write("navbridge_meta", bytesTensor(meta.dump()));
   archive.write("navbridge_tokenizer", bytesTensor(policy.tokenizer.serialized()));
@@ -128,6 +129,9 @@ Policy loadCheckpoint(const std::string& path) {
   p.features.height = f.value("height", p.features.height);
   p.features.vfov_deg = f.value("vfov_deg", p.features.vfov_deg);
   p.features.camera_height_m = f.value("camera_height_m", p.features.camera_height_m);
+  // Written since the candidate rule became a setting; before, candidates were measured from
+  // the body's camera.
+  p.features.candidates = f.value("candidates", std::string("body-camera"));
   if (p.config.vocab_size != p.tokenizer.vocabSize()) {
     throw InputError(path, "model.vocab_size", "does not match the tokenizer's vocabulary");
   }

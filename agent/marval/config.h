@@ -29,6 +29,9 @@ struct FeatureSettings {
   int height = 112;
   double vfov_deg = 60.0;
   double camera_height_m = 1.25;  ///< the body the training views were rendered for
+  /// Where the candidates were measured from in training (bridge::CandidateOrigin's names):
+  /// "graph-camera"; checkpoints that do not say were trained with "body-camera".
+  std::string candidates = "graph-camera";
 };
 
 }  // namespace navbridge::agent::marval

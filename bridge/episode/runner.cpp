@@ -42,6 +42,21 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
       std::make_unique<Localiser>(*world_.graph, world_.collision, config_.localise_radius_m);
 }
 
+CandidateOrigin parseCandidateOrigin(const std::string& name, const std::string& source) {
+  if (name == "graph-camera") return CandidateOrigin::kGraphCamera;
+  if (name == "body-camera") return CandidateOrigin::kBodyCamera;
+  throw InputError(source, "candidates",
+                   "expected graph-camera or body-camera, got '" + name + "'");
+}
+
+Eigen::Vector3d candidateOrigin(const NavGraph& g, int node, const Eigen::Vector3d& p_W_floor,
+                                double camera_height_m, CandidateOrigin rule) {
+  if (rule == CandidateOrigin::kBodyCamera) {
+    return p_W_floor + Eigen::Vector3d(0, 0, camera_height_m);
+  }
+  return g.candidateOrigin(node, p_W_floor);
+}
+
 void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
                        double heading_rad, int step, agent::Observation& obs) {
   obs.step = step;
@@ -141,10 +156,10 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
 void EpisodeRunner::observe(int step) {
   const State& s = *state_;
   // The agent's candidates are relative to the pose the bridge believes (the true pose
-  // without localisation noise).
-  const Eigen::Vector3d camera =
-      s.p_W_believed + Eigen::Vector3d(0, 0, world_.body.camera_height_m);
-  observeCandidates(*world_.graph, s.node, camera, s.heading_believed_rad, step, obs_);
+  // without localisation noise), at the graph's camera height (NavGraph::candidateOrigin).
+  const Eigen::Vector3d origin = candidateOrigin(*world_.graph, s.node, s.p_W_believed,
+                                                 world_.body.camera_height_m, config_.candidates);
+  observeCandidates(*world_.graph, s.node, origin, s.heading_believed_rad, step, obs_);
   // Views are rendered where the camera really is; their angles are relative to the
   // believed heading, like the candidates'.
   if (view_observer_) {

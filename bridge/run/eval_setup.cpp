@@ -98,6 +98,10 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   EvalOptions eo;
   eo.bridge.mode = parseBridgeMode(o.mode);
   eo.bridge.max_actions = o.max_actions;
+  // A MARVAL checkpoint sees its candidates as it was trained to (docs/eval.md, "Candidates").
+  if (const auto trained = AgentFactory::viewsNeeded(o.agent)) {
+    eo.bridge.candidates = parseCandidateOrigin(trained->candidates, o.agent);
+  }
   eo.agent = o.agent;
   eo.seed = o.seed;
   eo.max_episodes = o.max_episodes;

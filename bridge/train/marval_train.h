@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "agent/marval/checkpoint.h"
+#include "bridge/episode/runner.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/graph/nav_graph.h"
 #include "bridge/world/world.h"
@@ -99,6 +100,7 @@ struct MarvalWorld {
   std::string name;
   std::shared_ptr<const NavGraph> graph;
   double camera_height_m = 1.25;
+  CandidateOrigin candidates = CandidateOrigin::kGraphCamera;
   int feature_size = 0;
   std::vector<std::vector<float>> views;  ///< per node: 36 x F, world-fixed views
   std::vector<std::vector<float>> edges;  ///< per node: degree x F, the views to its neighbours

@@ -98,15 +98,17 @@ MarvalWorld marvalWorldFeatures(const World& world, const marval::FeatureSetting
   w.name = world.name();
   w.graph = world.graph;
   w.camera_height_m = fs_.camera_height_m;
+  w.candidates = parseCandidateOrigin(fs_.candidates, "features");
   ObservationConfig oc;
   oc.render.width = fs_.width;
   oc.render.height = fs_.height;
   oc.render.vfov_deg = fs_.vfov_deg;
   oc.features = fs_.extractor;
   w.feature_size = makeFeatureExtractor(oc.features)->size();
-  const std::string key = fmt::format(
-      "{} {} {}x{} vfov {} cam {} nodes {} edges {}", w.name, fs_.extractor, fs_.width, fs_.height,
-      fs_.vfov_deg, fs_.camera_height_m, world.graph->size(), world.graph->edgeCount());
+  const std::string key =
+      fmt::format("{} {} {}x{} vfov {} cam {} candidates {} nodes {} edges {}", w.name,
+                  fs_.extractor, fs_.width, fs_.height, fs_.vfov_deg, fs_.camera_height_m,
+                  fs_.candidates, world.graph->size(), world.graph->edgeCount());
   if (!cache_file.empty() && readCache(cache_file, key, w)) return w;
   if (!world.scene) throw InputError(world.dir, "", "MARVAL's features need the world's mesh");
   ViewObserver observer(*world.scene, oc);
@@ -121,7 +123,8 @@ MarvalWorld marvalWorldFeatures(const World& world, const marval::FeatureSetting
       continue;
     }
     const Eigen::Vector3d camera = g.floorPoint(i) + Eigen::Vector3d(0, 0, w.camera_height_m);
-    observeCandidates(g, i, camera, 0.0, 0, obs);
+    observeCandidates(g, i, candidateOrigin(g, i, g.floorPoint(i), w.camera_height_m, w.candidates),
+                      0.0, 0, obs);
     observer.observe(camera, obs);
     auto& v = w.views[static_cast<std::size_t>(i)];
     for (const auto& view : obs.views) v.insert(v.end(), view.feature.begin(), view.feature.end());
@@ -135,8 +138,9 @@ MarvalWorld marvalWorldFeatures(const World& world, const marval::FeatureSetting
 agent::Observation marvalObservation(const MarvalWorld& w, int node, double heading_rad, int step) {
   const NavGraph& g = *w.graph;
   agent::Observation obs;
-  const Eigen::Vector3d camera = g.floorPoint(node) + Eigen::Vector3d(0, 0, w.camera_height_m);
-  observeCandidates(g, node, camera, heading_rad, step, obs);
+  observeCandidates(g, node,
+                    candidateOrigin(g, node, g.floorPoint(node), w.camera_height_m, w.candidates),
+                    heading_rad, step, obs);
   const auto f = static_cast<std::size_t>(w.feature_size);
   const auto& views = w.views[static_cast<std::size_t>(node)];
   const auto& edges = w.edges[static_cast<std::size_t>(node)];

@@ -49,6 +49,7 @@ TEST_F(MarvalCheckpoint, SaveLoadRoundTrip) {
   EXPECT_EQ(q->features.extractor, "builtin");
   EXPECT_EQ(q->features.width, 64);
   EXPECT_EQ(policyFeatures(*q).width, 64);
+  EXPECT_EQ(q->features.candidates, "graph-camera");  // written by this version
   EXPECT_EQ(q->config.d_model, 32);
   EXPECT_EQ(q->info["seed"], 4);
   EXPECT_FALSE(q->model->is_training());

@@ -109,6 +109,8 @@ TEST(MarvalAgentBundled, TheBundledCheckpointActs) {
   if (!tokenizerAvailable()) GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
   const auto policy = loadPolicy(testing::sourceDir() + "/agent/models/marval_tiny.pt");
   EXPECT_THAT(policyDescription(*policy), HasSubstr("parameters"));
+  // Trained before the candidate rule was a setting: from the body's camera.
+  EXPECT_EQ(policy->features.candidates, "body-camera");
   MarvalAgent agent(policy);
   agent.reset({"1_0", "scan", corpus()[3], "v", 0.0, 1});
   const Action act = agent.act(makeObservation(3, 0.0, policy->config.feature_size, 0.3f));

@@ -111,10 +111,18 @@ TEST(Embodied, CandidatesAreRelativeToTheTruePose) {
   ASSERT_EQ(probe.seen.candidates.size(), 1u);
   EXPECT_EQ(probe.seen.candidates[0].viewpoint_id, fx::vpId(1));
   EXPECT_NEAR(probe.seen.candidates[0].rel_heading_rad, kPi / 2, 1e-9);
-  // Camera 1.25 m above the floor, node camera 1.5 m: it looks slightly up at 2 m.
-  EXPECT_NEAR(probe.seen.candidates[0].rel_elevation_rad, std::atan2(0.25, 2.0), 1e-9);
+  // The body's camera is 1.25 m above the floor, the graph's 1.5 m: candidates are measured
+  // from the graph's camera height (NavGraph::candidateOrigin), so n1, on the same floor, is
+  // level, as teleport sees it, and not 7 degrees up.
+  EXPECT_NEAR(probe.seen.candidates[0].rel_elevation_rad, 0.0, 1e-9);
   EXPECT_EQ(r.end, EpisodeEnd::kStop);
   EXPECT_EQ(r.continuous.success, 1.0);  // 2 m from the goal
+  // From the body's camera (how older MARVAL checkpoints were trained) it looks up at n1.
+  cfg.candidates = CandidateOrigin::kBodyCamera;
+  EpisodeRunner body_camera(w, cfg);
+  body_camera.run(episode({0, 1}, 0.0), probe, 1);
+  EXPECT_NEAR(probe.seen.candidates[0].rel_elevation_rad, std::atan2(0.25, 2.0), 1e-9);
+  EXPECT_NEAR(probe.seen.candidates[0].rel_heading_rad, kPi / 2, 1e-9);
 }
 
 TEST(Embodied, ReplayOffTheGraphStops) {

@@ -185,6 +185,11 @@ TEST(EvalSetup, AMarvalCheckpointAlwaysSeesTheViewsItWasTrainedOn) {
   EvalSettings s = teleportOnTheWorld();
   s.agent = "marval:" + fx::sourceDir() + "/agent/models/marval_tiny.pt";
   const EvalSetup setup = loadEvalSetup(s);
+  // Its candidates are measured as in its training (from the body's camera); other agents get
+  // the default, the graph camera's height.
+  EXPECT_EQ(setup.options.bridge.candidates, CandidateOrigin::kBodyCamera);
+  EXPECT_EQ(loadEvalSetup(teleportOnTheWorld()).options.bridge.candidates,
+            CandidateOrigin::kGraphCamera);
   const auto trained = observationRendering(s, setup.episodes, setup.body);
   ASSERT_NE(trained, nullptr);
   EXPECT_EQ(trained->config().features, "semantic");
