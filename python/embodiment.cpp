@@ -2,9 +2,11 @@
 
 #include "python/embodiment.h"
 
+#include <map>
 #include <vector>
 
 #include "bridge/episode/session.h"
+#include "python/world_dirs.h"
 #include "python/worlds.h"
 #include "sim/core/error.h"
 
@@ -15,9 +17,13 @@ class SessionBatch : public Embodiment {
  public:
   explicit SessionBatch(const EmbodimentOptions& o) : options_(o) {
     mode_ = bridge::parseBridgeMode(o.mode, "setEmbodiment: mode");
-    worlds_ =
-        sharedWorlds(o.nav_graph_path, o.dataset_path, o.robot_yaml,
-                     mode_ != bridge::BridgeMode::kTeleport, mode_ == bridge::BridgeMode::kPhysics);
+    // A connectivity folder's meshes are loaded per scan when a body first needs one (clients
+    // list scans they never run on, e.g. MP3D's ZMojNkEp431 for angle features); world folders
+    // bring theirs.
+    per_scan_ = worldDirsOf(o.nav_graph_path).empty();
+    worlds_ = sharedWorlds(o.nav_graph_path, o.dataset_path, o.robot_yaml,
+                           !per_scan_ && mode_ != bridge::BridgeMode::kTeleport,
+                           mode_ == bridge::BridgeMode::kPhysics);
     config_.mode = mode_;
     config_.max_actions = o.max_actions;
     if (!o.noise_yaml.empty()) config_.noise = bridge::loadNoiseConfig(o.noise_yaml);
@@ -26,9 +32,11 @@ class SessionBatch : public Embodiment {
 
   const bridge::NavGraphSet& graphs() const override { return worlds_->graphs(); }
 
+  void prepare(const std::string& scan) override { (void)worldOf(scan); }
+
   void reset(std::size_t agent, const std::string& scan, const std::string& viewpoint,
              double heading_rad, std::uint64_t run_seed) override {
-    const bridge::EmbodiedWorld& w = worlds_->world(scan);
+    const bridge::EmbodiedWorld& w = worldOf(scan);
     auto& session = sessions_.at(agent);
     if (!session || &session->world() != &w) {
       session = std::make_unique<bridge::EmbodiedSession>(w, config_);
@@ -71,9 +79,21 @@ class SessionBatch : public Embodiment {
   }
 
  private:
+  const bridge::EmbodiedWorld& worldOf(const std::string& scan) {
+    if (!per_scan_ || mode_ == bridge::BridgeMode::kTeleport) return worlds_->world(scan);
+    auto& w = scene_worlds_[scan];
+    if (!w) {
+      w = sharedWorlds(options_.nav_graph_path, options_.dataset_path, options_.robot_yaml, true,
+                       mode_ == bridge::BridgeMode::kPhysics, scan);
+    }
+    return w->world(scan);
+  }
+
   EmbodimentOptions options_;
   bridge::BridgeMode mode_ = bridge::BridgeMode::kTeleport;
-  std::shared_ptr<const bridge::EvalWorlds> worlds_;
+  bool per_scan_ = false;
+  std::shared_ptr<const bridge::EvalWorlds> worlds_;  // graphs (and world folders' meshes)
+  std::map<std::string, std::shared_ptr<const bridge::EvalWorlds>> scene_worlds_;
   bridge::BridgeConfig config_;
   std::vector<std::unique_ptr<bridge::EmbodiedSession>> sessions_;
 };

@@ -49,6 +49,9 @@ class Embodiment {
   virtual ~Embodiment() = default;
   /// The navigation graphs of the worlds (for the teleport simulator too).
   virtual const bridge::NavGraphSet& graphs() const = 0;
+  /// Loads what a body on `scan` needs (a connectivity folder's meshes are read per scan, on the
+  /// first episode there); throws InputError naming a missing mesh.
+  virtual void prepare(const std::string& scan) = 0;
   /// Starts `agent`'s body at `viewpoint` of `scan`, facing `heading_rad`. Its draws are seeded
   /// from `run_seed` and the agent's episode id "agent<index>" (bridge::episodeSeed).
   virtual void reset(std::size_t agent, const std::string& scan, const std::string& viewpoint,

@@ -1,7 +1,7 @@
-// The `MatterSim` Python module: MatterSim's batched API (spec/VLN-FORMATS.md §2) with its exact
-// semantics in teleport mode, over bridge::GraphSim; plus setEmbodiment(), which runs the same
-// agent loop on a robot body (kinematic or physics) through python/embodiment.h, a library
-// loaded only then (and for navbridge world folders). docs/python.md describes it.
+// The `MatterSim` Python module: MatterSim's batched v0.2 API and its unbatched v0.1 API with
+// their exact semantics in teleport mode, over bridge::GraphSim; plus setEmbodiment(), which
+// runs the same agent loop on a robot body (kinematic or physics) through python/embodiment.h,
+// a library loaded only then (and for navbridge world folders). docs/python.md describes it.
 
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -35,15 +35,19 @@ using bridge::ViewPoint;
 constexpr double kHeadingIncrement = kTwoPi / 12.0;
 constexpr double kElevationIncrement = kPi / 6.0;
 
-/// A ViewPoint as Python sees it: a snapshot (MatterSim creates new ViewPoints on every call).
+/// A ViewPoint as Python sees it. As in MatterSim v0.2 (shared ViewpointPtr), each observation
+/// has its own ViewPoint objects, and the one an action moves to becomes the next observation's
+/// location, its rel_* set to 0 (so a list an agent kept sees that entry's rel_* zeroed).
 struct PyViewPoint {
   std::string viewpointId;
   int ix = 0;
   double x = 0, y = 0, z = 0, rel_heading = 0, rel_elevation = 0, rel_distance = 0;
 };
+using PyViewPointPtr = std::shared_ptr<PyViewPoint>;
 
-PyViewPoint toPy(const ViewPoint& v) {
-  return {v.viewpointId(), v.ix, v.x, v.y, v.z, v.rel_heading, v.rel_elevation, v.rel_distance};
+PyViewPointPtr toPy(const ViewPoint& v) {
+  return std::make_shared<PyViewPoint>(PyViewPoint{v.viewpointId(), v.ix, v.x, v.y, v.z,
+                                                   v.rel_heading, v.rel_elevation, v.rel_distance});
 }
 
 /// Embodied extras of one agent.
@@ -56,7 +60,19 @@ struct EmbodiedExtras {
   std::vector<int> candidate_of;  // navigableLocations[k] -> observation candidate (k >= 1)
 };
 
-class Simulator;
+/// One agent's observation as Python objects: built once per observation (on first access) and
+/// shared by every access until the next newEpisode / makeAction, so the navigableLocations
+/// lists an agent keeps are frozen at observation time and `location` is their first entry.
+struct StateView {
+  std::string scanId;
+  int step = 0;
+  double heading = 0, elevation = 0;
+  int viewIndex = 0;
+  py::object location;  // a PyViewPoint: navigableLocations[0]
+  py::list navigable;   // of PyViewPoint
+  double pose[4] = {0, 0, 0, 0};
+  EmbodiedExtras extras;
+};
 
 /// Everything a Simulator owns; SimState proxies share it so they stay valid.
 struct Impl {
@@ -77,8 +93,17 @@ struct Impl {
   std::vector<SimState> emb_states;
   std::vector<EmbodiedExtras> extras;
   std::vector<py::object> proxies;
-  std::vector<py::object> nav_lists;
   bool episode_started = false;
+  // The v0.1 API (init(), scalar calls, getState() of one frozen state): chosen by init() or by
+  // a scalar newEpisode before any initialisation.
+  bool v01 = false;
+  // Observation cache: `version` changes with every state change; views[a] is agent a's
+  // observation when views_version[a] == version. moved_to[a] is the ViewPoint the last action
+  // moved agent a to (null if none), which becomes the next observation's location.
+  std::uint64_t version = 0;
+  std::vector<std::uint64_t> views_version;
+  std::vector<std::shared_ptr<StateView>> views;
+  std::vector<py::object> moved_to;
 
   bool embodied() const { return body_options.mode != "teleport"; }
   const NavGraphSet& graphs() const { return body ? body->graphs() : *teleport_graphs; }
@@ -86,20 +111,76 @@ struct Impl {
   const SimState& state(std::size_t a) const {
     return embodied() ? emb_states[a] : sim->getState()[a];
   }
+
+  /// Agent a's observation as Python objects; `fresh` builds new ones (v0.1's getState()
+  /// copies) instead of the shared per-observation view.
+  std::shared_ptr<StateView> view(std::size_t a, bool fresh = false) {
+    if (!fresh && views_version[a] == version && views[a]) return views[a];
+    const SimState& s = state(a);
+    auto v = std::make_shared<StateView>();
+    v->scanId = s.scanId;
+    v->step = s.step;
+    v->heading = s.heading;
+    v->elevation = s.elevation;
+    v->viewIndex = s.viewIndex;
+    for (std::size_t k = 0; k < s.navigableLocations.size(); ++k) {
+      const ViewPoint& vp = s.navigableLocations[k];
+      // The location is the ViewPoint the last action moved to, when it still is.
+      if (k == 0 && !fresh && moved_to[a] && moved_to[a].cast<PyViewPoint&>().ix == vp.ix) {
+        zeroRel(moved_to[a]);
+        v->navigable.append(moved_to[a]);
+      } else {
+        v->navigable.append(py::cast(toPy(vp)));
+      }
+    }
+    v->location = v->navigable[0];
+    if (embodied()) {
+      v->extras = extras[a];
+      for (int i = 0; i < 4; ++i) v->pose[i] = extras[a].pose[i];
+    } else {
+      const auto* g = graphs().find(s.scanId);
+      const double h = g ? g->record(s.location.ix).height : 0.0;
+      const double pose[4] = {s.location.x, s.location.y, s.location.z - h, s.heading};
+      for (int i = 0; i < 4; ++i) v->pose[i] = pose[i];
+    }
+    if (!fresh) {
+      views[a] = v;
+      views_version[a] = version;
+    }
+    return v;
+  }
+
+  static void zeroRel(const py::object& o) {
+    auto& vp = o.cast<PyViewPoint&>();
+    vp.rel_heading = vp.rel_elevation = vp.rel_distance = 0.0;
+  }
+
+  /// Before an action: the ViewPoint object each agent moves to (MatterSim sets its rel_* to 0
+  /// and makes it the new location), when the agent's observation was built. A body's move may
+  /// end elsewhere: embodied, the entry is zeroed only when it does become the location.
+  void prepareMoves(const std::vector<int>& indices, bool zero_now) {
+    for (std::size_t a = 0; a < batch(); ++a) {
+      moved_to[a] = py::object();
+      if (views_version[a] != version || !views[a]) continue;
+      const py::list& nav = views[a]->navigable;
+      const auto k = static_cast<std::size_t>(indices[a]);
+      if (k >= nav.size()) continue;
+      moved_to[a] = nav[k];
+      if (zero_now) zeroRel(moved_to[a]);
+    }
+  }
+
+  /// After any state change.
+  void changed() { ++version; }
 };
 
-/// Live view of an agent's navigableLocations (len, index, slice, iteration).
-struct NavList {
-  std::shared_ptr<Impl> impl;
-  std::size_t agent;
-  const std::vector<ViewPoint>& v() const { return impl->state(agent).navigableLocations; }
-};
-
-/// Live reference to one agent's state (MatterSim's getState() objects change on the next call).
+/// Reference to one agent's state: live in the v0.2 API (MatterSim's getState() objects change
+/// on the next call), a frozen copy in the v0.1 API (`frozen`).
 struct PyState {
   std::shared_ptr<Impl> impl;
   std::size_t agent;
-  const SimState& s() const { return impl->state(agent); }
+  std::shared_ptr<StateView> frozen;
+  std::shared_ptr<StateView> v() const { return frozen ? frozen : impl->view(agent); }
 };
 
 class Simulator {
@@ -109,7 +190,8 @@ class Simulator {
   // holds keep the Impl alive).
   ~Simulator() {
     impl_->proxies.clear();
-    impl_->nav_lists.clear();
+    impl_->views.clear();
+    impl_->moved_to.clear();
   }
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;
@@ -192,6 +274,35 @@ class Simulator {
     impl_->initialized = true;
   }
 
+  /// v0.1's initialisation: one agent, getState() returns one state.
+  void init() {
+    if (impl_->initialized) return;
+    if (impl_->config.batch_size != 1)
+      throw InputError("init", "",
+                       "the v0.1 API (init(), scalar newEpisode/makeAction) has one agent; "
+                       "setBatchSize(" +
+                           std::to_string(impl_->config.batch_size) +
+                           ") belongs to the v0.2 API (call initialize())");
+    impl_->v01 = true;
+    initialize();
+  }
+
+  /// v0.1: newEpisode(scanId, viewpointId="", heading=0, elevation=0); an empty viewpoint is a
+  /// random one, drawn as MatterSim v0.1 draws it (the heading and elevation are kept).
+  void newEpisodeV01(const std::string& scan, const std::string& vp, double heading,
+                     double elevation) {
+    if (!impl_->initialized) init();
+    requireOneAgent("newEpisode");
+    const std::string start = vp.empty() ? impl_->sim->drawRandomViewpoint(scan) : vp;
+    newEpisode({scan}, {start}, {heading}, {elevation});
+  }
+
+  /// v0.1: makeAction(index, heading, elevation) with scalars.
+  void makeActionV01(int index, double heading, double elevation) {
+    requireOneAgent("makeAction");
+    makeAction({index}, {heading}, {elevation});
+  }
+
   void newEpisode(const std::vector<std::string>& scans, const std::vector<std::string>& vps,
                   const std::vector<double>& headings, const std::vector<double>& elevations) {
     initialize();
@@ -199,12 +310,14 @@ class Simulator {
     if (!im.embodied()) {
       im.sim->newEpisode(scans, vps, headings, elevations);
       im.episode_started = true;
+      startObservation();
       return;
     }
     // Validate exactly as GraphSim does (same messages), then start one body per agent.
     GraphSim check(im.graphs(), im.config);
     check.newEpisode(scans, vps, headings, elevations);
     startEmbodied(check);
+    startObservation();
   }
 
   void newRandomEpisode(const std::vector<std::string>& scans) {
@@ -213,6 +326,7 @@ class Simulator {
     im.sim->newRandomEpisode(scans);
     im.episode_started = true;
     if (im.embodied()) startEmbodied(*im.sim);
+    startObservation();
   }
 
   void makeAction(const std::vector<int>& indices, const std::vector<double>& dh,
@@ -222,19 +336,23 @@ class Simulator {
       throw std::runtime_error("makeAction: call initialize() (or newEpisode) first");
     if (!im.episode_started) throw std::runtime_error("makeAction: call newEpisode first");
     if (!im.embodied()) {
-      im.sim->makeAction(indices, dh, de);
+      im.sim->makeAction(indices, dh, de);  // validates before it changes anything
+      im.prepareMoves(indices, /*zero_now=*/true);
+      im.changed();
       return;
     }
     makeEmbodiedAction(indices, dh, de);
   }
 
-  py::list getState() {
+  /// v0.2: the batch's live states; v0.1: one frozen state.
+  py::object getState() {
     Impl& im = *impl_;
     if (!im.initialized)
       throw std::runtime_error("getState: call initialize() (or newEpisode) first");
+    if (im.v01) return py::cast(PyState{impl_, 0, im.view(0, /*fresh=*/true)});
     py::list out(im.proxies.size());
     for (std::size_t i = 0; i < im.proxies.size(); ++i) out[i] = im.proxies[i];
-    return out;
+    return std::move(out);
   }
 
   void close() {}
@@ -244,6 +362,21 @@ class Simulator {
   const std::shared_ptr<Impl>& impl() const { return impl_; }
 
  private:
+  void requireOneAgent(const char* method) const {
+    if (impl_->config.batch_size != 1)
+      throw InputError(method, "",
+                       "scalar arguments are the v0.1 API, which has one agent; this simulator "
+                       "has a batch of " +
+                           std::to_string(impl_->config.batch_size) + " (pass lists)");
+  }
+
+  /// A new episode: no ViewPoint carries over.
+  void startObservation() {
+    Impl& im = *impl_;
+    for (auto& m : im.moved_to) m = py::object();
+    im.changed();
+  }
+
   // A connectivity folder's graphs, shared by the process like MatterSim's NavGraph singleton.
   static std::shared_ptr<const NavGraphSet> sharedGraphs(const std::string& path) {
     static std::mutex mutex;
@@ -277,11 +410,12 @@ class Simulator {
     im.emb_states.assign(im.batch(), SimState{});
     im.extras.assign(im.batch(), EmbodiedExtras{});
     im.proxies.clear();
-    im.nav_lists.clear();
-    for (std::size_t a = 0; a < im.batch(); ++a) {
-      im.proxies.push_back(py::cast(PyState{impl_, a}));
-      im.nav_lists.push_back(py::cast(NavList{impl_, a}));
-    }
+    for (std::size_t a = 0; a < im.batch(); ++a)
+      im.proxies.push_back(py::cast(PyState{impl_, a, nullptr}));
+    im.views.assign(im.batch(), nullptr);
+    im.views_version.assign(im.batch(), 0);
+    im.moved_to.assign(im.batch(), py::object());
+    im.changed();
   }
 
   void refreshEmbodied(std::size_t a) {
@@ -295,13 +429,23 @@ class Simulator {
     st.location = ViewPoint{&g.viewpointId(ix), ix, p.x(), p.y(), p.z(), 0.0, 0.0, 0.0};
     for (int i = 0; i < 4; ++i) ex.pose[i] = b.pose[i];
     ex.ended = b.ended;
-    const Eigen::Vector3d cam(b.pose[0], b.pose[1], b.pose[2] + b.camera_height_m);
+    // The node's candidates, filtered and ordered as MatterSim does at the node (what agents
+    // index), measured from the body's horizontal position at the node's camera height
+    // (NavGraph::candidateOrigin, with MatterSim's float32 position): on the node, teleport's.
     std::vector<double> keys;
-    bridge::populateNavigable(im.config, g, cam.cast<float>(), st, keys, &ex.candidate_of);
+    bridge::populateNavigable(im.config, g, p, st, keys, &ex.candidate_of);
+    const Eigen::Vector3f origin(static_cast<float>(b.pose[0]), static_cast<float>(b.pose[1]),
+                                 p.z());
+    if (origin != p) bridge::remeasureNavigable(g, origin, st);
   }
 
   void startEmbodied(const GraphSim& from) {
     Impl& im = *impl_;
+    {
+      // Every agent's scan is loaded (or named as missing) before any body changes.
+      py::gil_scoped_release release;
+      for (std::size_t a = 0; a < im.batch(); ++a) im.body->prepare(from.getState()[a].scanId);
+    }
     for (std::size_t a = 0; a < im.batch(); ++a) {
       const SimState& src = from.getState()[a];
       {
@@ -348,6 +492,8 @@ class Simulator {
         throw InputError("makeAction", "headingDeltas/elevationDeltas[" + std::to_string(a) + "]",
                          "expected a finite angle in radians");
     }
+    im.prepareMoves(indices, /*zero_now=*/false);
+    im.changed();
     for (std::size_t a = 0; a < n; ++a) {
       SimState& st = im.emb_states[a];
       EmbodiedExtras& ex = im.extras[a];
@@ -394,12 +540,21 @@ PYBIND11_MODULE(MatterSim, m) {
       "exact MatterSim semantics), and on a robot body with setEmbodiment(). See docs/python.md.";
   registerExceptions(m);
 
-  py::class_<PyViewPoint>(m, "ViewPoint")
+  py::class_<PyViewPoint, PyViewPointPtr>(m, "ViewPoint")
       .def_readonly("viewpointId", &PyViewPoint::viewpointId)
       .def_readonly("ix", &PyViewPoint::ix)
       .def_readonly("x", &PyViewPoint::x)
       .def_readonly("y", &PyViewPoint::y)
       .def_readonly("z", &PyViewPoint::z)
+      // v0.1's position: a list [x, y, z].
+      .def_property_readonly("point",
+                             [](const PyViewPoint& v) {
+                               py::list p;
+                               p.append(v.x);
+                               p.append(v.y);
+                               p.append(v.z);
+                               return p;
+                             })
       .def_readonly("rel_heading", &PyViewPoint::rel_heading)
       .def_readonly("rel_elevation", &PyViewPoint::rel_elevation)
       .def_readonly("rel_distance", &PyViewPoint::rel_distance)
@@ -407,40 +562,21 @@ PYBIND11_MODULE(MatterSim, m) {
         return "<ViewPoint " + v.viewpointId + " ix=" + std::to_string(v.ix) + ">";
       });
 
-  py::class_<NavList>(m, "ViewPointList")
-      .def("__len__", [](const NavList& l) { return l.v().size(); })
-      .def("__getitem__",
-           [](const NavList& l, long long i) {
-             const auto& v = l.v();
-             const long long n = static_cast<long long>(v.size());
-             if (i < 0) i += n;
-             if (i < 0 || i >= n) throw py::index_error("navigableLocations index out of range");
-             return toPy(v[static_cast<std::size_t>(i)]);
-           })
-      .def("__getitem__",
-           [](const NavList& l, const py::slice& sl) {
-             const auto& v = l.v();
-             std::size_t start = 0, stop = 0, step = 0, len = 0;
-             if (!sl.compute(v.size(), &start, &stop, &step, &len)) throw py::error_already_set();
-             py::list out(len);
-             for (std::size_t k = 0; k < len; ++k) out[k] = py::cast(toPy(v[start + k * step]));
-             return out;
-           })
-      .def("__iter__", [](const NavList& l) {
-        py::list out;
-        for (const auto& vp : l.v()) out.append(py::cast(toPy(vp)));
-        return py::iter(out);
-      });
-
   py::class_<PyState>(m, "SimState")
-      .def_property_readonly("scanId", [](const PyState& p) { return p.s().scanId; })
-      .def_property_readonly("step", [](const PyState& p) { return p.s().step; })
-      .def_property_readonly("location", [](const PyState& p) { return toPy(p.s().location); })
-      .def_property_readonly("heading", [](const PyState& p) { return p.s().heading; })
-      .def_property_readonly("elevation", [](const PyState& p) { return p.s().elevation; })
-      .def_property_readonly("viewIndex", [](const PyState& p) { return p.s().viewIndex; })
-      .def_property_readonly("navigableLocations",
-                             [](const PyState& p) { return p.impl->nav_lists[p.agent]; })
+      .def_property_readonly("scanId", [](const PyState& p) { return p.v()->scanId; })
+      .def_property_readonly("step", [](const PyState& p) { return p.v()->step; })
+      .def_property_readonly("location", [](const PyState& p) { return p.v()->location; })
+      .def_property_readonly("heading", [](const PyState& p) { return p.v()->heading; })
+      .def_property_readonly("elevation", [](const PyState& p) { return p.v()->elevation; })
+      .def_property_readonly("viewIndex", [](const PyState& p) { return p.v()->viewIndex; })
+      // A new list on every access (as pybind11 converts MatterSim's vector), of the same
+      // ViewPoint objects for one observation.
+      .def_property_readonly(
+          "navigableLocations",
+          [](const PyState& p) {
+            const py::list& nav = p.v()->navigable;
+            return py::reinterpret_steal<py::list>(PyList_GetSlice(nav.ptr(), 0, PY_SSIZE_T_MAX));
+          })
       // Rendering is not available yet (docs/python.md): rgb and depth are None.
       .def_property_readonly("rgb", [](const PyState&) { return py::none(); })
       .def_property_readonly("depth", [](const PyState&) { return py::none(); })
@@ -449,33 +585,15 @@ PYBIND11_MODULE(MatterSim, m) {
                              [](const PyState& p) { return p.impl->body_options.mode; })
       .def_property_readonly("pose",
                              [](const PyState& p) {
-                               const Impl& im = *p.impl;
-                               if (im.embodied()) {
-                                 const auto& e = im.extras[p.agent];
-                                 return py::make_tuple(e.pose[0], e.pose[1], e.pose[2], e.pose[3]);
-                               }
-                               const SimState& s = p.s();
-                               const auto* g = im.graphs().find(s.scanId);
-                               const double h = g ? g->record(s.location.ix).height : 0.0;
-                               return py::make_tuple(s.location.x, s.location.y, s.location.z - h,
-                                                     s.heading);
+                               const auto v = p.v();
+                               return py::make_tuple(v->pose[0], v->pose[1], v->pose[2],
+                                                     v->pose[3]);
                              })
       .def_property_readonly("actionOutcome",
-                             [](const PyState& p) {
-                               return p.impl->embodied() ? p.impl->extras[p.agent].outcome
-                                                         : std::string();
-                             })
-      .def_property_readonly("actionReason",
-                             [](const PyState& p) {
-                               return p.impl->embodied() ? p.impl->extras[p.agent].reason
-                                                         : std::string();
-                             })
-      .def_property_readonly(
-          "offGraph",
-          [](const PyState& p) { return p.impl->embodied() && p.impl->extras[p.agent].off_graph; })
-      .def_property_readonly("episodeEnded", [](const PyState& p) {
-        return p.impl->embodied() && p.impl->extras[p.agent].ended;
-      });
+                             [](const PyState& p) { return p.v()->extras.outcome; })
+      .def_property_readonly("actionReason", [](const PyState& p) { return p.v()->extras.reason; })
+      .def_property_readonly("offGraph", [](const PyState& p) { return p.v()->extras.off_graph; })
+      .def_property_readonly("episodeEnded", [](const PyState& p) { return p.v()->extras.ended; });
 
   py::class_<Simulator>(m, "Simulator")
       .def(py::init<>())
@@ -497,9 +615,13 @@ PYBIND11_MODULE(MatterSim, m) {
            "navbridge: 'teleport' (MatterSim), or 'kinematic' / 'physics' on the robot YAML")
       .def("embodiment", &Simulator::embodiment)
       .def("initialize", &Simulator::initialize)
+      .def("init", &Simulator::init, "the v0.1 API's initialize(): one agent, scalar calls")
       .def("newEpisode", &Simulator::newEpisode)
+      .def("newEpisode", &Simulator::newEpisodeV01, py::arg("scanId"), py::arg("viewpointId") = "",
+           py::arg("heading") = 0.0, py::arg("elevation") = 0.0)
       .def("newRandomEpisode", &Simulator::newRandomEpisode)
       .def("makeAction", &Simulator::makeAction)
+      .def("makeAction", &Simulator::makeActionV01)
       .def("getState", &Simulator::getState)
       .def("close", &Simulator::close)
       .def("resetTimers", &Simulator::resetTimers)

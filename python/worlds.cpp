@@ -15,11 +15,12 @@ namespace fs = std::filesystem;
 std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
                                                        const std::string& scenes_dir,
                                                        const std::string& robot_yaml,
-                                                       bool need_scene, bool need_physics) {
+                                                       bool need_scene, bool need_physics,
+                                                       const std::string& only_scan) {
   static std::mutex mutex;
   static std::map<std::string, std::weak_ptr<const bridge::EvalWorlds>> cache;
   const std::string key = path + "\n" + scenes_dir + "\n" + robot_yaml + "\n" +
-                          (need_scene ? "s" : "-") + (need_physics ? "p" : "-");
+                          (need_scene ? "s" : "-") + (need_physics ? "p" : "-") + "\n" + only_scan;
   std::lock_guard<std::mutex> lock(mutex);
   if (auto hit = cache[key].lock()) return hit;
   sim::BodySpec body;
@@ -36,7 +37,10 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
                        "or a folder of worlds");
     }
     std::vector<std::string> scans;
-    if (need_scene) scans = bridge::NavGraphSet::load(path).scanIds();
+    if (need_scene) {
+      scans = only_scan.empty() ? bridge::NavGraphSet::load(path).scanIds()
+                                : std::vector<std::string>{only_scan};
+    }
     worlds = std::make_shared<const bridge::EvalWorlds>(bridge::EvalWorlds::fromConnectivity(
         path, scenes_dir, "z", scans, body, need_scene, need_physics));
   }

@@ -11,12 +11,14 @@ namespace navbridge::python {
 
 /// Worlds from one path: a navbridge world folder (world.yaml), a folder of world folders, or a
 /// Matterport3D connectivity folder (scans.txt). Meshes are loaded only when `need_scene`, from
-/// the world folders or, for a connectivity folder, from `<scenes_dir>/<scan>/<scan>.glb`.
-/// Loaded once per (path, robot, mode) and shared by the whole process, like MatterSim's NavGraph
-/// singleton; the result is immutable.
+/// the world folders or, for a connectivity folder, from `<scenes_dir>/<scan>/<scan>.glb`: for
+/// `only_scan` when it is given, else for every listed scan. Loaded once per (path, robot, mode,
+/// scan) and shared by the whole process, like MatterSim's NavGraph singleton; the result is
+/// immutable.
 std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
                                                        const std::string& scenes_dir,
                                                        const std::string& robot_yaml,
-                                                       bool need_scene, bool need_physics);
+                                                       bool need_scene, bool need_physics,
+                                                       const std::string& only_scan = "");
 
 }  // namespace navbridge::python

@@ -172,18 +172,30 @@ void GraphSim::newRandomEpisode(const std::vector<std::string>& scanIds) {
   std::vector<int> starts(states_.size());
   std::vector<double> headings(states_.size());
   for (std::size_t a = 0; a < states_.size(); ++a) {
-    const NavGraph& graph = *graphs[a];
-    std::uniform_int_distribution<int> node_dist(0, graph.size() - 1);
-    int ix = node_dist(viewpoint_engine_);
-    while (!graph.included(ix)) {
-      if (++ix >= graph.size()) ix = 0;
-    }
-    starts[a] = ix;
+    starts[a] = drawStart(*graphs[a]);
     headings[a] = heading_dist(heading_engine);
   }
   for (std::size_t a = 0; a < states_.size(); ++a) {
     startAgent(a, *graphs[a], starts[a], headings[a], 0.0);
   }
+}
+
+int GraphSim::drawStart(const NavGraph& graph) {
+  std::uniform_int_distribution<int> node_dist(0, graph.size() - 1);
+  int ix = node_dist(viewpoint_engine_);
+  while (!graph.included(ix)) {
+    if (++ix >= graph.size()) ix = 0;
+  }
+  return ix;
+}
+
+std::string GraphSim::drawRandomViewpoint(const std::string& scanId) {
+  static constexpr const char* kMethod = "newEpisode";
+  const NavGraph& graph = graphOf(kMethod, {scanId}, 0);
+  if (graph.includedCount() == 0) {
+    throw InputError(kMethod, "scanId", fmt::format("scan {} has no included viewpoints", scanId));
+  }
+  return graph.viewpointId(drawStart(graph));
 }
 
 void GraphSim::startAgent(std::size_t agent, const NavGraph& graph, int ix, double heading,
@@ -270,8 +282,41 @@ void setViewAngles(const GraphSimConfig& config, SimState& state, double heading
   }
 }
 
+namespace {
+
+// MatterSim's rel_* of a target at offset t = (tx, ty, tz) from the camera, whose horizontal
+// direction is (ux, uy), looking at `elevation`.
+inline void relativeAngles(float tx, float ty, float tz, float ux, float uy, double elevation,
+                           double& rel_heading, double& rel_elevation, double& rel_distance) {
+  const float horizontal2 = tx * tx + ty * ty;
+  // A zero horizontal offset gives atan2(+-0, +-0): finite, no NaN.
+  const float cross = tx * uy - ty * ux;
+  const float dot = tx * ux + ty * uy;
+  // MatterSim's atan2 of these two float expressions is the float overload: rel_heading is a
+  // float32 value (rel_elevation's atan2 has a double argument and is double).
+  rel_heading = static_cast<double>(std::atan2(cross, dot));
+  rel_elevation =
+      std::atan2(static_cast<double>(tz), static_cast<double>(std::sqrt(horizontal2))) - elevation;
+  rel_distance = static_cast<double>(std::sqrt(horizontal2 + tz * tz));
+}
+
+}  // namespace
+
+void remeasureNavigable(const NavGraph& graph, const Eigen::Vector3f& camera_W, SimState& state) {
+  const double adjusted_heading = kPi / 2.0 - state.heading;
+  const float ux = static_cast<float>(std::cos(adjusted_heading));
+  const float uy = static_cast<float>(std::sin(adjusted_heading));
+  for (std::size_t k = 1; k < state.navigableLocations.size(); ++k) {
+    ViewPoint& v = state.navigableLocations[k];
+    const Eigen::Vector3f& p = graph.positionF(v.ix);
+    relativeAngles(p.x() - camera_W.x(), p.y() - camera_W.y(), p.z() - camera_W.z(), ux, uy,
+                   state.elevation, v.rel_heading, v.rel_elevation, v.rel_distance);
+  }
+}
+
 // Mirrors MatterSim's populateNavigable, including its precision: positions and the direction
-// arithmetic are float32 (glm::vec3), the angles and the cosine threshold double.
+// arithmetic are float32 (glm::vec3), rel_heading is a float32 atan2, the other angles and the
+// cosine threshold double.
 void populateNavigable(const GraphSimConfig& config, const NavGraph& graph,
                        const Eigen::Vector3f& camera_W, SimState& state, std::vector<double>& keys,
                        std::vector<int>* candidate_of) {
@@ -307,14 +352,8 @@ void populateNavigable(const GraphSimConfig& config, const NavGraph& graph,
       const float cos_angle = (tx * inv_len) * ux + (ty * inv_len) * uy;
       if (!(static_cast<double>(cos_angle) >= cos_half_hfov)) continue;
     }
-    // Without restriction a zero horizontal offset gives atan2(+-0, +-0): finite, no NaN.
-    const float cross = tx * uy - ty * ux;
-    const float dot = tx * ux + ty * uy;
-    const double rel_heading = std::atan2(static_cast<double>(cross), static_cast<double>(dot));
-    const double rel_elevation =
-        std::atan2(static_cast<double>(tz), static_cast<double>(std::sqrt(horizontal2))) -
-        state.elevation;
-    const double rel_distance = static_cast<double>(std::sqrt(horizontal2 + tz * tz));
+    double rel_heading = 0, rel_elevation = 0, rel_distance = 0;
+    relativeAngles(tx, ty, tz, ux, uy, state.elevation, rel_heading, rel_elevation, rel_distance);
     const double key = std::sqrt(rel_heading * rel_heading + rel_elevation * rel_elevation);
 
     // Insertion into the sorted list. The strict comparison keeps ties in connectivity-file

@@ -108,6 +108,12 @@ void populateNavigable(const GraphSimConfig& config, const NavGraph& graph,
                        const Eigen::Vector3f& camera_W, SimState& state, std::vector<double>& keys,
                        std::vector<int>* candidate_of = nullptr);
 
+/// Measures the rel_* of state.navigableLocations[1...] again, from `camera_W`, with
+/// populateNavigable's arithmetic, keeping the entries and their order. The embodied MatterSim
+/// offers the localised node's candidates in the node's order (what agents index) measured from
+/// where the body stands (docs/python.md).
+void remeasureNavigable(const NavGraph& graph, const Eigen::Vector3f& camera_W, SimState& state);
+
 struct SimState {
   std::string scanId;      ///< The scan the agent is in.
   int step = 0;            ///< makeAction calls since newEpisode (turns and stays included).
@@ -156,6 +162,12 @@ class GraphSim {
   /// scan or a scan without included viewpoints.
   void newRandomEpisode(const std::vector<std::string>& scanIds);
 
+  /// The viewpoint newRandomEpisode would draw for `scanId`, drawn from the same engine (which
+  /// advances): MatterSim v0.1's newEpisode with an empty viewpoint id starts there, with the
+  /// heading and elevation it was given. Throws InputError for an unknown scan or a scan without
+  /// included viewpoints.
+  std::string drawRandomViewpoint(const std::string& scanId);
+
   /// Steps every agent: agent i moves to navigableLocations[indices[i]] (0 stays), step += 1,
   /// then its camera turns by (headingDeltas[i], elevationDeltas[i]) radians (in discretized
   /// mode a delta counts only by its sign: +-30 degrees or 0) and navigableLocations is
@@ -187,6 +199,7 @@ class GraphSim {
                           std::size_t agent) const;
   void startAgent(std::size_t agent, const NavGraph& graph, int ix, double heading,
                   double elevation);
+  int drawStart(const NavGraph& graph);
 
   const NavGraphSet& graphs_;
   GraphSimConfig config_;

@@ -7,13 +7,47 @@ outcomes are reported, and the localised paths score with the official metrics.
 import math
 import os
 import random
+import shutil
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.dirname(__file__))
 import r2r_loop as L  # noqa: E402
 
 import MatterSim  # noqa: E402
 import navbridge  # noqa: E402
+
+
+def check_meshes_per_scan(mode, robot):
+    """A connectivity folder that lists a scan without a mesh (clients list MP3D's ZMojNkEp431
+    for angle features) runs embodied on the scans that have one; an episode on the other is a
+    clear error, raised before any agent's body changes."""
+    with tempfile.TemporaryDirectory() as tmp:
+        conn, scenes = os.path.join(tmp, "connectivity"), os.path.join(tmp, "scans")
+        os.makedirs(conn)
+        os.makedirs(os.path.join(scenes, "house_0001"))
+        shutil.copy(os.path.join(L.WORLDS, "house_0001", "connectivity.json"),
+                    os.path.join(conn, "house_0001_connectivity.json"))
+        shutil.copy(os.path.join(L.WORLDS, "house_0002", "connectivity.json"),
+                    os.path.join(conn, "ZMojNkEp431_connectivity.json"))
+        with open(os.path.join(conn, "scans.txt"), "w") as f:
+            f.write("house_0001\nZMojNkEp431\n")
+        shutil.copy(os.path.join(L.WORLDS, "house_0001", "house.glb"),
+                    os.path.join(scenes, "house_0001", "house_0001.glb"))
+        sim = L.make_sim(conn, batch=2)
+        sim.setDatasetPath(scenes)
+        sim.setEmbodiment(mode, robot)
+        worlds = navbridge.Worlds(conn)
+        a = [v for v in worlds.graph("house_0001").viewpoints()][0]
+        b = [v for v in worlds.graph("ZMojNkEp431").viewpoints()][0]
+        sim.newEpisode(["house_0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
+        before = [s.pose for s in sim.getState()]
+        try:
+            sim.newEpisode(["house_0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0])
+            sys.exit("an episode on a scan without a mesh did not raise")
+        except ValueError as e:
+            assert "no mesh ZMojNkEp431/ZMojNkEp431.glb" in str(e), str(e)
+        assert [s.pose for s in sim.getState()] == before
 
 
 def main(mode):
@@ -68,6 +102,7 @@ def main(mode):
         sys.exit("teleport with noise did not raise")
     except ValueError as e:
         assert "no body" in str(e), str(e)
+    check_meshes_per_scan(mode, robot)
     print("OK: %s: %d episodes, SR %.3f, nDTW %.3f, last outcomes %s" %
           (mode, len(scores), sr, ndtw, sorted(outcomes)))
     return 0

@@ -172,7 +172,10 @@ double checkState(const NavGraph& g, const SimState& s, const GraphSimConfig& cf
     EXPECT_EQ(v.viewpointId(), g.viewpointId(v.ix));
     EXPECT_TRUE(std::isfinite(v.rel_heading) && std::isfinite(v.rel_elevation) &&
                 std::isfinite(v.rel_distance));
-    EXPECT_LE(std::abs(v.rel_heading), kPi);
+    // MatterSim's float atan2: a float32 value, in [-pi, pi] rounded to float (float(pi) is
+    // 8.7e-8 above pi).
+    EXPECT_EQ(static_cast<double>(static_cast<float>(v.rel_heading)), v.rel_heading);
+    EXPECT_LE(std::abs(v.rel_heading), static_cast<double>(static_cast<float>(kPi)));
     EXPECT_LE(key(nav[k - 1]), key(v)) << "not sorted at " << k;
     if (cfg.restricted_navigation) {
       EXPECT_LE(std::abs(v.rel_heading), half_hfov + 1e-5);
