@@ -101,14 +101,20 @@ class EnvDropStyleEnv:
         self.take(cand["idx"], 0, 0)
 
 
+def start_episode(env, worlds, rng):
+    """Resets `env` at a random node of a random scan; returns (graph, start, goal)."""
+    g = worlds.graph(rng.choice(worlds.scans()))
+    vps = [v for v in g.viewpoints() if g.included(v) and g.neighbours(v)]
+    start, goal = rng.choice(vps), rng.choice(vps)
+    env.reset(g.scan, start, rng.uniform(0, 2 * math.pi))
+    return g, start, goal
+
+
 def envdrop_episodes(path, worlds, rng, count):
     env = EnvDropStyleEnv(path)
     moves = 0
     for _ in range(count):
-        g = worlds.graph(rng.choice(worlds.scans()))
-        vps = [v for v in g.viewpoints() if g.included(v) and g.neighbours(v)]
-        start, goal = rng.choice(vps), rng.choice(vps)
-        env.reset(g.scan, start, rng.uniform(0, 2 * math.pi))
+        g, start, goal = start_episode(env, worlds, rng)
         for nxt in g.shortest_path(start, goal)[1:]:
             env.move_to(nxt)
             assert env.sim.getState().location.viewpointId == nxt
@@ -123,10 +129,7 @@ def envdrop_physics(path, worlds, rng, count, robot):
     env = EnvDropStyleEnv(path, robot)
     reached = 0
     for _ in range(count):
-        g = worlds.graph(rng.choice(worlds.scans()))
-        vps = [v for v in g.viewpoints() if g.included(v) and g.neighbours(v)]
-        start, goal = rng.choice(vps), rng.choice(vps)
-        env.reset(g.scan, start, rng.uniform(0, 2 * math.pi))
+        g, start, goal = start_episode(env, worlds, rng)
         for _ in range(3 * len(g.shortest_path(start, goal))):
             here = env.sim.getState().location.viewpointId
             if here == goal:
