@@ -243,9 +243,10 @@ def main(which):
     vp = [v for v in g.viewpoints() if g.included(v) and g.neighbours(v)][0]
     check_v01_api(path, g.scan, vp)
     check_v02_lists(path, g.scan, vp)
-    print("OK: %d v0.1 states identical to C++ GraphSim, %d float32 rel_headings, on %s; "
-          "physics (vlnce): %d of 20 episodes reached their goal" % (states, headings, path,
-                                                                     reached))
+    physics = ("; physics (vlnce): %d of 20 episodes reached their goal" % reached
+               if which != "mp3d" else "; no meshes: physics not run")
+    print("OK: %d v0.1 states identical to C++ GraphSim, %d float32 rel_headings, on %s%s"
+          % (states, headings, path, physics))
     return 0
 
 
