@@ -43,11 +43,10 @@ struct PyViewPoint {
   int ix = 0;
   double x = 0, y = 0, z = 0, rel_heading = 0, rel_elevation = 0, rel_distance = 0;
 };
-using PyViewPointPtr = std::shared_ptr<PyViewPoint>;
 
-PyViewPointPtr toPy(const ViewPoint& v) {
-  return std::make_shared<PyViewPoint>(PyViewPoint{v.viewpointId(), v.ix, v.x, v.y, v.z,
-                                                   v.rel_heading, v.rel_elevation, v.rel_distance});
+py::object toPy(const ViewPoint& v) {
+  return py::cast(PyViewPoint{v.viewpointId(), v.ix, v.x, v.y, v.z, v.rel_heading, v.rel_elevation,
+                              v.rel_distance});
 }
 
 /// Embodied extras of one agent.
@@ -68,9 +67,7 @@ struct StateView {
   int step = 0;
   double heading = 0, elevation = 0;
   int viewIndex = 0;
-  py::object location;  // a PyViewPoint: navigableLocations[0]
-  py::list navigable;   // of PyViewPoint
-  double pose[4] = {0, 0, 0, 0};
+  py::list navigable;  // of PyViewPoint; [0] is the location
   EmbodiedExtras extras;
 };
 
@@ -97,11 +94,9 @@ struct Impl {
   // The v0.1 API (init(), scalar calls, getState() of one frozen state): chosen by init() or by
   // a scalar newEpisode before any initialisation.
   bool v01 = false;
-  // Observation cache: `version` changes with every state change; views[a] is agent a's
-  // observation when views_version[a] == version. moved_to[a] is the ViewPoint the last action
-  // moved agent a to (null if none), which becomes the next observation's location.
-  std::uint64_t version = 0;
-  std::vector<std::uint64_t> views_version;
+  // Observation cache: views[a] is agent a's current observation once built (reset by every
+  // state change); moved_to[a] is the ViewPoint the last action moved agent a to (null if
+  // none), which becomes the next observation's location.
   std::vector<std::shared_ptr<StateView>> views;
   std::vector<py::object> moved_to;
 
@@ -115,7 +110,7 @@ struct Impl {
   /// Agent a's observation as Python objects; `fresh` builds new ones (v0.1's getState()
   /// copies) instead of the shared per-observation view.
   std::shared_ptr<StateView> view(std::size_t a, bool fresh = false) {
-    if (!fresh && views_version[a] == version && views[a]) return views[a];
+    if (!fresh && views[a]) return views[a];
     const SimState& s = state(a);
     auto v = std::make_shared<StateView>();
     v->scanId = s.scanId;
@@ -130,23 +125,11 @@ struct Impl {
         zeroRel(moved_to[a]);
         v->navigable.append(moved_to[a]);
       } else {
-        v->navigable.append(py::cast(toPy(vp)));
+        v->navigable.append(toPy(vp));
       }
     }
-    v->location = v->navigable[0];
-    if (embodied()) {
-      v->extras = extras[a];
-      for (int i = 0; i < 4; ++i) v->pose[i] = extras[a].pose[i];
-    } else {
-      const auto* g = graphs().find(s.scanId);
-      const double h = g ? g->record(s.location.ix).height : 0.0;
-      const double pose[4] = {s.location.x, s.location.y, s.location.z - h, s.heading};
-      for (int i = 0; i < 4; ++i) v->pose[i] = pose[i];
-    }
-    if (!fresh) {
-      views[a] = v;
-      views_version[a] = version;
-    }
+    if (embodied()) v->extras = extras[a];  // teleport: none (the pose is derived on access)
+    if (!fresh) views[a] = v;
     return v;
   }
 
@@ -161,7 +144,7 @@ struct Impl {
   void prepareMoves(const std::vector<int>& indices, bool zero_now) {
     for (std::size_t a = 0; a < batch(); ++a) {
       moved_to[a] = py::object();
-      if (views_version[a] != version || !views[a]) continue;
+      if (!views[a]) continue;
       const py::list& nav = views[a]->navigable;
       const auto k = static_cast<std::size_t>(indices[a]);
       if (k >= nav.size()) continue;
@@ -171,7 +154,9 @@ struct Impl {
   }
 
   /// After any state change.
-  void changed() { ++version; }
+  void changed() {
+    for (auto& v : views) v.reset();
+  }
 };
 
 /// Reference to one agent's state: live in the v0.2 API (MatterSim's getState() objects change
@@ -188,11 +173,7 @@ class Simulator {
   Simulator() : impl_(std::make_shared<Impl>()) {}
   // The proxies hold the Impl; dropping them here breaks the cycle (proxies the caller still
   // holds keep the Impl alive).
-  ~Simulator() {
-    impl_->proxies.clear();
-    impl_->views.clear();
-    impl_->moved_to.clear();
-  }
+  ~Simulator() { impl_->proxies.clear(); }
   Simulator(const Simulator&) = delete;
   Simulator& operator=(const Simulator&) = delete;
 
@@ -413,9 +394,7 @@ class Simulator {
     for (std::size_t a = 0; a < im.batch(); ++a)
       im.proxies.push_back(py::cast(PyState{impl_, a, nullptr}));
     im.views.assign(im.batch(), nullptr);
-    im.views_version.assign(im.batch(), 0);
     im.moved_to.assign(im.batch(), py::object());
-    im.changed();
   }
 
   void refreshEmbodied(std::size_t a) {
@@ -431,7 +410,7 @@ class Simulator {
     ex.ended = b.ended;
     // The node's candidates, filtered and ordered as MatterSim does at the node (what agents
     // index), measured from the body's horizontal position at the node's camera height
-    // (NavGraph::candidateOrigin, with MatterSim's float32 position): on the node, teleport's.
+    // (bridge::candidateOrigin, with MatterSim's float32 position): on the node, teleport's.
     std::vector<double> keys;
     bridge::populateNavigable(im.config, g, p, st, keys, &ex.candidate_of);
     const Eigen::Vector3f origin(static_cast<float>(b.pose[0]), static_cast<float>(b.pose[1]),
@@ -540,7 +519,7 @@ PYBIND11_MODULE(MatterSim, m) {
       "exact MatterSim semantics), and on a robot body with setEmbodiment(). See docs/python.md.";
   registerExceptions(m);
 
-  py::class_<PyViewPoint, PyViewPointPtr>(m, "ViewPoint")
+  py::class_<PyViewPoint>(m, "ViewPoint")
       .def_readonly("viewpointId", &PyViewPoint::viewpointId)
       .def_readonly("ix", &PyViewPoint::ix)
       .def_readonly("x", &PyViewPoint::x)
@@ -565,7 +544,8 @@ PYBIND11_MODULE(MatterSim, m) {
   py::class_<PyState>(m, "SimState")
       .def_property_readonly("scanId", [](const PyState& p) { return p.v()->scanId; })
       .def_property_readonly("step", [](const PyState& p) { return p.v()->step; })
-      .def_property_readonly("location", [](const PyState& p) { return p.v()->location; })
+      .def_property_readonly("location",
+                             [](const PyState& p) { return py::object(p.v()->navigable[0]); })
       .def_property_readonly("heading", [](const PyState& p) { return p.v()->heading; })
       .def_property_readonly("elevation", [](const PyState& p) { return p.v()->elevation; })
       .def_property_readonly("viewIndex", [](const PyState& p) { return p.v()->viewIndex; })
@@ -586,8 +566,15 @@ PYBIND11_MODULE(MatterSim, m) {
       .def_property_readonly("pose",
                              [](const PyState& p) {
                                const auto v = p.v();
-                               return py::make_tuple(v->pose[0], v->pose[1], v->pose[2],
-                                                     v->pose[3]);
+                               if (p.impl->embodied()) {
+                                 const double* pose = v->extras.pose;
+                                 return py::make_tuple(pose[0], pose[1], pose[2], pose[3]);
+                               }
+                               // Teleport: the location's floor point and the camera heading.
+                               const auto& loc = v->navigable[0].cast<const PyViewPoint&>();
+                               const auto* g = p.impl->graphs().find(v->scanId);
+                               const double h = g ? g->record(loc.ix).height : 0.0;
+                               return py::make_tuple(loc.x, loc.y, loc.z - h, v->heading);
                              })
       .def_property_readonly("actionOutcome",
                              [](const PyState& p) { return p.v()->extras.outcome; })

@@ -41,8 +41,10 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
       scans = only_scan.empty() ? bridge::NavGraphSet::load(path).scanIds()
                                 : std::vector<std::string>{only_scan};
     }
+    // One scan's mesh comes with that scan's graph only (the others are in the graphs-only
+    // worlds already).
     worlds = std::make_shared<const bridge::EvalWorlds>(bridge::EvalWorlds::fromConnectivity(
-        path, scenes_dir, "z", scans, body, need_scene, need_physics));
+        path, scenes_dir, "z", scans, body, need_scene, need_physics, !only_scan.empty()));
   }
   cache[key] = worlds;
   return worlds;

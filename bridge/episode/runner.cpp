@@ -54,7 +54,7 @@ Eigen::Vector3d candidateOrigin(const NavGraph& g, int node, const Eigen::Vector
   if (rule == CandidateOrigin::kBodyCamera) {
     return p_W_floor + Eigen::Vector3d(0, 0, camera_height_m);
   }
-  return g.candidateOrigin(node, p_W_floor);
+  return {p_W_floor.x(), p_W_floor.y(), g.position(node).z()};
 }
 
 void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_camera,
@@ -156,7 +156,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
 void EpisodeRunner::observe(int step) {
   const State& s = *state_;
   // The agent's candidates are relative to the pose the bridge believes (the true pose
-  // without localisation noise), at the graph's camera height (NavGraph::candidateOrigin).
+  // without localisation noise), by the run's rule (candidateOrigin).
   const Eigen::Vector3d origin = candidateOrigin(*world_.graph, s.node, s.p_W_believed,
                                                  world_.body.camera_height_m, config_.candidates);
   observeCandidates(*world_.graph, s.node, origin, s.heading_believed_rad, step, obs_);

@@ -42,16 +42,17 @@ class Localiser;             // bridge/motion/localiser.h
 class ViewObserver;
 
 /// Where an agent's candidates are measured from (docs/eval.md, "Candidates"): the body's
-/// horizontal position at the graph camera's height at its node (NavGraph::candidateOrigin, the
-/// default), or the body's own camera (camera_height above its floor point; how MARVAL
-/// checkpoints written before this rule existed were trained, and what they are run with).
+/// horizontal position at the height of the graph's camera at its node (the default; on the
+/// node it is the node's camera, so a body's candidates are teleport's), or the body's own camera
+/// (camera_height above its floor point; how MARVAL checkpoints written before this rule existed
+/// were trained, and what they are run with).
 enum class CandidateOrigin { kGraphCamera, kBodyCamera };
 
 /// "graph-camera" or "body-camera"; throws InputError(source, "candidates", ...) otherwise.
 CandidateOrigin parseCandidateOrigin(const std::string& name, const std::string& source);
 
-/// The point candidates are measured from for a body with floor point p_W_floor, localised on
-/// `node`, whose camera is camera_height_m above its floor point.
+/// The point candidates are measured from, by `rule`, for a body with floor point p_W_floor,
+/// localised on `node`, whose camera is camera_height_m above its floor point.
 Eigen::Vector3d candidateOrigin(const NavGraph& g, int node, const Eigen::Vector3d& p_W_floor,
                                 double camera_height_m, CandidateOrigin rule);
 

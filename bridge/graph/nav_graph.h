@@ -90,13 +90,6 @@ class NavGraph {
   }
   /// The floor point below the camera: position - (0, 0, height).
   Eigen::Vector3d floorPoint(int ix) const;
-  /// Where an agent's candidates (the neighbours' directions) are measured from for a body
-  /// localised on ix whose floor point is p_W_floor: the body's horizontal position at the height
-  /// of node ix's camera, whatever the body's own camera height. On the node it is the node's
-  /// camera, so a body's candidates are teleport's (docs/eval.md, "Candidates").
-  Eigen::Vector3d candidateOrigin(int ix, const Eigen::Vector3d& p_W_floor) const {
-    return {p_W_floor.x(), p_W_floor.y(), position(ix).z()};
-  }
 
   /// Navigable neighbours of ix in JSON index order (both ends included). Empty for an
   /// excluded node.

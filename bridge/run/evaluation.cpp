@@ -84,9 +84,10 @@ EvalWorlds EvalWorlds::fromConnectivity(const std::string& connectivity_dir,
                                         const std::string& scenes_dir, const std::string& up_axis,
                                         const std::vector<std::string>& scans,
                                         const sim::BodySpec& body, bool need_scene,
-                                        bool need_physics) {
+                                        bool need_physics, bool only_these_graphs) {
   EvalWorlds out;
-  out.graphs_ = NavGraphSet::load(connectivity_dir);
+  out.graphs_ =
+      NavGraphSet::load(connectivity_dir, only_these_graphs ? scans : std::vector<std::string>{});
   sim::SceneLoadOptions so;
   so.up_axis = sim::parseUpAxis(up_axis, "--scene-up", "");
   for (const auto& scan : out.graphs_.scanIds()) {

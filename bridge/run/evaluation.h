@@ -34,11 +34,13 @@ class EvalWorlds {
                                   bool need_scene, bool need_physics);
   /// Matterport3D-style data: a connectivity folder, and scene meshes at
   /// `<scenes_dir>/<scan>/<scan>.glb` (or .obj/.ply) with the given up axis, loaded only for the
-  /// scans in `scans`.
+  /// scans in `scans`. Every listed scan's graph is loaded, or with `only_these_graphs` just
+  /// those of `scans`.
   static EvalWorlds fromConnectivity(const std::string& connectivity_dir,
                                      const std::string& scenes_dir, const std::string& up_axis,
                                      const std::vector<std::string>& scans,
-                                     const sim::BodySpec& body, bool need_scene, bool need_physics);
+                                     const sim::BodySpec& body, bool need_scene, bool need_physics,
+                                     bool only_these_graphs = false);
   EvalWorlds();
   ~EvalWorlds();
   EvalWorlds(EvalWorlds&&) noexcept;

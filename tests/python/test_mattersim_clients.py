@@ -173,7 +173,7 @@ def check_v01_api(path, scan, vp):
         assert "setBatchSize(8)" in str(e), str(e)
 
 
-def check_v02_lists(path, scan, vp):
+def check_v02_lists(path, scan, vp, camera_height):
     sim = L.make_sim(path, batch=1)
     sim.initialize()
     sim.newEpisode([scan], [vp], [0.0], [0.0])
@@ -187,6 +187,12 @@ def check_v02_lists(path, scan, vp):
     assert len(nav) > 1, "no neighbour in view after a full turn"
     assert isinstance(nav, list)
     assert state.location == nav[0] and state.location is nav[0]
+    # The pose is the location's floor point (camera_height below its camera) and the heading.
+    x, y, z, h = state.pose
+    loc = state.location
+    assert (x, y, h) == (loc.x, loc.y, state.heading), state.pose
+    if camera_height is not None:
+        assert abs(loc.z - z - camera_height) < 1e-6, state.pose
     kept = copy.copy(nav)
     ids = [v.viewpointId for v in nav]
     target = nav[1]
@@ -242,7 +248,8 @@ def main(which):
     g = worlds.graph(worlds.scans()[0])
     vp = [v for v in g.viewpoints() if g.included(v) and g.neighbours(v)][0]
     check_v01_api(path, g.scan, vp)
-    check_v02_lists(path, g.scan, vp)
+    # The bundled worlds' cameras are 1.5 m above the floor; MP3D's heights vary per node.
+    check_v02_lists(path, g.scan, vp, None if which == "mp3d" else 1.5)
     physics = ("; physics (vlnce): %d of 20 episodes reached their goal" % reached
                if which != "mp3d" else "; no meshes: physics not run")
     print("OK: %d v0.1 states identical to C++ GraphSim, %d float32 rel_headings, on %s%s"

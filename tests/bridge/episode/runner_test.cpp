@@ -112,7 +112,7 @@ TEST(Embodied, CandidatesAreRelativeToTheTruePose) {
   EXPECT_EQ(probe.seen.candidates[0].viewpoint_id, fx::vpId(1));
   EXPECT_NEAR(probe.seen.candidates[0].rel_heading_rad, kPi / 2, 1e-9);
   // The body's camera is 1.25 m above the floor, the graph's 1.5 m: candidates are measured
-  // from the graph's camera height (NavGraph::candidateOrigin), so n1, on the same floor, is
+  // from the graph's camera height (candidateOrigin), so n1, on the same floor, is
   // level, as teleport sees it, and not 7 degrees up.
   EXPECT_NEAR(probe.seen.candidates[0].rel_elevation_rad, 0.0, 1e-9);
   EXPECT_EQ(r.end, EpisodeEnd::kStop);

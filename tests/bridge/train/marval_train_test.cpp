@@ -57,7 +57,7 @@ TEST_F(MarvalTrain, ObservationsAreTheRunnersTeleportObservations) {
     const agent::Observation mine = marvalObservation(w, node, heading, 2);
     agent::Observation theirs;
     const Eigen::Vector3d camera = g.floorPoint(node) + Eigen::Vector3d(0, 0, 1.25);
-    observeCandidates(g, node, g.candidateOrigin(node, g.floorPoint(node)), heading, 2, theirs);
+    observeCandidates(g, node, g.position(node), heading, 2, theirs);  // on the node: its camera
     observer.observe(camera, theirs);
     ASSERT_EQ(mine.views.size(), 36u);
     ASSERT_EQ(mine.candidates.size(), theirs.candidates.size());
