@@ -84,6 +84,32 @@ std::string edgeName(const NavGraph& graph, int from, int to) {
   return graph.viewpointId(from) + "->" + graph.viewpointId(to);
 }
 
+// What structure (no object of objects.json) stops the straight walk from a to b, seen with a
+// thin body (kThinRadiusM) on the line and on two flank lines kOpeningHalfWidthM (or the body's
+// radius, when wider) to either side: a "door frame" when the line is free and both flanks are
+// not (the line passes an opening and the body touches its sides), a "wall" otherwise (the line
+// runs into it, or structure on one side only: a wall beside the path, a corner).
+std::string structureKind(const sim::CollisionWorld& world, const sim::BodySpec& body,
+                          const PlannerConfig& config, const Eigen::Vector3d& a,
+                          const Eigen::Vector3d& b, double top) {
+  constexpr double kThinRadiusM = 0.02;
+  constexpr double kOpeningHalfWidthM = 0.6;
+  sim::BodySpec thin = body;
+  thin.radius_m = std::min(body.radius_m, kThinRadiusM);
+  const Planner planner(world, thin, config);
+  const auto hitsStructure = [&](const Eigen::Vector3d& offset) {
+    const SurfaceWalk w = planner.walkStraight(a + offset, b + offset, top);
+    return !w.ok && w.cause == "collision" && w.object_id < 0;
+  };
+  if (hitsStructure(Eigen::Vector3d::Zero())) return "wall";
+  const Eigen::Vector3d d(b.x() - a.x(), b.y() - a.y(), 0.0);
+  if (d.norm() <= 0.0) return "wall";
+  const Eigen::Vector3d flank = Eigen::Vector3d(-d.y(), d.x(), 0.0).normalized() *
+                                (std::max(body.radius_m, kOpeningHalfWidthM) - thin.radius_m);
+  if (hitsStructure(flank) && hitsStructure(-flank)) return "door frame";
+  return "wall";
+}
+
 }  // namespace
 
 const char* edgeVerdictName(EdgeVerdict verdict) {
@@ -156,7 +182,7 @@ EdgeValidation validateEdge(const sim::CollisionWorld& world, const NavGraph& gr
     } else if (walk.cause == "no-floor") {
       out.blocking_label = "no floor";
     } else if (walk.object_id < 0) {
-      out.blocking_label = "structure (a wall or door frame)";
+      out.blocking_label = structureKind(world, body, config.planner, a, b, top);
     }
   }
   // The seed of node-to-node plans in the embodied bridge (bridge/episode/runner.cpp), so that the

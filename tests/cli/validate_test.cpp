@@ -198,8 +198,8 @@ TEST_F(ValidateCli, MatterportLayoutGivesTheSameVerdictsAsTheWorldFolder) {
     // No objects.json in this layout: no object's label, only the kind of structure in the way.
     const Json& label = mp[i]["blocking_label"];
     if (!label.is_null()) {
-      EXPECT_THAT(label.get<std::string>(), ::testing::AnyOf("step (stairs or a ledge)", "no floor",
-                                                             "structure (a wall or door frame)"))
+      EXPECT_THAT(label.get<std::string>(),
+                  ::testing::AnyOf("step (stairs or a ledge)", "no floor", "wall", "door frame"))
           << i;
       EXPECT_EQ(label, world[i]["blocking_label"]) << i;
     }

@@ -190,6 +190,29 @@ TEST(Validation, BodyWiderThanTheDoorwaysIsBlockedExactlyThroughThem) {
     EXPECT_EQ(wide.find(from, to)->blocking_object, kInteriorWallId);
 }
 
+// Structure (no object id) in the way is named by kind: a door frame when the line passes an
+// opening narrower than the body, a wall when the line itself runs into it.
+TEST(Validation, StructureInTheWayIsAWallOrADoorFrame) {
+  fx::SceneBuilder b;
+  b.floorRect(0, 0, 8, 4, 0.0);
+  b.wallAlongY(0, 1.55, 4, 0.1, 0, 2.5);  // a 0.9 m doorway at y in [1.55, 2.45]
+  b.wallAlongY(2.45, 4, 4, 0.1, 0, 2.5);
+  const sim::Scene scene = b.build("doorway");
+  const sim::CollisionWorld world(scene);
+  const auto graph = fx::makeGraph(
+      "doorway", {{3, 2, 1.5}, {5, 2, 1.5}, {3, 0.8, 1.5}, {5, 0.8, 1.5}}, {{0, 1}, {2, 3}});
+  const GraphValidation wide = validateGraph(world, *graph, body(0.5), {});  // 1.0 m > 0.9 m
+  ASSERT_EQ(wide.find(0, 1)->verdict, EdgeVerdict::kBlocked);
+  EXPECT_EQ(wide.find(0, 1)->blocking_object, -1);
+  EXPECT_EQ(wide.find(0, 1)->blocking_label, "door frame");
+  ASSERT_EQ(wide.find(2, 3)->verdict, EdgeVerdict::kBlocked);
+  EXPECT_EQ(wide.find(2, 3)->blocking_label, "wall");
+  const GraphValidation narrow = validateGraph(world, *graph, body(0.3), {});
+  EXPECT_EQ(narrow.find(0, 1)->verdict, EdgeVerdict::kFree);
+  EXPECT_EQ(narrow.find(0, 1)->blocking_label, "");
+  EXPECT_EQ(narrow.find(2, 3)->blocking_label, "wall");
+}
+
 TEST(Validation, DetourAroundAnObstacleGivesThePlanRatio) {
   fx::SceneBuilder b;
   RoomsWorld::rooms(b);
