@@ -10,6 +10,7 @@
 
 #include "bridge/authoring/graph_build_internal.h"
 #include "bridge/motion/planner.h"
+#include "sim/core/angles.h"
 #include "sim/core/error.h"
 #include "sim/core/rng.h"
 
@@ -49,6 +50,11 @@ void validateGraphBuildConfig(const GraphBuildConfig& c, const std::string& sour
   if (!(std::isfinite(c.node_clearance_m) && c.node_clearance_m >= 0.0)) {
     throw InputError(source, "--node-clearance",
                      fmt::format("expected a number >= 0, got {}", c.node_clearance_m));
+  }
+  if (!(std::isfinite(c.arrival_tolerance_m) && c.arrival_tolerance_m >= 0.0 &&
+        c.arrival_tolerance_m <= 1.0)) {
+    throw InputError(source, "--arrival-tolerance",
+                     fmt::format("expected a number in [0, 1] m, got {}", c.arrival_tolerance_m));
   }
   if (!(std::isfinite(c.body_margin_m) && c.body_margin_m >= 0.0)) {
     throw InputError(source, "--body-margin",
@@ -99,6 +105,31 @@ void checkGraphGridSize(const sim::Scene& scene, double cell_m) {
                                  nx, ny, b.max().x() - b.min().x(), b.max().y() - b.min().y(),
                                  cell_m, kMaxGraphGridCells));
   }
+}
+
+// Whether the planner stands `body` on the floor point p (floor found within the step height of
+// p, the body free there, as a plan's start and goal need without snapping) and finds floor
+// under it at every pose within `arrival_m` of p (16 directions at that distance): a driven body
+// arrives anywhere there and plans on from where it stands.
+bool standsAndArrives(const Planner& planner, const sim::CollisionWorld& world,
+                      const sim::BodySpec& body, const Eigen::Vector3d& p, double arrival_m) {
+  const double top = planner.surfaceTop(p.z(), p.z());
+  const auto floorNear = [&](double x, double y) {
+    const auto s = planner.surfacePoint(x, y, top);
+    return s && std::abs(s->z() - p.z()) <= body.max_step_height_m ? s : std::nullopt;
+  };
+  const auto at = floorNear(p.x(), p.y());
+  if (!at) return false;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  X_WB.translation() = *at;
+  if (!world.isFree(body, X_WB)) return false;
+  if (arrival_m <= 0.0) return true;
+  constexpr int kDirections = 16;
+  for (int k = 0; k < kDirections; ++k) {
+    const double a = kTwoPi * k / kDirections;
+    if (!floorNear(p.x() + arrival_m * std::cos(a), p.y() + arrival_m * std::sin(a))) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -212,6 +243,9 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
   }
   Rng rng = Rng(config.seed).fork(kSampleStream);
   rng.shuffle(order);
+  // The planner the embodied bridge and `navbridge validate` use: it stands the body on a node
+  // and plans from where the body arrives near it.
+  const Planner planner(world, body, PlannerConfig{});
   const double r = config.spacing_m;
   std::unordered_map<std::int64_t, std::vector<int>> buckets;
   const auto key = [](std::int64_t bx, std::int64_t by) { return bx * 1000003 + by; };
@@ -236,6 +270,10 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
       }
     }
     if (!ok) continue;
+    if (!standsAndArrives(planner, world, body, p, config.arrival_tolerance_m)) {
+      ++out.unsupported_rejected;
+      continue;
+    }
     buckets[key(bx, by)].push_back(static_cast<int>(floors.size()));
     floors.push_back(p);
     node_cells.push_back(c);
@@ -258,11 +296,9 @@ BuiltGraph buildGraph(const sim::Scene& scene, const sim::CollisionWorld& world,
     return static_cast<std::size_t>(it - pairs.begin());
   };
 
-  // Select, keep the largest component, and check every edge with the planner the embodied
-  // bridge and `navbridge validate` use (the straight walk along the surface, else a plan seeded
-  // as validate seeds it, in both directions). A pair that fails is excluded (g = +inf) and the
-  // selection redone, until every edge passes.
-  const Planner planner(world, body, PlannerConfig{});
+  // Select, keep the largest component, and check every edge with the planner (the straight
+  // walk along the surface, else a plan seeded as validate seeds it, in both directions). A pair
+  // that fails is excluded (g = +inf) and the selection redone, until every edge passes.
   std::vector<signed char> straight_ok(pairs.size(), -1);  // cache of the straight walk
   EdgeSelection sel;
   for (int round = 0;; ++round) {

@@ -40,6 +40,10 @@ struct GraphBuildConfig {
   /// Panoramas only on cells with at least this clearance (WalkableGrid::Cell::clearance_m),
   /// m, >= 0; every walkable cell when none has it.
   double node_clearance_m = 0.1;
+  /// A panorama is placed only where the planner stands the body, and finds floor under the
+  /// body at every pose within this distance of it (16 directions): where a driven body arrives
+  /// (the controller's goal_tolerance_m, bridge/motion/controller.h), m, >= 0.
+  double arrival_tolerance_m = 0.2;
   double lambda_d = 1.0;    ///< weight of g / s in the rule.
   double lambda_p = 0.2;    ///< weight of p in the rule.
   double max_edge_m = 3.5;  ///< s limit of the rule (Anderson et al.'s 3.5 m).
@@ -258,6 +262,9 @@ struct BuiltGraph {
   double dropped_area_m2 = 0.0;
   std::vector<DroppedRegion> dropped_regions;  ///< largest first.
   int sampled_nodes = 0;  ///< before dropping nodes outside the largest component.
+  /// Sampled positions not placed because the planner does not stand the body there or finds
+  /// no floor within arrival_tolerance_m of it (a drop-off, a hole).
+  int unsupported_rejected = 0;
   /// Pairs the planner could not execute, excluded (verify_edges).
   int unexecutable_dropped = 0;
 };

@@ -57,6 +57,10 @@ void addGraphBuildOptions(CLI::App& app, GraphBuildCliOptions& o) {
   app.add_option("--node-clearance", o.config.node_clearance_m,
                  "Panoramas only where the body has this much clearance to spare, m")
       ->default_val(o.config.node_clearance_m);
+  app.add_option("--arrival-tolerance", o.config.arrival_tolerance_m,
+                 "Panoramas only where the body finds floor at every pose this close, m (where "
+                 "a driven body arrives: the controller's goal_tolerance_m)")
+      ->default_val(o.config.arrival_tolerance_m);
   app.add_option("--lambda-d", o.config.lambda_d, "Weight of g/s in the edge rule")
       ->default_val(o.config.lambda_d);
   app.add_option("--lambda-p", o.config.lambda_p, "Weight of p in the edge rule")
@@ -123,12 +127,12 @@ std::string graphSummary(const bridge::BuiltGraph& g) {
           "walkable floor {:.1f} m2 ({:.1f} m2 in smaller regions dropped); rule edges {}, "
           "spanning "
           "tree added {}, joining links {}; {} pair(s) the planner cannot execute excluded; {} "
-          "sampled "
+          "sampled position(s) without floor for an arriving body skipped; {} sampled "
           "node(s) outside the largest component dropped",
           s.nodes, s.edges, s.components, s.mean_edge_m, s.median_edge_m, s.mean_degree,
           s.median_degree, s.min_degree, s.max_degree, g.walkable_area_m2, g.dropped_area_m2,
           g.selection.rule_edges, g.selection.mst_added, g.selection.bridge_added,
-          g.unexecutable_dropped, g.sampled_nodes - s.nodes));
+          g.unexecutable_dropped, g.unsupported_rejected, g.sampled_nodes - s.nodes));
 }
 
 Command addBuildGraph(CLI::App& app) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 
+#include "bridge/motion/planner.h"
 #include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
@@ -245,6 +246,52 @@ TEST(BuildGraph, StairsJoinStoreysForABodyThatClimbsThem) {
   EXPECT_NE(grid.cell(down).region, grid.cell(up).region);
 }
 
+// Floor points of the nodes of `g` without floor under the body at some pose `arrival_m` from
+// them (16 directions), as the planner finds floor.
+int nodesWithoutFloorNearby(const sim::CollisionWorld& world, const BuiltGraph& g,
+                            double arrival_m) {
+  const Planner planner(world, vlnce(), PlannerConfig{});
+  int out = 0;
+  for (const Eigen::Vector3d& camera : g.cameras) {
+    const Eigen::Vector3d p = camera - Eigen::Vector3d(0, 0, vlnce().camera_height_m);
+    const double top = planner.surfaceTop(p.z(), p.z());
+    for (int k = 0; k < 16; ++k) {
+      const double a = kTwoPi * k / 16.0;
+      const auto s = planner.surfacePoint(p.x() + arrival_m * std::cos(a),
+                                          p.y() + arrival_m * std::sin(a), top);
+      if (!s || std::abs(s->z() - p.z()) > vlnce().max_step_height_m) {
+        ++out;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+TEST(BuildGraph, NodesStandWhereABodyArrivingNearThemHasFloor) {
+  // A comb: a 1 m strip along x and 0.8 m teeth along y with 0.4 m gaps (drop-offs) between
+  // them. Nodes are sampled densely on every walkable cell (no clearance preferred).
+  SceneBuilder b;
+  b.floorRect(0, 0, 12, 1, 0.0);
+  for (int i = 0; i < 10; ++i) b.floorRect(1.2 * i, 1, 1.2 * i + 0.8, 6, 0.0);
+  const sim::Scene scene = b.build("comb");
+  const sim::CollisionWorld world(scene);
+  GraphBuildConfig c;
+  c.exclude_roofs = false;
+  c.node_clearance_m = 0.0;
+  c.spacing_m = 0.5;
+  c.verify_edges = false;
+  const BuiltGraph g = buildGraph(scene, world, vlnce(), c);
+  EXPECT_GT(g.stats.nodes, 40);
+  EXPECT_GT(g.unsupported_rejected, 0);
+  EXPECT_EQ(nodesWithoutFloorNearby(world, g, c.arrival_tolerance_m), 0);
+  // Without the arrival check, nodes stand where a body arriving 0.2 m off finds no floor.
+  c.arrival_tolerance_m = 0.0;
+  const BuiltGraph loose = buildGraph(scene, world, vlnce(), c);
+  EXPECT_GT(nodesWithoutFloorNearby(world, loose, 0.2), 0);
+  EXPECT_EQ(loose.unsupported_rejected, 0);
+}
+
 TEST(BuildGraph, NoFloorIsAnInputError) {
   // Only a 70-degree slope: no surface the body stands on.
   const sim::Scene scene = SceneBuilder().ramp(-3, 3, 0, 0, degToRad(70.0), 2.0).build("steep");
@@ -260,6 +307,16 @@ TEST(BuildGraph, ConfigErrorsNameTheOption) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "--spacing");
+  }
+  for (const double v : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    GraphBuildConfig a;
+    a.arrival_tolerance_m = v;
+    try {
+      validateGraphBuildConfig(a, "build-graph");
+      ADD_FAILURE() << v;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "--arrival-tolerance");
+    }
   }
 }
 
