@@ -78,6 +78,9 @@ struct DroppedRegion {
   Eigen::Vector3d centroid_W = Eigen::Vector3d::Zero();  ///< mean floor point of its cells.
   Eigen::Vector2d min_W = Eigen::Vector2d::Zero();       ///< bounding box corners (x, y), m.
   Eigen::Vector2d max_W = Eigen::Vector2d::Zero();
+  /// Floor points (centres) of its cells, cell_m x cell_m each (for maps).
+  std::vector<Eigen::Vector3d> cells_W;
+  double cell_m = 0.0;
 };
 
 /// The walkable floor of a scene for a body.

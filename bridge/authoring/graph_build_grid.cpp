@@ -199,6 +199,8 @@ WalkableGrid::WalkableGrid(const sim::Scene& scene, const sim::CollisionWorld& w
         r.centroid_W += p;
         r.min_W = r.min_W.cwiseMin(p.head<2>());
         r.max_W = r.max_W.cwiseMax(p.head<2>());
+        r.cells_W.push_back(p);
+        r.cell_m = cell_m_;
         cell.walkable = false;
         cell.next.fill(-1);
         dropped_area_m2_ += cell_m_ * cell_m_;

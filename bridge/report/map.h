@@ -43,8 +43,10 @@ constexpr Rgb kTrajectory{20, 90, 235};
 constexpr Rgb kContact{235, 0, 235};
 constexpr Rgb kStart{0, 150, 0};
 constexpr Rgb kGoal{215, 0, 0};
-constexpr Rgb kLocalised{0, 110, 60};  ///< rings on the localised nodes (discrete path)
-constexpr Rgb kOffGraph{255, 60, 0};   ///< crosses where an action ended off the graph
+constexpr Rgb kLocalised{0, 110, 60};        ///< rings on the localised nodes (discrete path)
+constexpr Rgb kOffGraph{255, 60, 0};         ///< crosses where an action ended off the graph
+constexpr Rgb kDroppedFloor{244, 150, 150};  ///< walkable floor build-graph dropped
+constexpr Rgb kDroppedLabel{150, 0, 0};
 }  // namespace map_colours
 
 /// A storey: its index (0 = ground) and floor height in W, m.
@@ -141,6 +143,11 @@ class TopDownMap {
   /// off-graph action ends (crosses), start, goal (with the success radius), contacts on top.
   /// `graph` places the viewpoints. Throws InputError for a viewpoint not in the graph.
   void drawEpisode(const MapEpisode& episode, const NavGraph& graph, double success_radius_m = 3.0);
+  /// Shades floor cells (their floor points; squares of cell_m) in `colour`, writes `label` at
+  /// their mean point (nothing when empty) and adds `legend` to the legend's areas. For regions
+  /// of walkable floor, e.g. the ones build-graph dropped.
+  void drawCells(const std::vector<Eigen::Vector3d>& cells_W, double cell_m, const Rgb& colour,
+                 const std::string& label, const std::string& legend);
   /// Adds a line of text under the legend (episode outcome, metrics, ...).
   void addNote(const std::string& text);
 

@@ -434,6 +434,30 @@ void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double 
   }
 }
 
+void TopDownMap::drawCells(const std::vector<Eigen::Vector3d>& cells_W, double cell_m,
+                           const Rgb& colour, const std::string& label, const std::string& legend) {
+  if (cells_W.empty()) return;
+  Impl& m = *impl_;
+  const double h = 0.5 * cell_m;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& c : cells_W) {
+    mean += c;
+    const int p = m.panelOf(c.z());
+    if (p < 0) continue;
+    const cv::Point2d o = m.offset(p);
+    const cv::Point2d a = m.px(p, c.head<2>() + Eigen::Vector2d(-h, h)) - o;
+    const cv::Point2d b = m.px(p, c.head<2>() + Eigen::Vector2d(h, -h)) - o;
+    cv::rectangle(m.panelRoi(p), m.fixed(a), m.fixed(b), bgr(colour), cv::FILLED, cv::LINE_8,
+                  kShift);
+  }
+  m.addLegend(m.legend_fill, legend, colour);
+  mean /= static_cast<double>(cells_W.size());
+  const int p = m.panelOf(mean.z());
+  if (!label.empty() && p >= 0) {
+    m.label(p, m.px(p, mean.head<2>()), label, 0.42, map_colours::kDroppedLabel);
+  }
+}
+
 void TopDownMap::addNote(const std::string& text) { impl_->notes.push_back(text); }
 
 cv::Mat TopDownMap::Impl::finished() const {
@@ -449,7 +473,10 @@ cv::Mat TopDownMap::Impl::finished() const {
   }
   for (std::size_t p = 0; p < levels.size(); ++p) {
     const int x0 = static_cast<int>(p) * panel_w;
-    cv::putText(img, fmt::format("floor {} (z = {:.2f} m)", levels[p].index, levels[p].floor_z),
+    cv::putText(img,
+                fmt::format("floor {} (z = {:.2f} m)", levels[p].index,
+                            // + 0.0: a height of -0.001 m reads 0.00, not -0.00.
+                            std::round(levels[p].floor_z * 100.0) / 100.0 + 0.0),
                 cv::Point(x0 + 8, kHeaderPx + 17), cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1,
                 cv::LINE_AA);
     if (p > 0) cv::line(img, {x0, kHeaderPx}, {x0, img.rows}, cv::Scalar(160, 160, 160), 1);

@@ -8,7 +8,10 @@
 #include <fstream>
 #include <regex>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "bridge/graph/nav_graph.h"
+#include "bridge/report/map.h"
 #include "bridge/world/world.h"
 #include "sim/core/json_input.h"
 #include "tests/common/run_command.h"
@@ -54,6 +57,34 @@ TEST_F(BuildGraphCli, WritesAConnectivityFileAndItsStatisticsDeterministically) 
   EXPECT_EQ(readFileText(path("a.json")), readFileText(path("b.json")));
   ASSERT_EQ(runCommand(buildGraph(kHouseMesh, path("c.json"), "--seed 4")).status, 0);
   EXPECT_NE(readFileText(path("a.json")), readFileText(path("c.json")));
+}
+
+TEST_F(BuildGraphCli, MapShowsTheDroppedRegionsNumberedWithTheirArea) {
+  const auto r =
+      runCommand(buildGraph(kHouseMesh, path("g.json"), "--map " + shellQuote(path("g.png"))));
+  ASSERT_EQ(r.status, 0) << r.output;
+  // house_0001's furniture tops are floor-like regions the body cannot reach: dropped.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.output, m, std::regex("dropped region 1: ([0-9.]+) m2")))
+      << r.output;
+  EXPECT_THAT(r.output, HasSubstr("wrote " + path("g.png")));
+  const cv::Mat img = cv::imread(path("g.png"), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  const bridge::Rgb& c = bridge::map_colours::kDroppedFloor;
+  int shaded = 0;
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const cv::Vec3b& v = img.at<cv::Vec3b>(y, x);
+      shaded += v[2] == c[0] && v[1] == c[1] && v[0] == c[2] ? 1 : 0;
+    }
+  }
+  // At 64 px/m a region of A m2 is about A * 64^2 px (less its label), plus the legend swatch.
+  EXPECT_GT(shaded, 0.5 * std::stod(m[1]) * 64 * 64);
+  // The map is refused where it cannot be written, and the graph is still written first.
+  const auto bad = runCommand(
+      buildGraph(kHouseMesh, path("h.json"), "--map " + shellQuote(path("no/such/dir/g.png"))));
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr("no/such/dir/g.png"));
 }
 
 TEST_F(BuildGraphCli, OptionsHaveRanges) {

@@ -56,7 +56,7 @@ endfunction()
 
 navbridge_command(score addScore SOURCES cmd_score.cpp LIBS navbridge_graph)
 navbridge_command(graph-stats addGraphStats SOURCES cmd_graph_stats.cpp LIBS navbridge_world)
-navbridge_command(build-graph addBuildGraph SOURCES cmd_build_graph.cpp LIBS navbridge_authoring)
+navbridge_command(build-graph addBuildGraph SOURCES cmd_build_graph.cpp LIBS navbridge_authoring navbridge_report)
 navbridge_command(graph-fit addGraphFit SOURCES cmd_graph_fit.cpp LIBS navbridge_authoring)
 navbridge_command(worldgen addWorldgen SOURCES cmd_worldgen.cpp LIBS navbridge_authoring)
 navbridge_command(sample addSample SOURCES cmd_sample.cpp LIBS navbridge_authoring)

@@ -5,12 +5,15 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
 
 #include "bridge/authoring/graph_build.h"
 #include "bridge/graph/nav_graph.h"
+#include "bridge/report/map.h"
+#include "bridge/world/world.h"
 #include "sim/body_spec.h"
 #include "sim/collision.h"
 #include "sim/core/error.h"
@@ -100,10 +103,13 @@ BuiltSceneGraph buildSceneGraph(const std::string& scene_path, const std::string
   return out;
 }
 
+// Dropped regions listed one by one in the summary and numbered on the map.
+constexpr std::size_t kRegionsListed = 10;
+
 std::string graphSummary(const bridge::BuiltGraph& g) {
   const bridge::BuiltGraphStats& s = g.stats;
   std::string regions;
-  const std::size_t shown = std::min<std::size_t>(g.dropped_regions.size(), 10);
+  const std::size_t shown = std::min<std::size_t>(g.dropped_regions.size(), kRegionsListed);
   for (std::size_t i = 0; i < shown; ++i) {
     const bridge::DroppedRegion& r = g.dropped_regions[i];
     regions += fmt::format(
@@ -135,12 +141,45 @@ std::string graphSummary(const bridge::BuiltGraph& g) {
           g.unexecutable_dropped, g.unsupported_rejected, g.sampled_nodes - s.nodes));
 }
 
+namespace {
+
+// The map of a built graph: the scene sliced for the body, the graph, and each walkable region
+// the build dropped shaded and numbered as in the summary (docs/build-graph.md).
+void writeBuildMap(const BuiltSceneGraph& built, const std::string& scene_path,
+                   const std::string& png_path) {
+  bridge::World world;
+  world.dir = scene_path;
+  world.spec.name = std::filesystem::path(scene_path).stem().string();
+  world.scene = *built.scene;
+  world.graph =
+      std::make_shared<const bridge::NavGraph>(world.spec.name, built.graph.records, scene_path);
+  bridge::MapOptions options = bridge::MapOptions::fromBody(built.body);
+  options.title =
+      fmt::format("{}: graph for {}, walkable regions dropped", world.spec.name, built.body.name);
+  bridge::TopDownMap map(world, options);
+  const auto& regions = built.graph.dropped_regions;
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    const bridge::DroppedRegion& r = regions[i];
+    map.drawCells(r.cells_W, r.cell_m, bridge::map_colours::kDroppedFloor,
+                  i < kRegionsListed ? fmt::format("{}: {:.2f} m2", i + 1, r.area_m2) : "",
+                  "walkable floor dropped (region: area)");
+  }
+  map.drawGraph(*world.graph);
+  map.addNote(fmt::format("walkable floor kept {:.1f} m2", built.graph.walkable_area_m2));
+  map.addNote(fmt::format("dropped {:.1f} m2 in {} region(s)", built.graph.dropped_area_m2,
+                          regions.size()));
+  map.writePng(png_path);
+}
+
+}  // namespace
+
 Command addBuildGraph(CLI::App& app) {
   struct Options {
     GraphBuildCliOptions build;
     std::string scene;
     std::string up = "z";
     std::string out;
+    std::string map;
   };
   auto o = std::make_shared<Options>();
   app.add_option("--scene", o->scene, "Scene mesh (GLB/glTF, OBJ, PLY: anything assimp reads)")
@@ -148,6 +187,9 @@ Command addBuildGraph(CLI::App& app) {
   app.add_option("--up", o->up, "The mesh file's up axis: z or y (glTF)")->default_val("z");
   addGraphBuildOptions(app, o->build);
   app.add_option("--out", o->out, "Connectivity JSON to write (Matterport3D format)")->required();
+  app.add_option("--map", o->map,
+                 "Also write a top-down map (PNG): the graph and the walkable regions dropped, "
+                 "numbered with their area");
   app.footer(
       "Walkable floor from downward rays and the body's clearance, panoramas by seeded\n"
       "Poisson-disk sampling at the body's camera height, and an edge (i, j) iff\n"
@@ -163,6 +205,10 @@ Command addBuildGraph(CLI::App& app) {
     out << text;
     if (!out) throw InputError(o->out, "", "cannot write the file");
     std::printf("wrote %s: %s\n", o->out.c_str(), graphSummary(built.graph).c_str());
+    if (!o->map.empty()) {
+      writeBuildMap(built, o->scene, o->map);
+      std::printf("wrote %s\n", o->map.c_str());
+    }
     return 0;
   };
 }

@@ -131,6 +131,44 @@ TEST(TopDownMap, NodesAndSlicedFurnitureAreWhereTheWorldHasThem) {
   }
 }
 
+class CellsMap : public navbridge::testing::TempDirTest {};
+
+TEST_F(CellsMap, CellsAreShadedWhereTheyAreAndNamedInTheLegend) {
+  const World w = loadWorld(kHouse2);
+  TopDownMap map(w, MapOptions{});
+  const int before = map.height();
+  // A 0.5 x 0.3 m block of 0.1 m cells in a room of the ground floor, unlabelled.
+  std::vector<Eigen::Vector3d> cells;
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 3; ++j) cells.emplace_back(2.05 + 0.1 * i, 3.05 + 0.1 * j, 0.0);
+  }
+  map.drawCells(cells, 0.1, map_colours::kDroppedFloor, "", "dropped");
+  const Eigen::Vector2i inside = rounded(*map.pixel({2.3, 3.2, 0.0}));
+  const Eigen::Vector2i corner = rounded(*map.pixel({2.02, 3.02, 0.0}));
+  const Eigen::Vector2i beyond = rounded(*map.pixel({2.65, 3.2, 0.0}));
+  const Eigen::Vector2i top = rounded(*map.pixel({2.0, 3.4, 0.0}));
+  EXPECT_EQ(map.at(inside.x(), inside.y()), map_colours::kDroppedFloor);
+  EXPECT_EQ(map.at(corner.x(), corner.y()), map_colours::kDroppedFloor);
+  EXPECT_NE(map.at(beyond.x(), beyond.y()), map_colours::kDroppedFloor);
+  EXPECT_EQ(map.height(), before);
+  // The legend shows the swatch: pixels of the colour away from the cells.
+  map.writePng(path("cells.png"));
+  const cv::Mat img = cv::imread(path("cells.png"), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  const Rgb& c = map_colours::kDroppedFloor;
+  int elsewhere = 0;
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const cv::Vec3b& v = img.at<cv::Vec3b>(y, x);
+      if (v[2] != c[0] || v[1] != c[1] || v[0] != c[2]) continue;
+      const bool on_cells =
+          x >= corner.x() - 2 && x <= beyond.x() && y >= top.y() && y <= corner.y() + 2;
+      if (!on_cells) ++elsewhere;
+    }
+  }
+  EXPECT_GT(elsewhere, 20);  // the legend's swatch
+}
+
 TEST(EpisodeRecord, ContactPointsAreRecordedAndWrittenToTheJsonLine) {
   const FetchRun& run = fetchRun();
   ASSERT_FALSE(run.records.empty());
