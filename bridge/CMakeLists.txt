@@ -57,6 +57,7 @@ navbridge_library(navbridge_run
 # Maps and HTML reports of runs.
 navbridge_library(navbridge_report
   SOURCES report/map.cpp report/map_draw.cpp report/plot.cpp report/report.cpp
+          report/robustness_report.cpp
   PUBLIC navbridge_run
   PRIVATE fmt::fmt opencv_core opencv_imgproc opencv_imgcodecs)
 

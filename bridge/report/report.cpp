@@ -13,6 +13,7 @@
 #include <set>
 
 #include "bridge/report/map.h"
+#include "bridge/report/robustness_report.h"
 #include "bridge/run/validation.h"
 #include "bridge/world/world.h"
 #include "sim/body_spec.h"
@@ -63,6 +64,11 @@ th { background: #f0f0f0; } td.l, th.l { text-align: left; }
 tr.bad td { background: #fde8e8; }
 img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 .muted { color: #777; } .episode { margin-bottom: 2em; }
+tr.base td { background: #eef4fb; font-weight: 600; }
+h1, code { overflow-wrap: anywhere; }
+table.levels td { white-space: nowrap; } table.levels td.l { white-space: normal; }
+figure { display: inline-block; margin: 0.3em 1em 1em 0; vertical-align: top; max-width: 100%; }
+figcaption { color: #777; font-size: 0.85em; max-width: 46em; }
 </style>
 )";
 
@@ -105,31 +111,6 @@ std::string countTable(const std::string& head, const std::map<std::string, int>
                      n, total > 0 ? static_cast<double>(n) / total : 0.0);
   }
   return h + "</table>\n";
-}
-
-std::vector<std::string> csvRow(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        out.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        out.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else if (c != '\r') {
-      out.back() += c;
-    }
-  }
-  return out;
 }
 
 // The worlds a report can draw on, by scan name; loaded (with their meshes) on first use.
@@ -574,44 +555,7 @@ void validateSection(Context& c) {
 }
 
 void robustnessSection(Context& c) {
-  std::string& h = c.html;
-  h += "<h2>Robustness</h2>\n";
-  const fs::path csv = c.run / "robustness.csv";
-  if (fs::exists(csv)) {
-    const std::string text = readFileText(csv.string());
-    std::size_t start = 0;
-    bool header = true;
-    h += "<table>\n";
-    while (start < text.size()) {
-      std::size_t end = text.find('\n', start);
-      if (end == std::string::npos) end = text.size();
-      const std::string line = text.substr(start, end - start);
-      start = end + 1;
-      if (line.empty() || line == "\r") continue;
-      h += "<tr>";
-      for (const auto& cell : csvRow(line)) {
-        h += (header ? "<th>" : "<td>") + htmlEscape(cell) + (header ? "</th>" : "</td>");
-      }
-      h += "</tr>\n";
-      header = false;
-    }
-    h += "</table>\n";
-  }
-  const fs::path plots = c.run / "plots";
-  if (fs::is_directory(plots)) {
-    std::vector<fs::path> pngs;
-    for (const auto& entry : fs::directory_iterator(plots)) {
-      if (entry.is_regular_file() && entry.path().extension() == ".png")
-        pngs.push_back(entry.path());
-    }
-    std::sort(pngs.begin(), pngs.end());
-    for (const auto& p : pngs) {
-      const std::string name = "robustness_" + fileName(p.filename().string());
-      fs::copy_file(p, c.images / name, fs::copy_options::overwrite_existing);
-      h += "<h3>" + htmlEscape(p.stem().string()) + "</h3>\n" +
-           img("images/" + name, p.stem().string());
-    }
-  }
+  c.html += robustnessReportHtml(c.run.string(), c.images.string(), "images", "..");
 }
 
 bool isEval(const fs::path& run, const Json& summary) {
@@ -655,7 +599,7 @@ std::string runKind(const std::string& run_dir) {
 namespace {
 
 // Pictures of an earlier report must not linger, but only what a report writes is removed:
-// the .png files directly in report/images/. Links there are refused, never followed.
+// the .png and .svg files directly in report/images/. Links there are refused, never followed.
 void clearReportImages(const fs::path& out, const fs::path& images) {
   auto refuseLink = [](const fs::path& p) {
     std::error_code ec;
@@ -671,7 +615,9 @@ void clearReportImages(const fs::path& out, const fs::path& images) {
   if (fs::is_directory(images)) {
     for (const auto& entry : fs::directory_iterator(images)) refuseLink(entry.path());
     for (const auto& entry : fs::directory_iterator(images)) {
-      if (entry.is_regular_file() && entry.path().extension() == ".png") fs::remove(entry.path());
+      if (entry.is_regular_file() &&
+          (entry.path().extension() == ".png" || entry.path().extension() == ".svg"))
+        fs::remove(entry.path());
     }
   }
   fs::create_directories(images);

@@ -7,12 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <set>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
+#include <tuple>
 
 #include "bridge/episode/record.h"
 #include "sim/core/error.h"
@@ -158,7 +156,87 @@ RobustnessRow aggregateLevel(const std::vector<std::string>& run_dirs, int resam
   return row;
 }
 
-void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::string& out_dir) {
+std::vector<NoiseScale> noiseScales(const NoiseConfig& base, const std::string& model) {
+  NoiseConfig probe;
+  probe.multiplier(model, "model");  // throws for an unknown model
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  if (model == "actuation") {
+    return {{"σ along/step", base.along_m.sigma, "m"},
+            {"σ yaw/step", base.yaw_rad.sigma * kDeg, "°"}};
+  }
+  if (model == "slip") return {{"σ velocity", base.slip_linear_sigma * 100.0, "%"}};
+  if (model == "drift") return {{"drift", base.drift_rad_per_m * kDeg, "°/m"}};
+  if (model == "localisation") {
+    return {{"σ x,y", base.localisation_position_sigma_m, "m"},
+            {"σ yaw", base.localisation_yaw_sigma_rad * kDeg, "°"}};
+  }
+  return {{"radius", base.start_radius_m, "m"}, {"σ yaw", base.start_yaw_sigma_rad * kDeg, "°"}};
+}
+
+std::string noiseLevelText(const std::vector<NoiseScale>& scales, double level) {
+  if (level == 0.0) return "no noise";
+  std::string out;
+  for (const NoiseScale& s : scales) {
+    const bool tight = s.unit.rfind("°", 0) == 0;  // "10°", "9.2°/m"; else "0.4 m"
+    out += fmt::format("{}{} {:.3g}{}{}", out.empty() ? "" : ", ", s.caption, s.per_level * level,
+                       tight ? "" : " ", s.unit);
+  }
+  return out;
+}
+
+void sortRobustnessRows(std::vector<RobustnessRow>& rows,
+                        const std::vector<std::string>& model_order) {
+  auto rank = [&](const std::string& model) {
+    if (model == "none") return -1;
+    const auto it = std::find(model_order.begin(), model_order.end(), model);
+    return it == model_order.end() ? static_cast<int>(model_order.size())
+                                   : static_cast<int>(it - model_order.begin());
+  };
+  std::stable_sort(rows.begin(), rows.end(), [&](const RobustnessRow& a, const RobustnessRow& b) {
+    return std::make_tuple(a.curve, rank(a.model), a.model, a.level) <
+           std::make_tuple(b.curve, rank(b.model), b.model, b.level);
+  });
+}
+
+namespace {
+
+Json infoToJson(const RobustnessInfo& info) {
+  Json sweeps = Json::array();
+  for (const auto& sw : info.sweeps) {
+    Json scales = Json::array();
+    for (const auto& sc : sw.scales)
+      scales.push_back({{"caption", sc.caption}, {"per_level", sc.per_level}, {"unit", sc.unit}});
+    sweeps.push_back({{"model", sw.model}, {"levels", sw.levels}, {"scales", scales}});
+  }
+  return {{"agent", info.agent},
+          {"worlds", info.worlds},
+          {"connectivity", info.connectivity},
+          {"episode_sets", info.episode_sets},
+          {"episode_files", info.episode_files},
+          {"max_episodes", info.max_episodes},
+          {"max_actions", info.max_actions},
+          {"modes", info.modes},
+          {"robots", info.robots},
+          {"seeds", info.seeds},
+          {"noise_profile", info.noise_profile},
+          {"sweeps", sweeps},
+          {"command", info.command}};
+}
+
+std::vector<std::string> stringsOf(const JsonCursor& c) {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < c.arraySize(); ++i) out.push_back(c[i].asString());
+  return out;
+}
+
+double numberOrNaN(const JsonCursor& c) {
+  return c.json().is_null() ? std::numeric_limits<double>::quiet_NaN() : c.asDouble();
+}
+
+}  // namespace
+
+void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::string& out_dir,
+                          const RobustnessInfo& info) {
   fs::create_directories(out_dir);
   const auto& metrics = robustnessMetrics();
   std::string csv = "curve,model,level,seeds,episodes";
@@ -167,15 +245,14 @@ void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::str
   Json rows_json = Json::array();
   for (const auto& r : rows) {
     csv += fmt::format("{},{},{:g},{},{}", r.curve, r.model, r.level, r.seeds, r.episodes);
-    Json j = {{"curve", r.curve},
-              {"model", r.model},
-              {"level", r.level},
-              {"seeds", r.seeds},
-              {"episodes", r.episodes}};
+    Json j = {{"curve", r.curve}, {"model", r.model},       {"level", r.level},
+              {"seeds", r.seeds}, {"episodes", r.episodes}, {"runs", r.runs}};
+    for (const auto& sw : info.sweeps)
+      if (sw.model == r.model || r.model == "none") j["noise"] = noiseLevelText(sw.scales, r.level);
     Json mj = Json::object();
     for (const auto& m : metrics) {
       const MetricEstimate& e = r.metrics.at(m);
-      csv += fmt::format(",{:.6g},{:.6g},{:.6g}", e.mean, e.lo, e.hi);
+      csv += fmt::format(",{:.17g},{:.17g},{:.17g}", e.mean, e.lo, e.hi);
       mj[m] = {{"mean", e.mean}, {"ci95", {e.lo, e.hi}}};
     }
     j["metrics"] = std::move(mj);
@@ -184,137 +261,75 @@ void writeRobustnessTable(const std::vector<RobustnessRow>& rows, const std::str
   }
   std::ofstream(fs::path(out_dir) / "robustness.csv") << csv;
   Json o = {{"rows", rows_json},
+            {"settings", infoToJson(info)},
             {"interval",
              "95% percentile bootstrap over episodes (all seeds of an episode "
              "resampled together), 1000 resamples"}};
   std::ofstream(fs::path(out_dir) / "robustness.json") << o.dump(2) << "\n";
 }
 
-namespace {
-
-// A line chart: x = level, y = metric, one coloured curve per series, error bars, axes with
-// ticks, a title and a legend. OpenCV's Hershey font; white background.
-void plotChart(const std::string& path, const std::string& title, const std::string& x_label,
-               const std::string& y_label,
-               const std::vector<std::pair<std::string, std::vector<const RobustnessRow*>>>& series,
-               const std::string& metric) {
-  const int W = 720, H = 500, L = 80, R = 24, T = 68, B = 64;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  double x_max = 0.0, y_min = 0.0, y_max = 0.0;
-  bool first = true;
-  for (const auto& [name, rows] : series) {
-    for (const RobustnessRow* r : rows) {
-      const MetricEstimate& e = r->metrics.at(metric);
-      x_max = std::max(x_max, r->level);
-      if (!std::isfinite(e.mean)) continue;
-      if (first) {
-        y_min = e.lo;
-        y_max = e.hi;
-        first = false;
+RobustnessTable readRobustnessTable(const std::string& out_dir) {
+  const std::string path = (fs::path(out_dir) / "robustness.json").string();
+  const Json j = parseJson(readFileText(path), path);
+  const JsonCursor root(j, path);
+  RobustnessTable t;
+  const JsonCursor rows = root["rows"];
+  for (std::size_t i = 0; i < rows.arraySize(); ++i) {
+    const JsonCursor r = rows[i];
+    RobustnessRow row;
+    row.curve = r["curve"].asString();
+    row.model = r["model"].asString();
+    row.level = r["level"].asDouble();
+    row.seeds = static_cast<int>(r["seeds"].asInt());
+    row.episodes = static_cast<int>(r["episodes"].asInt());
+    if (r.has("runs")) row.runs = stringsOf(r["runs"]);
+    const JsonCursor m = r["metrics"];
+    m.expectObject();
+    for (const auto& item : m.json().items()) {
+      const JsonCursor e = m[item.key()];
+      MetricEstimate est;
+      est.mean = numberOrNaN(e["mean"]);
+      est.lo = numberOrNaN(e["ci95"][0]);
+      est.hi = numberOrNaN(e["ci95"][1]);
+      row.metrics[item.key()] = est;
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& name : robustnessMetrics())
+      if (!row.metrics.count(name)) row.metrics[name] = {nan, nan, nan};
+    t.rows.push_back(std::move(row));
+  }
+  if (root.has("settings")) {
+    t.has_info = true;
+    const JsonCursor s = root["settings"];
+    RobustnessInfo& info = t.info;
+    info.agent = s["agent"].asString();
+    info.worlds = stringsOf(s["worlds"]);
+    info.connectivity = s["connectivity"].asString();
+    info.episode_sets = stringsOf(s["episode_sets"]);
+    info.episode_files = stringsOf(s["episode_files"]);
+    info.max_episodes = static_cast<int>(s["max_episodes"].asInt());
+    info.max_actions = static_cast<int>(s["max_actions"].asInt());
+    info.modes = stringsOf(s["modes"]);
+    info.robots = stringsOf(s["robots"]);
+    info.seeds = static_cast<int>(s["seeds"].asInt());
+    info.noise_profile = s["noise_profile"].asString();
+    info.command = s["command"].asString();
+    const JsonCursor sweeps = s["sweeps"];
+    for (std::size_t i = 0; i < sweeps.arraySize(); ++i) {
+      RobustnessSweepInfo sw;
+      sw.model = sweeps[i]["model"].asString();
+      const JsonCursor levels = sweeps[i]["levels"];
+      for (std::size_t k = 0; k < levels.arraySize(); ++k)
+        sw.levels.push_back(levels[k].asDouble());
+      const JsonCursor scales = sweeps[i]["scales"];
+      for (std::size_t k = 0; k < scales.arraySize(); ++k) {
+        sw.scales.push_back({scales[k]["caption"].asString(), scales[k]["per_level"].asDouble(),
+                             scales[k]["unit"].asString()});
       }
-      y_min = std::min(y_min, e.lo);
-      y_max = std::max(y_max, e.hi);
+      info.sweeps.push_back(std::move(sw));
     }
   }
-  const bool unit = metric.find("success") != std::string::npos ||
-                    metric.find("spl") != std::string::npos ||
-                    metric.find("ndtw") != std::string::npos;
-  if (unit) {
-    y_min = 0.0;
-    y_max = 1.0;
-  } else {
-    y_min = std::min(0.0, y_min);
-    y_max = y_max > y_min ? y_max * 1.1 : y_min + 1.0;
-  }
-  if (x_max <= 0.0) x_max = 1.0;
-  auto px = [&](double x) { return L + static_cast<int>((W - L - R) * x / x_max); };
-  auto py = [&](double y) {
-    return H - B - static_cast<int>((H - T - B) * (y - y_min) / (y_max - y_min));
-  };
-  const cv::Scalar black(0, 0, 0), grey(210, 210, 210);
-  const int font = cv::FONT_HERSHEY_SIMPLEX;
-  for (int i = 0; i <= 5; ++i) {
-    const double y = y_min + (y_max - y_min) * i / 5.0;
-    cv::line(img, {L, py(y)}, {W - R, py(y)}, grey, 1);
-    cv::putText(img, fmt::format("{:.2f}", y), {8, py(y) + 5}, font, 0.45, black, 1, cv::LINE_AA);
-  }
-  std::set<double> xs;
-  for (const auto& [name, rows] : series)
-    for (const RobustnessRow* r : rows) xs.insert(r->level);
-  for (double x : xs) {
-    cv::line(img, {px(x), H - B}, {px(x), H - B + 5}, black, 1);
-    cv::putText(img, fmt::format("{:g}", x), {px(x) - 8, H - B + 22}, font, 0.45, black, 1,
-                cv::LINE_AA);
-  }
-  cv::line(img, {L, H - B}, {W - R, H - B}, black, 1);
-  cv::line(img, {L, T}, {L, H - B}, black, 1);
-  cv::putText(img, title, {L, 26}, font, 0.65, black, 1, cv::LINE_AA);
-  cv::putText(img, x_label, {W / 2 - 80, H - 16}, font, 0.5, black, 1, cv::LINE_AA);
-  cv::putText(img, y_label, {8, T - 16}, font, 0.5, black, 1, cv::LINE_AA);
-  const cv::Scalar colours[] = {{180, 119, 31}, {14, 127, 255},  {44, 160, 44},
-                                {40, 39, 214},  {189, 103, 148}, {75, 86, 140}};
-  int k = 0;
-  for (const auto& [name, rows] : series) {
-    const cv::Scalar c = colours[k % 6];
-    cv::Point prev(-1, -1);
-    for (const RobustnessRow* r : rows) {
-      const MetricEstimate& e = r->metrics.at(metric);
-      if (!std::isfinite(e.mean)) continue;
-      const cv::Point p(px(r->level), py(e.mean));
-      cv::line(img, {p.x, py(e.lo)}, {p.x, py(e.hi)}, c, 1, cv::LINE_AA);
-      cv::line(img, {p.x - 4, py(e.lo)}, {p.x + 4, py(e.lo)}, c, 1, cv::LINE_AA);
-      cv::line(img, {p.x - 4, py(e.hi)}, {p.x + 4, py(e.hi)}, c, 1, cv::LINE_AA);
-      if (prev.x >= 0) cv::line(img, prev, p, c, 2, cv::LINE_AA);
-      cv::circle(img, p, 4, c, cv::FILLED, cv::LINE_AA);
-      prev = p;
-    }
-    const int ly = T + 16 + 20 * k;
-    cv::line(img, {W - R - 200, ly - 4}, {W - R - 176, ly - 4}, c, 2, cv::LINE_AA);
-    cv::putText(img, name, {W - R - 170, ly}, font, 0.45, black, 1, cv::LINE_AA);
-    ++k;
-  }
-  if (!cv::imwrite(path, img)) throw InputError(path, "", "cannot write the plot");
-}
-
-}  // namespace
-
-std::vector<std::string> writeRobustnessPlots(const std::vector<RobustnessRow>& rows,
-                                              const std::string& out_dir) {
-  const fs::path dir = fs::path(out_dir) / "plots";
-  fs::create_directories(dir);
-  std::vector<std::string> models;
-  for (const auto& r : rows)
-    if (r.model != "none" && std::find(models.begin(), models.end(), r.model) == models.end())
-      models.push_back(r.model);
-  std::vector<std::string> written;
-  const std::map<std::string, std::string> labels = {{"success", "success rate (continuous)"},
-                                                     {"spl", "SPL (continuous)"},
-                                                     {"ndtw", "nDTW (continuous)"},
-                                                     {"collisions", "collisions per episode"}};
-  for (const auto& model : models) {
-    std::vector<std::pair<std::string, std::vector<const RobustnessRow*>>> series;
-    for (const auto& r : rows) {
-      if (r.model != model && !(r.model == "none" && r.level == 0.0)) continue;
-      auto it = std::find_if(series.begin(), series.end(),
-                             [&](const auto& s) { return s.first == r.curve; });
-      if (it == series.end()) {
-        series.push_back({r.curve, {}});
-        it = series.end() - 1;
-      }
-      it->second.push_back(&r);
-    }
-    for (auto& [name, rs] : series) {
-      std::sort(rs.begin(), rs.end(),
-                [](const RobustnessRow* a, const RobustnessRow* b) { return a->level < b->level; });
-    }
-    for (const auto& [metric, label] : labels) {
-      const std::string path = (dir / (model + "_" + metric + ".png")).string();
-      plotChart(path, label + " vs " + model + " noise", model + " noise multiplier", label, series,
-                metric);
-      written.push_back(path);
-    }
-  }
-  return written;
+  return t;
 }
 
 }  // namespace navbridge::bridge

@@ -4,14 +4,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <tuple>
 #include <utility>
 
 #include "sim/core/error.h"
+#include "sim/core/progress.h"
 
 namespace navbridge::bridge {
 
@@ -84,13 +86,49 @@ std::string robustnessRunDir(const std::string& out, const std::string& mode,
       .string();
 }
 
+RobustnessInfo robustnessInfo(const RobustnessPlan& plan) {
+  const RobustnessSettings& s = plan.settings;
+  RobustnessInfo info;
+  info.agent = s.eval.agent;
+  info.worlds = s.eval.worlds;
+  info.connectivity = s.eval.connectivity;
+  info.episode_sets = s.eval.episode_sets;
+  info.episode_files = s.eval.episodes;
+  info.max_episodes = s.eval.max_episodes;
+  info.max_actions = s.eval.max_actions;
+  info.modes = s.modes;
+  info.robots = s.robots;
+  info.seeds = s.seeds;
+  info.noise_profile = s.eval.noise;
+  for (const NoiseSweep& sw : plan.sweeps)
+    info.sweeps.push_back({sw.model, sw.levels, noiseScales(plan.base, sw.model)});
+  info.command = s.command;
+  return info;
+}
+
+namespace {
+
+// "42 s", "3:05", "1:02:03".
+std::string clockText(double s) {
+  if (!std::isfinite(s) || s < 0.0) return "?";
+  const long v = std::lround(s);
+  if (v < 60) return fmt::format("{} s", v);
+  if (v < 3600) return fmt::format("{}:{:02d}", v / 60, v % 60);
+  return fmt::format("{}:{:02d}:{:02d}", v / 3600, (v / 60) % 60, v % 60);
+}
+
+}  // namespace
+
 std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
                                          const RobustnessRunner& run_one, bool lead) {
   const RobustnessSettings& s = plan.settings;
-  const bool quiet = s.eval.quiet;
-  const bool tty = !quiet && isatty(2);
-  const std::size_t total = plan.total();
-  std::size_t done = 0;
+  const bool report = lead && !s.eval.quiet;
+  // On a terminal, one bar over the runs (the runs' own bars would overwrite it).
+  ProgressBar bar(plan.total(), "runs", !report);
+  const bool lines = report && !bar.enabled();
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t total = plan.total();  // less the runs --resume keeps
+  std::size_t done = 0;              // runs run
   std::vector<RobustnessRow> rows;
   for (const auto& mode : s.modes) {
     for (const auto& robot : s.robots) {
@@ -101,23 +139,43 @@ std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
       EvalSetup setup = loadEvalSetup(eo);
       setup.options.bridge.rendering = observationRendering(eo, setup.episodes, setup.body);
       const std::string curve = mode + "/" + setup.body.name;
+      auto dirOf = [&](const RobustnessRun& r) {
+        return robustnessRunDir(s.out, mode, setup.body.name, r);
+      };
+      auto kept = [&](const RobustnessRun& r) {
+        return s.resume && fs::exists(fs::path(dirOf(r)) / "summary.json");
+      };
+      for (const RobustnessRun& r : plan.runs)
+        if (kept(r)) --total;
+      bar.setTotal(total);
       // The runs of each (model, level), in seed order.
       std::map<std::pair<std::string, double>, std::vector<std::string>> level_runs;
       for (const RobustnessRun& r : plan.runs) {
-        const std::string dir = robustnessRunDir(s.out, mode, setup.body.name, r);
+        const std::string dir = dirOf(r);
         level_runs[{r.model, r.level}].push_back(dir);
-        ++done;
-        if (s.resume && fs::exists(fs::path(dir) / "summary.json")) continue;
+        if (kept(r)) continue;
         EvalOptions options = setup.options;
         options.seed = static_cast<std::uint64_t>(r.seed);
         options.resume = s.resume;
         options.bridge.noise = robustnessNoise(plan.base, r);
-        options.progress = tty && lead;
-        if (lead && !quiet) {
-          std::fprintf(stderr, "[%zu/%zu] %s %s seed %d\n", done, total, curve.c_str(),
-                       levelName(r.model, r.level).c_str(), r.seed);
+        options.progress = false;
+        const std::string what =
+            fmt::format("{} {} seed {}", curve, levelName(r.model, r.level), r.seed);
+        if (lines) {
+          const double elapsed =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          std::string eta;
+          if (done > 0) {
+            eta = fmt::format(
+                "  (elapsed {}, ETA {})", clockText(elapsed),
+                clockText(elapsed / static_cast<double>(done) * static_cast<double>(total - done)));
+          }
+          std::fprintf(stderr, "[%zu/%zu] %s%s\n", done + 1, total, what.c_str(), eta.c_str());
         }
+        bar.setStatus(what);
+        bar.update(done);  // shows the run's name
         run_one(setup, std::move(options), dir);
+        bar.update(++done);
       }
       if (!lead) continue;
       for (const auto& [key, dirs] : level_runs) {
@@ -125,13 +183,16 @@ std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
         row.curve = curve;
         row.model = key.first;
         row.level = key.second;
+        for (const auto& d : dirs)
+          row.runs.push_back(fs::path(d).lexically_relative(fs::path(s.out)).generic_string());
         rows.push_back(std::move(row));
       }
     }
   }
-  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
-    return std::tie(a.curve, a.model, a.level) < std::tie(b.curve, b.model, b.level);
-  });
+  bar.finish();
+  std::vector<std::string> order;
+  for (const NoiseSweep& sw : plan.sweeps) order.push_back(sw.model);
+  sortRobustnessRows(rows, order);
   return rows;
 }
 

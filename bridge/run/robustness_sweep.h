@@ -24,6 +24,7 @@ struct RobustnessSettings {
   int seeds = 5;                    ///< run seeds 1..seeds per level (--seeds), >= 1.
   std::string out;                  ///< OUT.
   bool resume = false;  ///< keep runs with a summary.json, resume the others (--resume).
+  std::string command;  ///< the command line as given, for the report's settings table.
 };
 
 /// One eval run of a curve: the swept model at a level (every other model off), one run seed.
@@ -59,6 +60,10 @@ NoiseConfig robustnessNoise(const NoiseConfig& base, const RobustnessRun& run);
 /// The folder of a run: OUT/runs/<mode>-<robot name>/<levelName(model, level)>/seed-<seed>.
 std::string robustnessRunDir(const std::string& out, const std::string& mode,
                              const std::string& robot_name, const RobustnessRun& run);
+
+/// The settings table of the plan's report: agent, worlds, episodes, modes, robots, seeds, the
+/// noise profile and each sweep's levels with their physical scales (noiseScales of `base`).
+RobustnessInfo robustnessInfo(const RobustnessPlan& plan);
 
 /// Runs one eval run into `dir` (runEvaluation, or a rank's share of it under MPI).
 using RobustnessRunner =

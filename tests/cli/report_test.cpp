@@ -207,23 +207,56 @@ TEST_F(ReportCli, ValidateReportDrawsTheVerdictMapsOverTheMesh) {
   EXPECT_EQ(srcs, std::vector<std::string>{"images/house_0001_fetch.png"});
 }
 
-TEST_F(ReportCli, RobustnessReportHasTheTableAndEveryPlot) {
-  fs::create_directories(path("rob/plots"));
-  std::ofstream(path("rob/robustness.csv")) << "noise,level,success\n"
-                                               "odometry,0.1,0.75\n"
-                                               "\"a, b\",0.2,0.5\n";
-  std::ofstream(path("rob/robustness.json")) << "{}\n";
-  for (const char* name : {"success.png", "spl.png"}) {
-    ASSERT_TRUE(cv::imwrite(path("rob/plots/") + name,
-                            cv::Mat(120, 160, CV_8UC3, cv::Scalar(200, 100, 50))));
-  }
-  const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("rob")));
+TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScrolling) {
+  // A small sweep: its report is written by `robustness` and again by `report`.
+  auto r = runCommand(nb() + " robustness --quiet --world " + shellQuote(kWorlds + "/house_0001") +
+                      " --episode-set val_seen_r2r --max-episodes 3 --agent oracle --mode "
+                      "physics --robot " +
+                      shellQuote(kRobots + "/vlnce.yaml") +
+                      " --sweep localisation=2 --seeds 1 --out " + shellQuote(path("rob")));
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string html = readFileText(path("rob/report/index.html"));
+  EXPECT_TRUE(fs::exists(path("rob/report/index.html")));
+  r = runCommand(nb() + " report --quiet " + shellQuote(path("rob")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path report = path("rob/report");
+  const std::string html = readFileText((report / "index.html").string());
   expectBalanced(html);
-  EXPECT_THAT(html, HasSubstr("<td>odometry</td><td>0.1</td><td>0.75</td>"));
-  EXPECT_THAT(html, HasSubstr("<td>a, b</td>"));
-  EXPECT_EQ(expectImagesArePngs(path("rob/report"), html).size(), 2u);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_THAT(html, HasSubstr("<h3>Settings</h3>"));
+  EXPECT_THAT(html, HasSubstr("<h3>physics/vlnce</h3>"));
+  std::vector<std::string> srcs;
+  const std::regex img("<img [^>]*src=\"([^\"]+)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), img); it != std::sregex_iterator();
+       ++it) {
+    const std::string src = (*it)[1];
+    srcs.push_back(src);
+    EXPECT_FALSE(fs::path(src).is_absolute()) << src;
+    EXPECT_EQ(readFileText((report / src).string()).rfind("<?xml", 0), 0u) << src;
+  }
+  EXPECT_EQ(srcs.size(), 5u);  // success, SPL, nDTW, collisions, navigation error
+
+  const std::string browser = chromium();
+  if (browser.empty()) {
+    GTEST_SKIP() << "chromium is not installed: the page was checked structurally only";
+  }
+  // After load: every image decoded, and no horizontal scroll at 1400 px.
+  std::string check = html;
+  check.replace(check.rfind("</body>"), 7,
+                "<script>window.addEventListener('load', () => { document.body.setAttribute("
+                "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
+                "0) ? 'loaded' : 'missing'); document.body.setAttribute('data-scroll', "
+                "document.documentElement.scrollWidth > document.documentElement.clientWidth ? "
+                "'horizontal ' + document.documentElement.scrollWidth + ' > ' + "
+                "document.documentElement.clientWidth : 'none'); });</script></body>");
+  std::ofstream(report / "check.html") << check;
+  const auto dom =
+      runCommand(browser +
+                 " --headless --no-sandbox --disable-gpu --allow-file-access-from-files "
+                 "--window-size=1400,2400 --virtual-time-budget=10000 --dump-dom " +
+                 shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
+  ASSERT_EQ(dom.status, 0) << dom.output;
+  EXPECT_THAT(dom.output, HasSubstr("data-images=\"loaded\""));
+  EXPECT_THAT(dom.output, HasSubstr("data-scroll=\"none\""));
 }
 
 TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {

@@ -74,15 +74,25 @@ TEST_F(RobustnessCli, LevelZeroIsEvalAndTheOracleDegradesWithNoise) {
   }
   EXPECT_LT(by_model.at("localisation").at(4.0)["success"]["mean"].get<double>(),
             none["success"]["mean"].get<double>());
-  for (const char* plot :
-       {"actuation_success", "actuation_ndtw", "localisation_spl", "localisation_collisions"}) {
-    const std::string png = path("rob/plots/") + plot + ".png";
-    ASSERT_TRUE(fs::exists(png)) << png;
-    EXPECT_EQ(readFileText(png).substr(1, 3), "PNG");
+  for (const char* plot : {"actuation_success", "actuation_ndtw", "localisation_spl",
+                           "localisation_navigation_error"}) {
+    const std::string svg = path("rob/plots/") + plot + ".svg";
+    ASSERT_TRUE(fs::exists(svg)) << svg;
+    EXPECT_THAT(readFileText(svg), HasSubstr("<svg xmlns=\"http://www.w3.org/2000/svg\""));
   }
+  // Kinematic collisions are 0 by construction: no plot.
+  EXPECT_FALSE(fs::exists(path("rob/plots/localisation_collisions.svg")));
   const std::string csv = readFileText(path("rob/robustness.csv"));
-  EXPECT_THAT(csv, HasSubstr("curve,model,level,seeds,episodes,success,success_lo,success_hi"));
+  EXPECT_EQ(csv.rfind("curve,model,level,seeds,episodes,success,success_lo,success_hi,", 0), 0u);
+  // The noise-free row first.
+  EXPECT_LT(csv.find("\nkinematic/vlnce,none,0,2,72,"), csv.find("\nkinematic/vlnce,actuation,"));
   EXPECT_THAT(csv, HasSubstr("kinematic/vlnce,localisation,4,2,72,"));
+  // The report: settings with the command as given, the run folders linked.
+  const std::string html = readFileText(path("rob/report/index.html"));
+  EXPECT_THAT(html, HasSubstr("<h3>Settings</h3>"));
+  EXPECT_THAT(html, HasSubstr("--sweep actuation=2,4 --sweep localisation=2,4 --seeds 2"));
+  EXPECT_THAT(html, HasSubstr("href=\"../runs/kinematic-vlnce/localisation-4/seed-2/\""));
+  EXPECT_THAT(html, HasSubstr("src=\"images/robustness_localisation_success.svg\""));
 }
 
 TEST_F(RobustnessCli, SameSeedsSameTablesAndResumeKeepsFinishedRuns) {
@@ -93,7 +103,11 @@ TEST_F(RobustnessCli, SameSeedsSameTablesAndResumeKeepsFinishedRuns) {
   r = runCommand(cmd + shellQuote(path("b")));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(readFileText(path("a/robustness.csv")), readFileText(path("b/robustness.csv")));
-  EXPECT_EQ(readFileText(path("a/robustness.json")), readFileText(path("b/robustness.json")));
+  // The JSON's rows are equal; its settings differ only in the command's --out.
+  const auto rowsOf = [&](const char* out) {
+    return parseJson(readFileText(path(out) + "/robustness.json"), "robustness.json").at("rows");
+  };
+  EXPECT_EQ(rowsOf("a"), rowsOf("b"));
   // The table differs from the noise-free level where noise was on.
   EXPECT_THAT(readFileText(path("a/robustness.csv")), HasSubstr("physics/vlnce,drift,2,2,72,"));
   // Without --resume an existing run folder is an error; with it, nothing is rerun.

@@ -25,8 +25,8 @@ if(navbridge_mpi AND NOT MPI_CXX_FOUND)
 endif()
 
 # The commands that run episodes (eval, merge, validate, robustness) share their set-up.
-add_library(navbridge_tool_run STATIC cmd_eval.cpp cmd_robustness.cpp cmd_validate.cpp
-                                      eval_setup.cpp mpi_session.cpp)
+add_library(navbridge_tool_run STATIC cmd_eval.cpp cmd_validate.cpp eval_setup.cpp
+                                      mpi_session.cpp)
 target_link_libraries(navbridge_tool_run PUBLIC navbridge_tool navbridge_run)
 navbridge_warnings(navbridge_tool_run)
 if(navbridge_mpi)
@@ -63,7 +63,9 @@ navbridge_command(sample addSample SOURCES cmd_sample.cpp LIBS navbridge_authori
 navbridge_command(eval addEval LIBS navbridge_tool_run)
 navbridge_command(merge addMerge LIBS navbridge_tool_run)
 navbridge_command(validate addValidate LIBS navbridge_tool_run)
-navbridge_command(robustness addRobustness LIBS navbridge_tool_run)
+# robustness also writes its plots and report (navbridge_report).
+navbridge_command(robustness addRobustness SOURCES cmd_robustness.cpp
+                  LIBS navbridge_tool_run navbridge_report)
 navbridge_command(map addMap SOURCES cmd_map.cpp LIBS navbridge_report)
 navbridge_command(report addReport SOURCES cmd_report.cpp LIBS navbridge_report)
 navbridge_command(train addTrain SOURCES cmd_train.cpp LIBS navbridge_train)

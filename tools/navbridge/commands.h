@@ -23,6 +23,11 @@ const CLI::Validator& seedDigits();
 
 using Command = std::function<int()>;
 
+/// This program's command line as `navbridge NAME ARGS...`, each argument quoted for /bin/sh
+/// where it needs it (for run settings a user can paste); set by runCommand before the command
+/// runs, empty before.
+const std::string& commandLine();
+
 /// One sub-command: `navbridge NAME ...` runs the program libexec/navbridge/navbridge-NAME
 /// (tools/navbridge/main.cpp), so each command loads only the libraries it uses.
 struct CommandInfo {

@@ -19,6 +19,27 @@ const CLI::Validator& seedDigits() {
   return check;
 }
 
+namespace {
+
+std::string& commandLineStore() {
+  static std::string line;
+  return line;
+}
+
+std::string shellWord(const std::string& arg) {
+  const bool plain = !arg.empty() && arg.find_first_not_of(
+                                         "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                         "0123456789_./=:,+-@%") == std::string::npos;
+  if (plain) return arg;
+  std::string out = "'";
+  for (char c : arg) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+const std::string& commandLine() { return commandLineStore(); }
+
 int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, char** argv) {
   CLI::App app{info.help, std::string("navbridge ") + info.name};
   Command run = add(app);
@@ -32,6 +53,9 @@ int runCommand(const CommandInfo& info, Command (*add)(CLI::App&), int argc, cha
       return 2;
     }
   }
+  std::string& line = commandLineStore();
+  line = std::string("navbridge ") + info.name;
+  for (int i = 1; i < argc; ++i) line += " " + shellWord(argv[i]);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

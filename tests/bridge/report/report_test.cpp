@@ -14,6 +14,7 @@
 
 #include "bridge/episode/record.h"
 #include "bridge/run/evaluation.h"
+#include "bridge/run/robustness.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
@@ -177,24 +178,42 @@ TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">&lt;other&gt;</td><td>4</td><td>1</td>"));
 }
 
-TEST_F(Report, ARobustnessReportHasTheEscapedTableAndEveryPlot) {
+TEST_F(Report, ARobustnessReportEscapesNamesAndDrawsSvgPlots) {
+  RobustnessRow row;
+  row.curve = "physics/<odd> & robot";
+  row.seeds = 1;
+  row.episodes = 4;
+  for (const auto& m : robustnessMetrics()) row.metrics[m] = {0.5, 0.25, 0.75};
+  std::vector<RobustnessRow> rows = {row, row};
+  rows[1].model = "drift";
+  rows[1].level = 2.0;
+  rows[0].model = "none";
+  writeRobustnessTable(rows, path("sweep"));
+  // Pictures of the older reports (PNG copies of plots/) do not come back.
   fs::create_directories(path("sweep/plots"));
-  std::ofstream(path("sweep/robustness.csv"))
-      << "profile,success\n\"drift, strong\",0.5\n<none>,1\n";
-  // Two plots (any PNG bytes will do: the report copies them).
-  const std::string png = "\x89PNG\r\n\x1a\n";
-  std::ofstream(path("sweep/plots/success.png"), std::ios::binary) << png;
-  std::ofstream(path("sweep/plots/spl.png"), std::ios::binary) << png;
-  std::ofstream(path("sweep/plots/notes.txt")) << "not a plot";
+  std::ofstream(path("sweep/plots/success.png"), std::ios::binary) << "\x89PNG\r\n\x1a\n";
   const std::string html = readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true}));
   EXPECT_THAT(html, HasSubstr("<h2>Robustness</h2>"));
-  EXPECT_THAT(html, HasSubstr("<th>profile</th><th>success</th>"));
-  EXPECT_THAT(html, HasSubstr("<td>drift, strong</td><td>0.5</td>"));
-  EXPECT_THAT(html, HasSubstr("<td>&lt;none&gt;</td>"));
+  EXPECT_THAT(html, HasSubstr("<h3>physics/&lt;odd&gt; &amp; robot</h3>"));
+  EXPECT_THAT(html, HasSubstr(">0.500 ± 0.250</td>"));
+  EXPECT_THAT(html, HasSubstr("title=\"95 % interval [0.250, 0.750]\""));
   const auto sources = imageSources(html);
-  EXPECT_EQ(sources, (std::vector<std::string>{"images/robustness_spl.png",
-                                               "images/robustness_success.png"}));
-  for (const std::string& src : sources) EXPECT_TRUE(isPng(path("sweep/report/" + src)));
+  ASSERT_EQ(sources.size(), 5u);  // success, SPL, nDTW, collisions (physics), NE
+  EXPECT_EQ(sources.front(), "images/robustness_drift_success.svg");
+  for (const std::string& src : sources) {
+    const std::string svg = readFileText(path("sweep/report/" + src));
+    EXPECT_THAT(svg, HasSubstr("physics/&lt;odd&gt; &amp; robot")) << src;
+  }
+  // A robustness.json without settings (an older navbridge): the report says so.
+  Json j = parseJson(readFileText(path("sweep/robustness.json")), "robustness.json");
+  j.erase("settings");
+  std::ofstream(path("sweep/robustness.json")) << j.dump();
+  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true})),
+              HasSubstr("not recorded"));
+  // A folder with only a CSV (before robustness.json) says what is missing.
+  fs::remove(path("sweep/robustness.json"));
+  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true})),
+              HasSubstr("no robustness.json"));
 }
 
 TEST_F(Report, AMalformedSummaryNamesTheFile) {

@@ -167,10 +167,11 @@ TEST_F(RunRobustness, RunsThePlanInOrderAndAggregatesEachLevel) {
     EXPECT_FALSE(fake.calls[k].progress);  // quiet
   }
 
-  // One row per (model, level), sorted: actuation 2 and 4, drift 1, none 0.
+  // One row per (model, level) in table order: the noise-free row first, then the sweeps in
+  // --sweep order, each by level.
   ASSERT_EQ(rows.size(), 4u);
   const std::vector<std::pair<std::string, double>> keys = {
-      {"actuation", 2.0}, {"actuation", 4.0}, {"drift", 1.0}, {"none", 0.0}};
+      {"none", 0.0}, {"actuation", 2.0}, {"actuation", 4.0}, {"drift", 1.0}};
   for (std::size_t k = 0; k < rows.size(); ++k) {
     SCOPED_TRACE(k);
     EXPECT_EQ(rows[k].curve, "kinematic/vlnce");
@@ -178,6 +179,9 @@ TEST_F(RunRobustness, RunsThePlanInOrderAndAggregatesEachLevel) {
     EXPECT_EQ(rows[k].level, keys[k].second);
     EXPECT_EQ(rows[k].seeds, 2);
     EXPECT_EQ(rows[k].episodes, 2);
+    EXPECT_EQ(rows[k].runs.size(), 2u);
+    EXPECT_EQ(rows[k].runs.back(),
+              "runs/kinematic-vlnce/" + levelName(keys[k].first, keys[k].second) + "/seed-2");
     // Each episode's mean over the two seeds: 0.75 / (1 + level).
     EXPECT_DOUBLE_EQ(rows[k].metrics.at("success").mean, 0.75 / (1.0 + keys[k].second));
   }
@@ -186,6 +190,7 @@ TEST_F(RunRobustness, RunsThePlanInOrderAndAggregatesEachLevel) {
   EXPECT_THAT(text, ::testing::StartsWith("curve "));
   EXPECT_THAT(text,
               HasSubstr("\nkinematic/vlnce        none                0   0.750 [0.750, 0.750]"));
+  EXPECT_LT(text.find(" none "), text.find(" actuation "));
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 5);
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "bridge/episode/record.h"
@@ -87,6 +88,75 @@ TEST_F(RobustnessLevels, TableFilesHoldEveryRowAndMetric) {
   const Json j = parseJson(readFileText(path("out") + "/robustness.json"), "robustness.json");
   ASSERT_TRUE(j.is_array() || j.is_object());
   EXPECT_THAT(j.dump(), HasSubstr("\"discrete_ndtw\""));
+}
+
+TEST_F(RobustnessLevels, TheJsonTableReadsBackWithItsSettingsAndRunFolders) {
+  RobustnessRow row = aggregateLevel({seedRun("s1", {1, 0, 1})}, 100, 1);
+  row.curve = "physics/vlnce";
+  row.model = "localisation";
+  row.level = 2.0;
+  row.runs = {"runs/physics-vlnce/localisation-2/seed-1"};
+  RobustnessInfo info;
+  info.agent = "oracle";
+  info.worlds = {"worlds/house_0001"};
+  info.modes = {"physics"};
+  info.seeds = 1;
+  info.command = "navbridge robustness --sweep localisation=2";
+  info.sweeps = {{"localisation", {0, 2}, noiseScales(locobotNoise(), "localisation")}};
+  writeRobustnessTable({row}, path("out"), info);
+  const RobustnessTable t = readRobustnessTable(path("out"));
+  ASSERT_TRUE(t.has_info);
+  EXPECT_EQ(t.info.agent, "oracle");
+  EXPECT_EQ(t.info.worlds, info.worlds);
+  EXPECT_EQ(t.info.command, info.command);
+  ASSERT_EQ(t.info.sweeps.size(), 1u);
+  EXPECT_EQ(t.info.sweeps[0].levels, (std::vector<double>{0, 2}));
+  EXPECT_DOUBLE_EQ(t.info.sweeps[0].scales[0].per_level, 0.2);
+  ASSERT_EQ(t.rows.size(), 1u);
+  EXPECT_EQ(t.rows[0].runs, row.runs);
+  EXPECT_EQ(t.rows[0].metrics.at("success").mean, row.metrics.at("success").mean);
+  EXPECT_EQ(t.rows[0].metrics.at("success").lo, row.metrics.at("success").lo);
+  // The CSV keeps full precision: 2/3, not 0.666667.
+  EXPECT_THAT(readFileText(path("out") + "/robustness.csv"), HasSubstr("0.6666666666666666"));
+  const Json j = parseJson(readFileText(path("out") + "/robustness.json"), "robustness.json");
+  EXPECT_EQ(j["rows"][0]["noise"], "σ x,y 0.4 m, σ yaw 10°");
+}
+
+TEST(RobustnessTable, RowsSortBaselineFirstThenModelsInSweepOrder) {
+  std::vector<RobustnessRow> rows;
+  for (const auto& [curve, model, level] :
+       std::vector<std::tuple<std::string, std::string, double>>{
+           {"physics/a", "actuation", 2},
+           {"kinematic/a", "localisation", 1},
+           {"kinematic/a", "none", 0},
+           {"kinematic/a", "actuation", 1},
+           {"kinematic/a", "localisation", 0.5},
+           {"physics/a", "none", 0}}) {
+    RobustnessRow r;
+    r.curve = curve;
+    r.model = model;
+    r.level = level;
+    rows.push_back(r);
+  }
+  sortRobustnessRows(rows, {"localisation", "actuation"});
+  std::vector<std::string> order;
+  for (const auto& r : rows) order.push_back(r.curve + " " + levelName(r.model, r.level));
+  EXPECT_EQ(order,
+            (std::vector<std::string>{"kinematic/a none-0", "kinematic/a localisation-0.5",
+                                      "kinematic/a localisation-1", "kinematic/a actuation-1",
+                                      "physics/a none-0", "physics/a actuation-2"}));
+}
+
+TEST(NoiseScales, ThePhysicalMagnitudesOfEachModelAtALevel) {
+  const NoiseConfig base = locobotNoise();
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "localisation"), 2.0), "σ x,y 0.4 m, σ yaw 10°");
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "actuation"), 1.0),
+            "σ along/step 0.077 m, σ yaw/step 3.61°");
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "drift"), 2.0), "drift 9.2°/m");
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "start"), 1.0), "radius 0.5 m, σ yaw 10°");
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "slip"), 0.5), "σ velocity 2.5 %");
+  EXPECT_EQ(noiseLevelText(noiseScales(base, "slip"), 0.0), "no noise");
+  EXPECT_THROW(noiseScales(base, "wind"), InputError);
 }
 
 }  // namespace
