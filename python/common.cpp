@@ -1,6 +1,7 @@
 #include "python/common.h"
 
 #include "sim/core/error.h"
+#include "sim/core/json_input.h"
 
 namespace navbridge::python {
 
@@ -12,7 +13,9 @@ void registerExceptions(py::module_& m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const InputError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      // Python decodes the message as UTF-8: bytes from a bad input are escaped, never a
+      // UnicodeDecodeError in place of the error.
+      PyErr_SetString(PyExc_ValueError, escapeInvalidUtf8(e.what()).c_str());
     }
   });
 }

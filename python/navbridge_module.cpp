@@ -1,9 +1,11 @@
 // The `navbridge` Python module: worlds and robots, the bridge step by step (EmbodiedSession),
 // evaluation runs and their results, scoring, and the DAgger expert. docs/python.md.
 
+#include <fmt/format.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -124,6 +126,16 @@ class Session {
  public:
   Session(const Worlds& worlds, const std::string& scan, int max_actions, double localise_radius_m)
       : worlds_(worlds.worlds) {
+    if (max_actions < 1 || max_actions > 10000) {
+      throw InputError(
+          "Session", "max_actions",
+          "must be 1 to 10000 actions per episode, got " + std::to_string(max_actions));
+    }
+    if (!(std::isfinite(localise_radius_m) && localise_radius_m > 0.0 &&
+          localise_radius_m <= 100.0)) {
+      throw InputError("Session", "localise_radius_m",
+                       fmt::format("must be in (0, 100] m, got {}", localise_radius_m));
+    }
     bridge::BridgeConfig cfg;
     cfg.mode = worlds.mode;
     cfg.max_actions = max_actions;

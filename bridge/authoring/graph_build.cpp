@@ -47,9 +47,10 @@ void validateGraphBuildConfig(const GraphBuildConfig& c, const std::string& sour
   positive(c.max_edge_m, "--max-edge");
   positive(c.max_dz_m, "--max-dz");
   positive(c.clearance_ref_m, "--clearance-ref");
-  if (!(std::isfinite(c.node_clearance_m) && c.node_clearance_m >= 0.0)) {
+  if (!(std::isfinite(c.node_clearance_m) && c.node_clearance_m >= 0.0 &&
+        c.node_clearance_m <= 10.0)) {
     throw InputError(source, "--node-clearance",
-                     fmt::format("expected a number >= 0, got {}", c.node_clearance_m));
+                     fmt::format("expected a number in [0, 10] m, got {}", c.node_clearance_m));
   }
   if (!(std::isfinite(c.arrival_tolerance_m) && c.arrival_tolerance_m >= 0.0 &&
         c.arrival_tolerance_m <= 1.0)) {

@@ -139,11 +139,8 @@ class ConnectivityReader : public nlohmann::json_sax<Json> {
   }
   bool parse_error(std::size_t position, const std::string&,
                    const nlohmann::detail::exception& ex) override {
-    std::string what = ex.what();
-    const auto pos = what.find(": ");
-    if (pos != std::string::npos) what = what.substr(pos + 2);
     throw InputError(source_, lineColumn(text_, position == 0 ? 0 : position - 1),
-                     "malformed JSON: " + what);
+                     "malformed JSON: " + jsonErrorMessage(ex.what(), true));
   }
 
  private:

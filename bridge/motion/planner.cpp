@@ -183,7 +183,7 @@ PlannerConfig loadPlannerConfig(const std::string& path) {
   for (const yaml::Entry& entry : yaml::entries(root, path)) {
     const std::string& key = entry.key;
     const YAML::Node& v = entry.value;
-    auto number = [&](double lo) { return yaml::number(v, path, key, lo); };
+    auto number = [&](double lo, double hi) { return yaml::number(v, path, key, lo, hi); };
     if (key == "algorithm") {
       const std::string name = yaml::string(v, path, key);
       bool known = false;
@@ -199,15 +199,15 @@ PlannerConfig loadPlannerConfig(const std::string& path) {
     } else if (key == "max_iterations") {
       c.max_iterations = static_cast<int>(yaml::integer(v, path, key, 1, 1000000000));
     } else if (key == "max_time_s") {
-      c.max_time_s = number(0.0);
+      c.max_time_s = number(0.0, 86400.0);
     } else if (key == "resolution_m") {
-      c.resolution_m = number(0.005);
+      c.resolution_m = number(0.005, 1.0);
     } else if (key == "bounds_margin_m") {
-      c.bounds_margin_m = number(0.0);
+      c.bounds_margin_m = number(0.0, 100.0);
     } else if (key == "goal_snap_m") {
-      c.goal_snap_m = number(0.0);
+      c.goal_snap_m = number(0.0, 10.0);
     } else if (key == "start_snap_m") {
-      c.start_snap_m = number(0.0);
+      c.start_snap_m = number(0.0, 10.0);
     } else {
       throw InputError(path, key,
                        "unknown key (accepted: algorithm, max_iterations, max_time_s, "

@@ -288,7 +288,7 @@ std::vector<Trajectory> loadTrajectories(const std::string& path) {
     try {
       j = Json::parse(line);
     } catch (const Json::parse_error& e) {
-      throw InputError(path, where, std::string("malformed JSON: ") + e.what());
+      throw InputError(path, where, "malformed JSON: " + jsonErrorMessage(e.what(), true));
     }
     const JsonCursor c(j, path, where);
     c.expectObject();

@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -111,6 +112,10 @@ std::string readFileText(const std::string& path) {
 }
 
 std::string readFileText(const std::string& path, std::size_t max_decompressed_bytes) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path, "", "is a directory, expected a file");
+  }
   if (endsWith(path, ".gz")) return readGzip(path, max_decompressed_bytes);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open file");
@@ -118,6 +123,21 @@ std::string readFileText(const std::string& path, std::size_t max_decompressed_b
   ss << in.rdbuf();
   if (in.bad()) throw InputError(path, "", "read error");
   return ss.str();
+}
+
+std::string jsonErrorMessage(const std::string& what, bool parse_error) {
+  std::string out = what;
+  if (parse_error) {
+    const auto pos = out.find(": ");
+    if (pos != std::string::npos) out = out.substr(pos + 2);
+  }
+  for (auto tag = out.find("[json.exception."); tag != std::string::npos;
+       tag = out.find("[json.exception.", tag)) {
+    const auto end = out.find("] ", tag);
+    if (end == std::string::npos) break;
+    out.erase(tag, end + 2 - tag);
+  }
+  return escapeInvalidUtf8(out);
 }
 
 Json parseJson(const std::string& text, const std::string& source) {
@@ -138,18 +158,11 @@ Json parseJson(const std::string& text, const std::string& source) {
         ++col;
       }
     }
-    std::string what = e.what();
-    // nlohmann's message starts with "[json.exception.parse_error.101] parse error at ...".
-    const auto pos = what.find(": ");
-    if (pos != std::string::npos) what = what.substr(pos + 2);
     throw InputError(source, "line " + std::to_string(line) + ", column " + std::to_string(col),
-                     "malformed JSON: " + what);
+                     "malformed JSON: " + jsonErrorMessage(e.what(), true));
   } catch (const Json::exception& e) {
     // Other parser errors (a number too large for a double) carry no position.
-    std::string what = e.what();
-    const auto pos = what.find("] ");
-    if (pos != std::string::npos) what = what.substr(pos + 2);
-    throw InputError(source, "", "malformed JSON: " + what);
+    throw InputError(source, "", "malformed JSON: " + jsonErrorMessage(e.what(), false));
   }
 }
 
@@ -174,15 +187,11 @@ std::vector<Json> parseJsonLines(const std::string& text, const std::string& sou
     try {
       docs.push_back(Json::parse(line));
     } catch (const Json::parse_error& e) {
-      std::string what = e.what();
-      const auto pos = what.find(": ");
-      if (pos != std::string::npos) what = what.substr(pos + 2);
-      throw InputError(source, "line " + std::to_string(line_no), "malformed JSON: " + what);
+      throw InputError(source, "line " + std::to_string(line_no),
+                       "malformed JSON: " + jsonErrorMessage(e.what(), true));
     } catch (const Json::exception& e) {
-      std::string what = e.what();
-      const auto pos = what.find("] ");
-      if (pos != std::string::npos) what = what.substr(pos + 2);
-      throw InputError(source, "line " + std::to_string(line_no), "malformed JSON: " + what);
+      throw InputError(source, "line " + std::to_string(line_no),
+                       "malformed JSON: " + jsonErrorMessage(e.what(), false));
     }
   });
   if (docs.empty()) throw InputError(source, "", "empty file, expected JSON lines");

@@ -36,6 +36,11 @@ bool validUtf8(std::string_view text);
 /// can go into a message or a JSON record. Well-formed text is returned unchanged.
 std::string escapeInvalidUtf8(std::string_view text);
 
+/// A JSON library message for users: without nlohmann's "[json.exception.NAME.ID] " tags and,
+/// for a parse error (`parse_error`), its "parse error at line L, column C: " lead (callers
+/// give the position themselves), with invalid UTF-8 escaped (the message quotes what it read).
+std::string jsonErrorMessage(const std::string& what, bool parse_error);
+
 /// Throws InputError(source, field, "invalid UTF-8 ...") unless `text` is well-formed UTF-8.
 void requireUtf8(std::string_view text, const std::string& source, const std::string& field);
 

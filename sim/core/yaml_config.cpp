@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "sim/core/error.h"
+#include "sim/core/json_input.h"
 
 namespace navbridge::yaml {
 
@@ -45,12 +46,7 @@ YAML::Node parseMapping(const std::string& text, const std::string& source, cons
 }
 
 YAML::Node loadMapping(const std::string& path, const std::string& what, bool empty_ok) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(path, "", "cannot read file");
-  return parseMapping(text.str(), path, what, empty_ok);
+  return parseMapping(readFileText(path), path, what, empty_ok);
 }
 
 std::vector<Entry> entries(const YAML::Node& node, const std::string& source,

@@ -2,7 +2,7 @@
 # libexec/navbridge/navbridge-NAME, linked with the libraries that command uses and no others.
 
 # Option parsing and error handling that every command program shares.
-add_library(navbridge_tool STATIC run_command.cpp world_source.cpp)
+add_library(navbridge_tool STATIC output_file.cpp run_command.cpp world_source.cpp)
 target_link_libraries(navbridge_tool PUBLIC navbridge_core CLI11::CLI11 fmt::fmt)
 navbridge_warnings(navbridge_tool)
 

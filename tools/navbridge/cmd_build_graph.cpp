@@ -21,6 +21,7 @@
 #include "sim/scene.h"
 #include "tools/navbridge/build_graph_options.h"
 #include "tools/navbridge/commands.h"
+#include "tools/navbridge/output_file.h"
 
 namespace navbridge::tools {
 
@@ -198,6 +199,11 @@ Command addBuildGraph(CLI::App& app) {
       "spanning tree of the first term, as MARVAL built its Gibson graphs. The same inputs and\n"
       "seed give the same bytes. See docs/build-graph.md.");
   return [o] {
+    const auto is_graph = [](const std::string& path) {
+      return bridge::loadConnectivityFile(path) != nullptr;
+    };
+    checkReplaceable(o->out, "--out", "a connectivity file", is_graph);
+    if (!o->map.empty()) checkReplaceable(o->map, "--map", "a PNG image", isPngFile);
     const BuiltSceneGraph built = buildSceneGraph(o->scene, o->up, o->build);
     const std::string text = bridge::writeConnectivity(built.graph.records);
     std::ofstream out(o->out, std::ios::binary | std::ios::trunc);

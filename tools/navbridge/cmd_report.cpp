@@ -19,9 +19,12 @@ Command addReport(CLI::App& app) {
                  "World folders for the maps, where summary.json names none (repeatable)");
   app.add_option("--robot", o->report.robot,
                  "Robot body bounding the maps' slice, where summary.json names none");
-  app.add_option("--worst", o->report.worst, "Worst episodes shown with maps")->default_val(6);
+  app.add_option("--worst", o->report.worst, "Worst episodes shown with maps")
+      ->default_val(6)
+      ->check(CLI::Range(0, 1000));
   app.add_option("--max-rows", o->report.max_rows, "Rows of the all-episodes table")
-      ->default_val(500);
+      ->default_val(500)
+      ->check(CLI::Range(0, 10000000));
   app.add_flag("--quiet", o->report.quiet, "No progress bar");
   app.footer(
       "Writes RUN_DIR/report/index.html and report/images/: static, no scripts, no network.\n"

@@ -8,9 +8,11 @@
 #include <string>
 
 #include "bridge/authoring/worldgen/episode_sampler.h"
+#include "bridge/graph/episodes.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
 #include "tools/navbridge/commands.h"
+#include "tools/navbridge/output_file.h"
 
 namespace navbridge::tools {
 
@@ -38,7 +40,8 @@ Command addSample(CLI::App& app) {
   app.add_option("--out", opt->out, "Episode file to write (R2R JSON or RxR guide JSON)")
       ->required();
   app.add_option("--first-id", opt->first_id, "Path id of the first path; the rest count up")
-      ->default_val(0);
+      ->default_val(0)
+      ->check(CLI::Range(0, 1000000000));
   app.add_option("--split", opt->split, "The RxR records' split field")->default_val("train");
   app.add_option("--language", opt->language, "The RxR records' language field")
       ->default_val("en-US");
@@ -70,6 +73,8 @@ Command addSample(CLI::App& app) {
         config.style == bridge::worldgen::EpisodeStyle::kRxr
             ? bridge::worldgen::rxrJsonText(episodes, *world.graph, opt->language)
             : bridge::worldgen::r2rJsonText(episodes, *world.graph);
+    checkReplaceable(opt->out, "--out", "an episode file",
+                     [](const std::string& path) { return !bridge::loadEpisodes(path).empty(); });
     std::ofstream out(opt->out, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(opt->out, "", "cannot open the file for writing");
     out << text;

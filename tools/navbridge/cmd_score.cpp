@@ -94,7 +94,7 @@ Command addScore(CLI::App& app) {
   app.add_option("--success-distance", opt->success_distance,
                  "Success threshold d_th in metres (NE < d_th); also the nDTW/CLS normaliser")
       ->default_val(3.0)
-      ->check(CLI::PositiveNumber);
+      ->check(finiteIn(0.001, 1000.0));
   app.footer(
       "Metrics (spec/VLN-FORMATS.md): distances are shortest paths on the graph (3-D edge\n"
       "lengths). success = NE < 3 m; spl uses the shortest start-goal distance (official R2R),\n"

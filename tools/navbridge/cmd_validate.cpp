@@ -22,7 +22,8 @@ Command addValidate(CLI::App& app) {
   app.add_flag("--directed", o->directed, "Validate every edge in both directions");
   app.add_option("--threads", o->threads,
                  "Worker threads (0: all cores; results do not depend on it)")
-      ->default_val(0);
+      ->default_val(0)
+      ->check(threadCount());
   app.add_option("--out", o->out, "Output folder: edges.jsonl, episodes.jsonl, summary.json")
       ->required();
   app.add_flag("--quiet", o->quiet, "No progress bar");

@@ -20,6 +20,12 @@ namespace navbridge::tools {
 /// A CLI11 check for a seed option: digits only, so that "-1" is refused instead of becoming
 /// 2^64 - 1 (CLI11's conversion for an unsigned option).
 const CLI::Validator& seedDigits();
+/// A CLI11 check for a number option: finite (CLI11's own ranges let "nan" through) and in
+/// [lo, hi].
+CLI::Validator finiteIn(double lo, double hi);
+/// A CLI11 check for a --threads option: 0 (all cores) to kMaxThreads.
+const CLI::Validator& threadCount();
+inline constexpr unsigned kMaxThreads = 256;
 
 using Command = std::function<int()>;
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <string>
 #include <thread>
@@ -43,7 +44,9 @@ void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
   app.add_option("--seed", o.seed, "Run seed (every draw is seeded from it and the episode id)")
       ->default_val(1)
       ->check(seedDigits());
-  app.add_option("--max-episodes", o.max_episodes, "Run at most this many episodes (of a shard)");
+  app.add_option("--max-episodes", o.max_episodes,
+                 "Run at most this many episodes (of a shard; default all)")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
   app.add_option("--max-actions", o.max_actions, "Agent actions per episode before it is stopped")
       ->default_val(30);
   app.add_option("--threads", o.threads,

@@ -1,6 +1,9 @@
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
@@ -16,6 +19,38 @@ const CLI::Validator& seedDigits() {
         return "";
       },
       "UINT64");
+  return check;
+}
+
+CLI::Validator finiteIn(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0.0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != text.size() || !std::isfinite(v) || v < lo || v > hi) {
+          return fmt::format("expected a number in [{}, {}], got {}", lo, hi, text);
+        }
+        return "";
+      },
+      fmt::format("FLOAT in [{} - {}]", lo, hi));
+}
+
+const CLI::Validator& threadCount() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        const bool digits = !text.empty() && text.size() <= 9 &&
+                            text.find_first_not_of("0123456789") == std::string::npos;
+        if (!digits || std::stoul(text) > kMaxThreads) {
+          return fmt::format("expected 0 (all cores) to {} threads, got {}", kMaxThreads, text);
+        }
+        return "";
+      },
+      "UINT");
   return check;
 }
 

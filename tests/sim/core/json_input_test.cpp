@@ -54,6 +54,17 @@ TEST(JsonInput, SyntaxErrorsGiveLineAndColumn) {
                 parseJsonLines("{\"a\": " + std::string(100, '5') + "1e222}\n", "f.jsonl");
               }),
               HasSubstr("f.jsonl: line 1: malformed JSON: number overflow"));
+  // Messages carry no library tags and no invalid UTF-8 (Python decodes them as UTF-8).
+  const std::string tagged = inputErrorOf([] { parseJson("[1e400]", "f.json"); });
+  EXPECT_THAT(tagged, HasSubstr("number overflow parsing '1e400'"));
+  EXPECT_THAT(tagged, ::testing::Not(HasSubstr("json.exception")));
+  const std::string bad_utf8 = inputErrorOf([] { parseJson("[\"a\xff\xfe\"]", "f.json"); });
+  EXPECT_THAT(bad_utf8, HasSubstr("ill-formed UTF-8"));
+  EXPECT_EQ(escapeInvalidUtf8(bad_utf8), bad_utf8);
+  EXPECT_EQ(jsonErrorMessage("[json.exception.parse_error.101] parse error at line 1, column 2: "
+                             "x [json.exception.out_of_range.406] y",
+                             true),
+            "x y");
 }
 
 TEST(JsonInput, ReadsPlainAndGzipFiles) {
@@ -67,6 +78,8 @@ TEST(JsonInput, ReadsPlainAndGzipFiles) {
   std::remove(gz.c_str());
   EXPECT_THAT(inputErrorOf([] { readFileText("/nonexistent/x.json"); }),
               HasSubstr("/nonexistent/x.json: cannot open file"));
+  EXPECT_THAT(inputErrorOf([&] { readFileText(dir.string()); }),
+              HasSubstr("is a directory, expected a file"));
 }
 
 TEST(JsonInput, GzipFilesHaveADecompressedSizeLimit) {
