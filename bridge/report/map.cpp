@@ -64,17 +64,23 @@ MapEpisode mapEpisode(const EpisodeRecord& r) {
     e.trajectory_W.push_back(p.p_W);
     times.push_back(p.t_s);
   }
+  // The sample recorded at time t: the last one at or before it.
+  const auto sample_at = [&](double t) {
+    const auto it = std::upper_bound(times.begin(), times.end(), t + 1e-6);
+    const std::size_t k =
+        it == times.begin() ? 0 : static_cast<std::size_t>(it - times.begin()) - 1;
+    return e.trajectory_W[k];
+  };
   double t_end = 0.0;
   for (const ActionRecord& a : r.actions) {
     if (!a.planned_path.empty()) e.planned_paths.push_back(a.planned_path);
+    const double t_start = t_end;
     t_end += a.sim_time_s;
-    if (a.off_graph && !times.empty()) {
-      // The sample recorded at the action's end: the last one at or before its end time.
-      const auto it = std::upper_bound(times.begin(), times.end(), t_end + 1e-6);
-      const std::size_t k =
-          it == times.begin() ? 0 : static_cast<std::size_t>(it - times.begin()) - 1;
-      e.off_graph_W.push_back(e.trajectory_W[k]);
+    if (a.outcome != ActionOutcome::kReached && !times.empty()) {
+      e.failed_moves.push_back(
+          {a.target, sample_at(t_start), std::string(actionOutcomeName(a.outcome)), a.reason});
     }
+    if (a.off_graph && !times.empty()) e.off_graph_W.push_back(sample_at(t_end));
   }
   e.contacts = r.contact_points;
   const auto num = [](double v) {
@@ -112,6 +118,56 @@ MapEpisode mapEpisode(const EpisodeRecord& r) {
   if (!r.stop_reason.empty()) wrapped("stop: ", r.stop_reason);
   e.summary.push_back(fmt::format("contacts: {}", r.contacts));
   return e;
+}
+
+Eigen::AlignedBox2d episodeBounds(const MapEpisode& e, const NavGraph& graph,
+                                  double success_radius_m) {
+  Eigen::AlignedBox2d box;
+  const auto node = [&](const std::string& id) {
+    const auto ix = graph.find(id);
+    if (!ix) throw InputError(e.instr_id, "", "viewpoint " + id + " is not in the graph");
+    return Eigen::Vector2d(graph.floorPoint(*ix).head<2>());
+  };
+  for (const auto& id : e.reference_path) box.extend(node(id));
+  for (const auto& id : e.discrete_path) box.extend(node(id));
+  for (const auto& p : e.trajectory_W) box.extend(p.head<2>());
+  for (const auto& plan : e.planned_paths) {
+    for (const auto& p : plan) box.extend(p.head<2>());
+  }
+  for (const auto& f : e.failed_moves) {
+    box.extend(f.from_W.head<2>());
+    box.extend(node(f.target));
+  }
+  for (const auto& c : e.contacts) box.extend(c.p_W.head<2>());
+  for (const auto& p : e.off_graph_W) box.extend(p.head<2>());
+  if (!e.reference_path.empty()) {
+    const Eigen::Vector2d goal = node(e.reference_path.back());
+    box.extend(goal - Eigen::Vector2d::Constant(success_radius_m));
+    box.extend(goal + Eigen::Vector2d::Constant(success_radius_m));
+  }
+  return box;
+}
+
+bool autoCrop(const Eigen::AlignedBox2d& full_W, const Eigen::AlignedBox2d& episode_W,
+              double margin_m) {
+  if (episode_W.isEmpty() || full_W.isEmpty()) return false;
+  const Eigen::Vector2d m = Eigen::Vector2d::Constant(2.0 * margin_m);
+  const Eigen::Vector2d full = full_W.sizes() + m;
+  const Eigen::Vector2d cropped = episode_W.sizes() + m;
+  return (full.array() > MapOptions::kAutoCropRatio * cropped.array()).any();
+}
+
+Eigen::AlignedBox2d worldBounds(const World& world) {
+  Eigen::AlignedBox2d box;
+  if (world.scene) {
+    const auto& b = world.scene->bounds;
+    box = Eigen::AlignedBox2d(b.min().head<2>(), b.max().head<2>());
+  }
+  const NavGraph& g = *world.graph;
+  for (int i = 0; i < g.size(); ++i) {
+    if (g.included(i)) box.extend(g.floorPoint(i).head<2>());
+  }
+  return box;
 }
 
 MapEpisode parseMapEpisode(const std::string& json_line, const std::string& source) {

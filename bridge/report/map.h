@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "bridge/episode/runner.h"
 #include "bridge/world/world.h"
@@ -47,6 +48,8 @@ constexpr Rgb kLocalised{0, 110, 60};        ///< rings on the localised nodes (
 constexpr Rgb kOffGraph{255, 60, 0};         ///< crosses where an action ended off the graph
 constexpr Rgb kDroppedFloor{244, 150, 150};  ///< walkable floor build-graph dropped
 constexpr Rgb kDroppedLabel{150, 0, 0};
+constexpr Rgb kFailedMove{0, 160, 180};  ///< dashed: the target of a move that failed
+constexpr Rgb kFailedMoveLabel{0, 85, 100};
 }  // namespace map_colours
 
 /// A storey: its index (0 = ground) and floor height in W, m.
@@ -73,6 +76,19 @@ struct MapOptions {
   std::vector<int> floors;  ///< storey indices to draw; empty: all.
   bool labels = true;       ///< object and room labels.
   std::string title;        ///< the heading line; empty: the world's name.
+  /// The part of W (x, y) the panels show, grown by margin_m; unset: the scene's and the graph's
+  /// bounds. An episode's crop (episodeBounds).
+  std::optional<Eigen::AlignedBox2d> region_W;
+  /// Added to the shown part (x, y; empty by default), e.g. an episode's bounds on an uncropped
+  /// map so that its success circle is not clipped.
+  Eigen::AlignedBox2d include_W;
+
+  /// How writeEpisodeMap chooses the shown part: kAuto crops to the episode (autoCrop) when
+  /// the whole scene's panel would be more than kAutoCropRatio times as wide or as tall as the
+  /// cropped one; kOn always, kOff never.
+  enum class Crop { kAuto, kOn, kOff };
+  Crop crop = Crop::kAuto;
+  static constexpr double kAutoCropRatio = 2.0;
 
   /// The slice of `body`: from its step height to its height.
   static MapOptions fromBody(const sim::BodySpec& body);
@@ -90,6 +106,15 @@ struct MapEpisode {
   /// Where the body was when an action ended off the graph (localised to the nearest visible
   /// node beyond localise_radius): the trajectory sample at that action's end.
   std::vector<Eigen::Vector3d> off_graph_W;
+  /// An action that failed (outcome other than "reached"): the target the agent chose, where
+  /// the body was when the action began (the trajectory sample at its start), and why.
+  struct FailedMove {
+    std::string target;  ///< viewpoint id.
+    Eigen::Vector3d from_W = Eigen::Vector3d::Zero();
+    std::string outcome;  ///< actionOutcomeName(), e.g. "no-plan", "blocked".
+    std::string reason;   ///< the record's details, possibly empty.
+  };
+  std::vector<FailedMove> failed_moves;
   /// Lines for the map's notes: end, first failure, successes, navigation error, contacts.
   std::vector<std::string> summary;
 };
@@ -102,6 +127,35 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
 /// The record of `instr_id` in `episodes_jsonl`; throws InputError naming the file when absent.
 MapEpisode loadMapEpisode(const std::string& episodes_jsonl, const std::string& instr_id);
 
+/// The episode's extent in W (x, y): its reference path, discrete path, trajectory, planned
+/// paths, failed moves' targets, contacts, and the success circle of `success_radius_m` around
+/// the goal (the reference path's last node). Throws InputError for a viewpoint not in `graph`.
+Eigen::AlignedBox2d episodeBounds(const MapEpisode& episode, const NavGraph& graph,
+                                  double success_radius_m = 3.0);
+
+/// Whether writeEpisodeMap crops with options.crop == kAuto: `full_W` (the whole scene and
+/// graph) is more than MapOptions::kAutoCropRatio times as wide or as tall as `episode_W`, both
+/// grown by `margin_m` on every side. False when either is empty.
+bool autoCrop(const Eigen::AlignedBox2d& full_W, const Eigen::AlignedBox2d& episode_W,
+              double margin_m);
+
+/// The bounds (x, y) of `world`'s scene and graph: what an uncropped map shows, before margins.
+Eigen::AlignedBox2d worldBounds(const World& world);
+
+/// A rectangle of a map's picture in pixels: left column, top row, width, height.
+struct MapRect {
+  int x = 0;
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
+
+/// A label placed on a map: its text and its rectangle (the text's white outline included).
+struct MapLabel {
+  std::string text;
+  MapRect rect;
+};
+
 /// The colour of one graph edge (nodes by index), for edgeColours of drawGraph.
 struct MapEdgeColour {
   int from = -1;
@@ -111,8 +165,16 @@ struct MapEdgeColour {
 
 class TopDownMap;
 
+/// The map of one eval episode, as writeEpisodeMap draws it (the picture for tests and callers
+/// that add to it).
+std::unique_ptr<TopDownMap> episodeMap(const World& world, const MapEpisode& episode,
+                                       const MapOptions& options);
+
 /// The map of one eval episode: `world`'s sliced mesh, graph and the episode, its summary as
 /// notes, written to `png_path`. Without options.floors, only the storeys the episode visits.
+/// Without options.region_W, options.crop chooses between the episode's bounds (episodeBounds,
+/// with a margin of at least 1 m) and the whole world's (worldBounds, extended to the episode's);
+/// the success circle is inside either.
 void writeEpisodeMap(const World& world, const MapEpisode& episode, const MapOptions& options,
                      const std::string& png_path);
 
@@ -139,9 +201,12 @@ class TopDownMap {
   /// between storeys is drawn on both.
   void drawGraph(const NavGraph& graph, const std::vector<MapEdgeColour>& edge_colours = {},
                  const std::vector<std::pair<std::string, Rgb>>& edge_legend = {});
-  /// Draws an episode: reference path, planned paths, trajectory, the localised nodes (rings),
-  /// off-graph action ends (crosses), start, goal (with the success radius), contacts on top.
-  /// `graph` places the viewpoints. Throws InputError for a viewpoint not in the graph.
+  /// Draws an episode: reference path, planned paths, trajectory, failed moves (a dashed line
+  /// from where the body was to the target it tried, labelled with the outcome), the localised
+  /// nodes (rings), off-graph action ends (crosses), start, goal (with the success radius),
+  /// contacts on top. `graph` places the viewpoints. Throws InputError for a viewpoint not in
+  /// the graph. The panels show only what the constructor's options chose: set region_W or
+  /// include_W from episodeBounds() so that nothing is clipped (writeEpisodeMap does).
   void drawEpisode(const MapEpisode& episode, const NavGraph& graph, double success_radius_m = 3.0);
   /// Shades floor cells (their floor points; squares of cell_m) in `colour`, writes `label` at
   /// their mean point (nothing when empty) and adds `legend` to the legend's areas. For regions
@@ -150,6 +215,18 @@ class TopDownMap {
                  const std::string& label, const std::string& legend);
   /// Adds a line of text under the legend (episode outcome, metrics, ...).
   void addNote(const std::string& text);
+  /// The labels of the finished picture (rooms, objects, shaded cells, failed moves), where
+  /// they are. Each is placed at its spot or at the first of a few offsets around it where it
+  /// lies inside its panel and overlaps no label placed before it nor the start and goal
+  /// markers; one that fits nowhere is left out. Failed moves are placed first, then cells,
+  /// rooms, objects.
+  std::vector<MapLabel> placedLabels() const;
+  /// How many labels fitted nowhere and were left out.
+  int skippedLabels() const;
+
+  /// The map area of storey levels()[k] in the picture (below its title; x, y: left column, top
+  /// row).
+  MapRect panelArea(int k) const;
 
   int width() const;
   int height() const;

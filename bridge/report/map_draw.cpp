@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -24,6 +25,7 @@ constexpr int kPanelTitlePx = 24;
 constexpr int kLegendPx = 300;
 constexpr int kShift = 4;  // fixed-point bits of polygon vertices
 constexpr double kLevelBelowM = 0.5;
+constexpr double kCropMarginM = 1.0;  // around a cropped episode: room for the scale bar
 
 cv::Scalar bgr(const Rgb& c) { return cv::Scalar(c[2], c[1], c[0]); }
 
@@ -67,7 +69,26 @@ struct TopDownMap::Impl {
   std::vector<std::pair<std::string, Rgb>> legend_fill;  // swatches: areas
   std::vector<std::pair<std::string, Rgb>> legend_line;  // swatches: lines
   std::vector<std::pair<std::string, Rgb>> legend_dot;   // swatches: markers
+  std::vector<std::pair<std::string, Rgb>> legend_dash;  // swatches: dashed lines
   std::vector<std::string> notes;
+  // Labels are placed and drawn when the picture is finished, most important first, so that a
+  // failed move's label is never crowded out by the furniture's.
+  struct PendingLabel {
+    int priority = 0;  // lower first
+    int panel = 0;
+    cv::Point2d at;  // wanted centre, picture pixels
+    std::string text;
+    double scale = 0.4;
+    Rgb colour{0, 0, 0};
+  };
+  std::vector<PendingLabel> pending_labels;
+  std::vector<cv::Rect> keep_out;  // markers no label may cover
+  // The finished picture, made when first asked for after a change (at() reads it per pixel).
+  mutable cv::Mat finished_cache;
+  const cv::Mat& picture() const {
+    if (finished_cache.empty()) finished_cache = finished();
+    return finished_cache;
+  }
 
   cv::Point2d px(int panel, const Eigen::Vector2d& xy) const {
     return {static_cast<double>(panel * panel_w) + (xy.x() - box.min().x()) * px_per_m,
@@ -120,6 +141,7 @@ struct TopDownMap::Impl {
     const cv::Point2d c = px(p, p_W.head<2>()) - offset(p);
     cv::circle(roi, fixed(c), radius << kShift, bgr(fill), cv::FILLED, cv::LINE_AA, kShift);
     cv::circle(roi, fixed(c), radius << kShift, bgr(edge), 1, cv::LINE_AA, kShift);
+    keepOut(c + offset(p), radius + 1);
     if (!letter.empty()) {
       int base = 0;
       const cv::Size s = cv::getTextSize(letter, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1, &base);
@@ -130,16 +152,48 @@ struct TopDownMap::Impl {
     }
   }
   cv::Point2d offset(int p) const { return cv::Point2d(p * panel_w, kHeaderPx + kPanelTitlePx); }
-  void label(int p, const cv::Point2d& at, const std::string& text, double scale,
-             const Rgb& colour) {
-    int base = 0;
-    const cv::Size s = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &base);
-    cv::Point org(static_cast<int>(at.x) - s.width / 2, static_cast<int>(at.y) + s.height / 2);
-    const int x0 = p * panel_w;
-    org.x = std::clamp(org.x, x0 + 2, x0 + panel_w - s.width - 2);
-    cv::putText(canvas, text, org, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255), 3,
-                cv::LINE_AA);
-    cv::putText(canvas, text, org, cv::FONT_HERSHEY_SIMPLEX, scale, bgr(colour), 1, cv::LINE_AA);
+  void label(int p, const cv::Point2d& at, const std::string& text, double scale, const Rgb& colour,
+             int priority) {
+    pending_labels.push_back({priority, p, at, text, scale, colour});
+  }
+  void keepOut(const cv::Point2d& centre, int half) {
+    keep_out.emplace_back(static_cast<int>(std::floor(centre.x)) - half,
+                          static_cast<int>(std::floor(centre.y)) - half, 2 * half + 2,
+                          2 * half + 2);
+  }
+  // The scale bar's length in metres: the first of 1, 2, 5, ... m at least 70 pixels long.
+  double scaleBarM() const {
+    double bar_m = 1.0;
+    for (double c : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0}) {
+      bar_m = c;
+      if (c * px_per_m >= 70.0) break;
+    }
+    return bar_m;
+  }
+  cv::Rect scaleBarRect(int p) const {
+    const int len = static_cast<int>(std::lround(scaleBarM() * px_per_m));
+    return {p * panel_w + 10, kHeaderPx + kPanelTitlePx + panel_h - 20, len + 56, 16};
+  }
+  struct Placed {
+    const PendingLabel* label;
+    cv::Rect rect;
+  };
+  std::vector<Placed> placeLabels(int* skipped) const;
+  // A dashed segment: dashes of kDashPx, gaps of kGapPx, starting with a dash at `a`.
+  static constexpr double kDashPx = 9.0;
+  static constexpr double kGapPx = 6.0;
+  void dashed(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Rgb& colour,
+              int thickness) {
+    const double len_px = (b - a).head<2>().norm() * px_per_m;
+    const int pa = panelOf(a.z());
+    const int pb = panelOf(b.z());
+    for (double s0 = 0.0; s0 < len_px; s0 += kDashPx + kGapPx) {
+      const double s1 = std::min(len_px, s0 + kDashPx);
+      const Eigen::Vector3d u = a + (b - a) * (s0 / len_px);
+      const Eigen::Vector3d v = a + (b - a) * (s1 / len_px);
+      if (pa >= 0) segment(pa, u, v, colour, thickness);
+      if (pb >= 0 && pb != pa) segment(pb, u, v, colour, thickness);
+    }
   }
   void addLegend(std::vector<std::pair<std::string, Rgb>>& list, const std::string& name,
                  const Rgb& c) {
@@ -247,12 +301,12 @@ void TopDownMap::Impl::drawScene(const World& world) {
     const Eigen::Vector2d at(r.box.center().x(), r.box.max().y() - 0.25);
     std::string type = r.type;
     std::replace(type.begin(), type.end(), '_', ' ');
-    label(p, px(p, at), type, 0.42, {110, 110, 110});
+    label(p, px(p, at), type, 0.42, {110, 110, 110}, 2);
   }
   for (const auto& obj : world.objects) {
     const int p = panelOf(obj.center.z() - obj.size.z() / 2.0 + 0.05);
     if (p < 0) continue;
-    label(p, px(p, obj.center.head<2>()), obj.label, 0.36, {60, 35, 10});
+    label(p, px(p, obj.center.head<2>()), obj.label, 0.36, {60, 35, 10}, 3);
   }
 }
 
@@ -290,12 +344,8 @@ TopDownMap::TopDownMap(const World& world, const MapOptions& options)
                                    m.all_levels.size()));
     }
   }
-  const auto& b = world.scene->bounds;
-  m.box = Eigen::AlignedBox2d(b.min().head<2>(), b.max().head<2>());
-  const NavGraph& g = *world.graph;
-  for (int i = 0; i < g.size(); ++i) {
-    if (g.included(i)) m.box.extend(g.floorPoint(i).head<2>());
-  }
+  m.box = options.region_W && !options.region_W->isEmpty() ? *options.region_W : worldBounds(world);
+  m.box.extend(options.include_W);
   m.box.min() -= Eigen::Vector2d::Constant(options.margin_m);
   m.box.max() += Eigen::Vector2d::Constant(options.margin_m);
   const Eigen::Vector2d ext = m.box.sizes();
@@ -324,6 +374,7 @@ std::optional<Eigen::Vector2d> TopDownMap::pixel(const Eigen::Vector3d& p_W) con
 void TopDownMap::drawGraph(const NavGraph& graph, const std::vector<MapEdgeColour>& edge_colours,
                            const std::vector<std::pair<std::string, Rgb>>& edge_legend) {
   Impl& m = *impl_;
+  m.finished_cache.release();
   std::map<std::pair<int, int>, Rgb> colours;
   for (const auto& e : edge_colours)
     colours[{std::min(e.from, e.to), std::max(e.from, e.to)}] = e.colour;
@@ -345,8 +396,10 @@ void TopDownMap::drawGraph(const NavGraph& graph, const std::vector<MapEdgeColou
     const Eigen::Vector3d p = graph.floorPoint(i);
     const int panel = m.panelOf(p.z());
     if (panel < 0) continue;
-    cv::circle(m.canvas, m.fixed(m.px(panel, p.head<2>())), 3 << kShift,
+    // Into the panel's view: a node outside a cropped panel is not drawn.
+    cv::circle(m.panelRoi(panel), m.fixed(m.px(panel, p.head<2>()) - m.offset(panel)), 3 << kShift,
                bgr(map_colours::kGraphNode), cv::FILLED, cv::LINE_AA, kShift);
+    m.keepOut(m.px(panel, p.head<2>()), 3);
   }
   if (edge_legend.empty()) {
     m.addLegend(m.legend_line, "graph edge", map_colours::kGraphEdge);
@@ -358,6 +411,7 @@ void TopDownMap::drawGraph(const NavGraph& graph, const std::vector<MapEdgeColou
 
 void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double success_radius_m) {
   Impl& m = *impl_;
+  m.finished_cache.release();
   auto node = [&](const std::string& id) {
     const auto ix = graph.find(id);
     if (!ix) throw InputError(e.instr_id, "", "viewpoint " + id + " is not in the graph");
@@ -374,6 +428,42 @@ void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double 
   if (e.trajectory_W.size() >= 2) {
     m.polyline(e.trajectory_W, map_colours::kTrajectory, 3);
     m.addLegend(m.legend_line, "true trajectory", map_colours::kTrajectory);
+  }
+  // Failed moves: repeated tries of one target from one place with one outcome are one line.
+  struct Tried {
+    Eigen::Vector3d from_W;
+    Eigen::Vector3d to_W;
+    std::string outcome;
+    int count = 0;
+  };
+  std::vector<Tried> tried;
+  for (const auto& f : e.failed_moves) {
+    const Eigen::Vector3d to = node(f.target);
+    auto same = std::find_if(tried.begin(), tried.end(), [&](const Tried& t) {
+      return t.outcome == f.outcome && (t.to_W - to).norm() < 1e-9 &&
+             (t.from_W - f.from_W).norm() < 0.05;
+    });
+    if (same == tried.end()) {
+      tried.push_back({f.from_W, to, f.outcome, 1});
+    } else {
+      ++same->count;
+    }
+  }
+  for (const Tried& t : tried) {
+    m.dashed(t.from_W, t.to_W, map_colours::kFailedMove, 3);
+    const Eigen::Vector3d mid = 0.5 * (t.from_W + t.to_W);
+    const int p = m.panelOf(t.from_W.z());
+    if (p >= 0) {
+      // Just above the line's middle, so that the label leaves the dashes visible.
+      m.label(p, m.px(p, mid.head<2>()) - cv::Point2d(0, 11),
+              t.count > 1 ? fmt::format("{} x{}", t.outcome, t.count) : t.outcome, 0.4,
+              map_colours::kFailedMoveLabel, 0);
+    }
+  }
+  if (!tried.empty()) {
+    m.addLegend(m.legend_dash,
+                fmt::format("failed move to its target ({}), labelled", e.failed_moves.size()),
+                map_colours::kFailedMove);
   }
   for (std::size_t i = 1; i < e.discrete_path.size(); ++i) {
     const Eigen::Vector3d p = node(e.discrete_path[i]);
@@ -406,7 +496,7 @@ void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double 
       cv::Mat roi = m.panelRoi(p);
       cv::circle(roi, m.fixed(m.px(p, goal.head<2>()) - m.offset(p)),
                  static_cast<int>(std::lround(success_radius_m * m.px_per_m)) << kShift,
-                 bgr(map_colours::kGoal), 1, cv::LINE_AA, kShift);
+                 bgr(map_colours::kGoal), 2, cv::LINE_AA, kShift);
       m.addLegend(m.legend_line, fmt::format("success radius ({:g} m)", success_radius_m),
                   map_colours::kGoal);
     }
@@ -415,9 +505,10 @@ void TopDownMap::drawEpisode(const MapEpisode& e, const NavGraph& graph, double 
       const Eigen::Vector3d end = e.trajectory_W.back();
       const int q = m.panelOf(end.z());
       if (q >= 0) {
-        const cv::Point c = m.px(q, end.head<2>());
-        cv::rectangle(m.canvas, c - cv::Point(11, 11), c + cv::Point(11, 11),
+        const cv::Point c = m.px(q, end.head<2>()) - m.offset(q);
+        cv::rectangle(m.panelRoi(q), c - cv::Point(11, 11), c + cv::Point(11, 11),
                       bgr(map_colours::kTrajectory), 2);
+        m.keepOut(m.px(q, end.head<2>()), 12);
         m.addLegend(m.legend_dot, "final position (square)", map_colours::kTrajectory);
       }
     }
@@ -438,6 +529,7 @@ void TopDownMap::drawCells(const std::vector<Eigen::Vector3d>& cells_W, double c
                            const Rgb& colour, const std::string& label, const std::string& legend) {
   if (cells_W.empty()) return;
   Impl& m = *impl_;
+  m.finished_cache.release();
   const double h = 0.5 * cell_m;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& c : cells_W) {
@@ -454,23 +546,95 @@ void TopDownMap::drawCells(const std::vector<Eigen::Vector3d>& cells_W, double c
   mean /= static_cast<double>(cells_W.size());
   const int p = m.panelOf(mean.z());
   if (!label.empty() && p >= 0) {
-    m.label(p, m.px(p, mean.head<2>()), label, 0.42, map_colours::kDroppedLabel);
+    m.label(p, m.px(p, mean.head<2>()), label, 0.42, map_colours::kDroppedLabel, 1);
   }
 }
 
-void TopDownMap::addNote(const std::string& text) { impl_->notes.push_back(text); }
+void TopDownMap::addNote(const std::string& text) {
+  impl_->finished_cache.release();
+  impl_->notes.push_back(text);
+}
+
+std::vector<TopDownMap::Impl::Placed> TopDownMap::Impl::placeLabels(int* skipped) const {
+  std::vector<const PendingLabel*> order;
+  for (const auto& l : pending_labels) order.push_back(&l);
+  std::stable_sort(order.begin(), order.end(), [](const PendingLabel* a, const PendingLabel* b) {
+    return a->priority < b->priority;
+  });
+  std::vector<Placed> placed;
+  int left_out = 0;
+  for (const PendingLabel* l : order) {
+    int base = 0;
+    const cv::Size s = cv::getTextSize(l->text, cv::FONT_HERSHEY_SIMPLEX, l->scale, 1, &base);
+    // The text with its 3-pixel white outline.
+    const int w = s.width + 4;
+    const int h = s.height + base + 4;
+    const cv::Rect panel(l->panel * panel_w + 2, kHeaderPx + kPanelTitlePx, panel_w - 4, panel_h);
+    const cv::Rect bar = scaleBarRect(l->panel);
+    // The spot, then above, below, right, left, the corners, and farther above and below.
+    const double dx = 0.5 * w + 6.0;
+    const double dy = h + 1.0;
+    const std::array<cv::Point2d, 11> offsets{{{0, 0},
+                                               {0, -dy},
+                                               {0, dy},
+                                               {dx, 0},
+                                               {-dx, 0},
+                                               {dx, -dy},
+                                               {-dx, -dy},
+                                               {dx, dy},
+                                               {-dx, dy},
+                                               {0, -2 * dy},
+                                               {0, 2 * dy}}};
+    bool done = false;
+    for (const cv::Point2d& d : offsets) {
+      const cv::Point2d c = l->at + d;
+      const cv::Rect r(static_cast<int>(std::lround(c.x - 0.5 * w)),
+                       static_cast<int>(std::lround(c.y - 0.5 * h)), w, h);
+      if ((r & panel) != r || (r & bar).area() > 0) continue;
+      const auto hits = [&](const cv::Rect& o) { return (r & o).area() > 0; };
+      if (std::any_of(keep_out.begin(), keep_out.end(), hits)) continue;
+      if (std::any_of(placed.begin(), placed.end(), [&](const Placed& q) { return hits(q.rect); }))
+        continue;
+      placed.push_back({l, r});
+      done = true;
+      break;
+    }
+    if (!done) ++left_out;
+  }
+  if (skipped) *skipped = left_out;
+  return placed;
+}
+
+std::vector<MapLabel> TopDownMap::placedLabels() const {
+  std::vector<MapLabel> out;
+  for (const auto& p : impl_->placeLabels(nullptr)) {
+    out.push_back({p.label->text, {p.rect.x, p.rect.y, p.rect.width, p.rect.height}});
+  }
+  return out;
+}
+
+int TopDownMap::skippedLabels() const {
+  int skipped = 0;
+  impl_->placeLabels(&skipped);
+  return skipped;
+}
 
 cv::Mat TopDownMap::Impl::finished() const {
   cv::Mat img = canvas.clone();
   const cv::Scalar black(0, 0, 0);
+  for (const Placed& p : placeLabels(nullptr)) {
+    int base = 0;
+    const PendingLabel& l = *p.label;
+    const cv::Size s = cv::getTextSize(l.text, cv::FONT_HERSHEY_SIMPLEX, l.scale, 1, &base);
+    const cv::Point org(p.rect.x + 2, p.rect.y + 2 + s.height);
+    cv::putText(img, l.text, org, cv::FONT_HERSHEY_SIMPLEX, l.scale, cv::Scalar(255, 255, 255), 3,
+                cv::LINE_AA);
+    cv::putText(img, l.text, org, cv::FONT_HERSHEY_SIMPLEX, l.scale, bgr(l.colour), 1, cv::LINE_AA);
+  }
   const std::string title = options.title.empty() ? world_name : options.title;
   cv::putText(img, title, cv::Point(8, 23), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
   // Panel titles, separators and scale bars.
-  double bar_m = 1.0;
-  for (double c : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0}) {
-    bar_m = c;
-    if (c * px_per_m >= 70.0) break;
-  }
+  const double bar_m = scaleBarM();
   for (std::size_t p = 0; p < levels.size(); ++p) {
     const int x0 = static_cast<int>(p) * panel_w;
     cv::putText(img,
@@ -513,6 +677,13 @@ cv::Mat TopDownMap::Impl::finished() const {
     cv::line(img, cv::Point(lx, y), cv::Point(lx + 20, y), bgr(c), 3, cv::LINE_AA);
     text(name);
   }
+  for (const auto& [name, c] : legend_dash) {
+    for (int x = 0; x < 20; x += 8) {
+      cv::line(img, cv::Point(lx + x, y), cv::Point(lx + std::min(20, x + 5), y), bgr(c), 3,
+               cv::LINE_AA);
+    }
+    text(name);
+  }
   for (const auto& [name, c] : legend_dot) {
     cv::circle(img, cv::Point(lx + 10, y), 5, bgr(c), cv::FILLED, cv::LINE_AA);
     text(name);
@@ -528,8 +699,8 @@ cv::Mat TopDownMap::Impl::finished() const {
   return img;
 }
 
-void writeEpisodeMap(const World& world, const MapEpisode& episode, const MapOptions& options,
-                     const std::string& png_path) {
+std::unique_ptr<TopDownMap> episodeMap(const World& world, const MapEpisode& episode,
+                                       const MapOptions& options) {
   MapOptions o = options;
   if (o.title.empty()) o.title = world.name() + "  episode " + episode.instr_id;
   if (o.floors.empty()) {
@@ -550,18 +721,43 @@ void writeEpisodeMap(const World& world, const MapEpisode& episode, const MapOpt
     }
     o.floors.assign(used.begin(), used.end());
   }
-  TopDownMap map(world, o);
-  map.drawGraph(*world.graph);
-  map.drawEpisode(episode, *world.graph);
-  for (const auto& line : episode.summary) map.addNote(line);
-  map.writePng(png_path);
+  if (!o.region_W) {
+    // The episode and its success circle always fit; cropped to them when asked, or when the
+    // whole scene would make them small.
+    const Eigen::AlignedBox2d episode_W = episodeBounds(episode, *world.graph);
+    const bool crop =
+        o.crop == MapOptions::Crop::kOn ||
+        (o.crop == MapOptions::Crop::kAuto && autoCrop(worldBounds(world), episode_W, o.margin_m));
+    if (crop) {
+      o.region_W = episode_W;
+      o.margin_m = std::max(o.margin_m, kCropMarginM);
+    } else {
+      o.include_W.extend(episode_W);
+    }
+  }
+  auto map = std::make_unique<TopDownMap>(world, o);
+  map->drawGraph(*world.graph);
+  map->drawEpisode(episode, *world.graph);
+  for (const auto& line : episode.summary) map->addNote(line);
+  return map;
+}
+
+void writeEpisodeMap(const World& world, const MapEpisode& episode, const MapOptions& options,
+                     const std::string& png_path) {
+  episodeMap(world, episode, options)->writePng(png_path);
+}
+
+MapRect TopDownMap::panelArea(int k) const {
+  const Impl& m = *impl_;
+  NAVBRIDGE_CHECK(k >= 0 && k < static_cast<int>(m.levels.size()), "no such panel");
+  return {k * m.panel_w, kHeaderPx + kPanelTitlePx, m.panel_w, m.panel_h};
 }
 
 int TopDownMap::width() const { return impl_->canvas.cols; }
 int TopDownMap::height() const { return impl_->canvas.rows; }
 
 Rgb TopDownMap::at(int column, int row) const {
-  const cv::Mat img = impl_->finished();
+  const cv::Mat& img = impl_->picture();
   NAVBRIDGE_CHECK(column >= 0 && row >= 0 && column < img.cols && row < img.rows,
                   "pixel outside the map");
   const cv::Vec3b v = img.at<cv::Vec3b>(row, column);
@@ -569,7 +765,7 @@ Rgb TopDownMap::at(int column, int row) const {
 }
 
 void TopDownMap::writePng(const std::string& path) const {
-  const cv::Mat img = impl_->finished();
+  const cv::Mat& img = impl_->picture();
   bool ok = false;
   try {
     ok = cv::imwrite(path, img);

@@ -23,6 +23,8 @@ Command addMap(CLI::App& app) {
     std::string out;
     double px_per_m = 64.0;
     bool no_labels = false;
+    bool crop = false;
+    bool no_crop = false;
   };
   auto o = std::make_shared<Options>();
   app.add_option("--world", o->world, "World folder (docs/worlds.md)")->required();
@@ -34,15 +36,25 @@ Command addMap(CLI::App& app) {
   app.add_option("--floor", o->floors, "Storey to draw (repeatable; default all)");
   app.add_option("--px-per-m", o->px_per_m, "Scale in pixels per metre")->default_val(64.0);
   app.add_flag("--no-labels", o->no_labels, "No object and room labels");
+  auto* crop = app.add_flag("--crop", o->crop,
+                            "With --episode: show only the episode (its paths, trajectory, "
+                            "start, goal and success circle) plus the margin");
+  app.add_flag("--no-crop", o->no_crop, "With --episode: show the whole scene")->excludes(crop);
   app.add_option("--out", o->out, "The PNG file to write")->required();
   app.footer(
       "One panel per storey: the mesh sliced between the floor and body height, objects\n"
       "labelled, the graph; with --episode the reference path, planned paths, the true\n"
-      "trajectory, contacts, start and goal. See docs/reports.md.");
+      "trajectory, failed moves (dashed, labelled with the outcome), contacts, start and goal.\n"
+      "An episode map is cropped to the episode plus a 1 m margin by default when the whole\n"
+      "scene's panel would have more than twice the area of the cropped one (--crop, --no-crop\n"
+      "decide instead). See docs/reports.md.");
   return [o] {
     if (o->episode.empty() != o->run.empty())
       throw InputError("--episode/--run", "",
                        "give both --episode ID and --run RUN_DIR, or neither");
+    if ((o->crop || o->no_crop) && o->episode.empty())
+      throw InputError(o->crop ? "--crop" : "--no-crop", "",
+                       "crops to an episode: give --episode ID and --run RUN_DIR");
     namespace fs = std::filesystem;
     std::string robot = o->robot;
     std::string jsonl = o->run;
@@ -61,6 +73,9 @@ Command addMap(CLI::App& app) {
     mo.floors = o->floors;
     mo.px_per_m = o->px_per_m;
     mo.labels = !o->no_labels;
+    mo.crop = o->crop      ? bridge::MapOptions::Crop::kOn
+              : o->no_crop ? bridge::MapOptions::Crop::kOff
+                           : bridge::MapOptions::Crop::kAuto;
     const bridge::World world = bridge::loadWorld(o->world);
     if (o->episode.empty()) {
       bridge::TopDownMap map(world, mo);
