@@ -26,8 +26,8 @@ navbridge_library(navbridge_sim
   PRIVATE fmt::fmt assimp::assimp yaml-cpp PkgConfig::BULLET PkgConfig::FCL Threads::Threads)
 
 navbridge_library(navbridge_render
-  SOURCES render/render.cpp render/render_config.cpp render/render_cubemap.cpp
-          render/render_upload.cpp
+  SOURCES render/contact_sheet.cpp render/render.cpp render/render_config.cpp
+          render/render_cubemap.cpp render/render_upload.cpp
   PUBLIC navbridge_sim
   PRIVATE fmt::fmt yaml-cpp PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(navbridge_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -13,6 +13,7 @@
 #include "sim/collision.h"
 #include "sim/core/angles.h"
 #include "sim/core/json_input.h"
+#include "sim/render/contact_sheet.h"
 #include "sim/render/render.h"
 #include "tests/common/run_command.h"
 #include "tests/common/temp_dir_test.h"
@@ -61,6 +62,91 @@ TEST_F(RenderCli, PanoramaWithDepthSemanticAndEquirect) {
   EXPECT_NEAR(meta.at("views")[13].at("heading_deg").get<double>(), 30.0, 1e-9);
   EXPECT_EQ(meta.at("views")[13].at("elevation_deg").get<double>(), 0.0);
   EXPECT_EQ(meta.at("method"), "cube_map");
+}
+
+// The sheet is 12 x 3 tiles (rows +30, 0, -30 degrees; columns headings 0..330) and each tile
+// is the view's own PNG, pixel for pixel; a node's pose is on the walkable floor: no warning.
+TEST_F(RenderCli, ContactSheetHoldsEachViewInItsTile) {
+  const auto r = runCommand(nb() + " render --world " + shellQuote(kWorld) + " --viewpoint " +
+                            kNode + " --sheet --render-config " + shellQuote(smallConfig()) +
+                            " --out " + shellQuote(path("sheet")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, ::testing::Not(HasSubstr("warning")));
+  const cv::Mat sheet = cv::imread(path("sheet/rgb_sheet.png"), cv::IMREAD_COLOR);
+  ASSERT_FALSE(sheet.empty());
+  const sim::ContactSheetLayout layout = sim::contactSheetLayout(32, 24);
+  EXPECT_EQ(sheet.cols, layout.width());
+  EXPECT_EQ(sheet.rows, layout.height());
+  EXPECT_EQ(sheet.cols, layout.left_px + 12 * (32 + layout.gutter_px));
+  EXPECT_EQ(sheet.rows, layout.top_px + 3 * (24 + layout.gutter_px));
+  // +30 degrees is the top row, heading 30 the second column.
+  EXPECT_EQ(layout.tileOrigin(25).y(), layout.top_px + layout.gutter_px);
+  EXPECT_EQ(layout.tileOrigin(13).x(), layout.tileOrigin(12).x() + 32 + layout.gutter_px);
+  int differing_views = 0;
+  for (int k = 0; k < 36; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "sheet/rgb_%02d.png", k);
+    const cv::Mat view = cv::imread(path(name), cv::IMREAD_COLOR);
+    ASSERT_EQ(view.cols, 32);
+    ASSERT_EQ(view.rows, 24);
+    const Eigen::Vector2i o = layout.tileOrigin(k);
+    const cv::Mat tile = sheet(cv::Rect(o.x(), o.y(), 32, 24));
+    EXPECT_EQ(cv::countNonZero(tile.reshape(1) != view.reshape(1)), 0) << "view " << k;
+    if (k > 0) {
+      std::snprintf(name, sizeof(name), "sheet/rgb_%02d.png", k - 1);
+      differing_views += cv::countNonZero(cv::imread(path(name)).reshape(1) != view.reshape(1)) > 0;
+    }
+  }
+  EXPECT_GT(differing_views, 30);  // the tiles are not all one picture
+  // The labels are drawn in the margins: dark pixels in the heading row and the elevation column.
+  EXPECT_GT(cv::countNonZero(
+                sheet(cv::Rect(layout.left_px, 0, sheet.cols - layout.left_px, layout.top_px))
+                    .reshape(1) < 128),
+            20);
+  EXPECT_GT(
+      cv::countNonZero(
+          sheet(cv::Rect(0, layout.top_px, layout.left_px, sheet.rows - layout.top_px)).reshape(1) <
+          128),
+      20);
+  const auto meta = nlohmann::json::parse(readFileText(path("sheet/views.json")));
+  EXPECT_EQ(meta.at("sheet"), "rgb_sheet.png");
+
+  const auto one = runCommand(nb() + " render --world " + shellQuote(kWorld) + " --viewpoint " +
+                              kNode + " --views 1 --sheet --out " + shellQuote(path("bad")));
+  EXPECT_EQ(one.status, 2);
+  EXPECT_THAT(one.output, HasSubstr("--sheet: a contact sheet is of the 36 views"));
+}
+
+// Off the floor (beyond the house) and half inside an object: a warning on stderr that says
+// why, and the views are still written.
+TEST_F(RenderCli, WarnsWhenTheBodyCouldNotStandAtThePose) {
+  const std::string base = nb() + " render --world " + shellQuote(kWorld) +
+                           " --views 1 --render-config " + shellQuote(smallConfig());
+  auto r = runCommand(base + " --pose 100,100,0,0 --out " + shellQuote(path("far")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("warning: the pose is outside the walkable floor: no walkable "
+                                  "floor within 0.20 m of z = 0.00 m under (100.00, 100.00)"));
+  EXPECT_TRUE(fs::exists(path("far/rgb_view.png")));
+  r = runCommand(base + " --pose 3.25,2.37,1.5,0 --out " + shellQuote(path("air")));
+  EXPECT_THAT(r.output, HasSubstr("no walkable floor within 0.20 m of z = 1.50 m"));
+
+  // On the side of the largest object standing on the ground floor.
+  const bridge::World world = bridge::loadWorld(kWorld);
+  const bridge::SceneObjectInfo* big = nullptr;
+  for (const auto& obj : world.objects) {
+    if (obj.center.z() - obj.size.z() / 2 > 0.1 || obj.size.z() < 0.5) continue;
+    if (!big || obj.size.x() * obj.size.y() > big->size.x() * big->size.y()) big = &obj;
+  }
+  ASSERT_NE(big, nullptr);
+  const double side = big->size.x() / 2;
+  const double x = big->center.x() + std::cos(big->yaw) * side;
+  const double y = big->center.y() + std::sin(big->yaw) * side;
+  r = runCommand(base + " --pose " + std::to_string(x) + "," + std::to_string(y) + ",0,0 --out " +
+                 shellQuote(path("in")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("warning: the pose is outside the walkable floor: body default"));
+  EXPECT_THAT(r.output, HasSubstr("touches the scene (object " + std::to_string(big->id) + ", " +
+                                  big->label));
 }
 
 TEST_F(RenderCli, OneViewAtAPosePerViewMethod) {

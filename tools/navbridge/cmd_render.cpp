@@ -11,8 +11,11 @@
 
 #include "bridge/world/world.h"
 #include "sim/body_spec.h"
+#include "sim/collision.h"
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
+#include "sim/pose.h"
+#include "sim/render/contact_sheet.h"
 #include "sim/render/render.h"
 #include "sim/scene.h"
 #include "tools/navbridge/commands.h"
@@ -52,6 +55,39 @@ void writeView(const sim::ViewImage& view, const fs::path& dir, const std::strin
   }
 }
 
+// Why a body standing at floor point p_W would not be on the walkable floor, or empty when it
+// would: no walkable support within its step height of p_W.z() (the probes physics stands it on),
+// or its collision cylinder touching the scene there.
+std::string offFloor(const sim::Scene& scene, const bridge::World* world, const sim::BodySpec& body,
+                     const Eigen::Vector3d& p_W) {
+  const sim::CollisionWorld collision(scene);
+  const double reach = body.max_step_height_m;
+  const sim::SupportResult s =
+      collision.supportBelow(body, p_W.x(), p_W.y(), p_W.z() + reach, 2.0 * reach);
+  if (!s.found) {
+    return fmt::format("no walkable floor within {:.2f} m of z = {:.2f} m under ({:.2f}, {:.2f})",
+                       reach, p_W.z(), p_W.x(), p_W.y());
+  }
+  sim::PlanarPose pose;
+  pose.x_m = p_W.x();
+  pose.y_m = p_W.y();
+  pose.z_m = s.z_m;
+  const sim::CollisionCheck c = collision.check(body, sim::toIsometry(pose));
+  if (c.colliding) {
+    std::string what = "structure";
+    if (c.object_id >= 0) {
+      const bridge::SceneObjectInfo* obj = world ? world->findObject(c.object_id) : nullptr;
+      what = obj ? fmt::format("object {}, {}", c.object_id, obj->label)
+                 : fmt::format("object {}", c.object_id);
+    }
+    return fmt::format(
+        "body {} (radius {:.2f} m, height {:.2f} m) standing there at z = {:.2f} m "
+        "touches the scene ({})",
+        body.name, body.radius_m, body.height_m, s.z_m, what);
+  }
+  return "";
+}
+
 }  // namespace
 
 Command addRender(CLI::App& app) {
@@ -69,6 +105,7 @@ Command addRender(CLI::App& app) {
     bool depth = false;
     bool semantic = false;
     bool equirect = false;
+    bool sheet = false;
     std::string out;
   };
   auto o = std::make_shared<Options>();
@@ -88,12 +125,16 @@ Command addRender(CLI::App& app) {
   app.add_flag("--depth", o->depth, "Also write depth (16-bit PNG, 0.25 mm units)");
   app.add_flag("--semantic", o->semantic, "Also write object ids (16-bit PNG of id + 2)");
   app.add_flag("--equirect", o->equirect, "Also write an equirectangular image");
+  app.add_flag("--sheet", o->sheet,
+               "Also write rgb_sheet.png: the 36 views as 12 headings x 3 elevations (--views 36)");
   app.add_option("--out", o->out, "Output folder")->required();
   app.footer(
       "Writes rgb_VV.png (and depth_VV.png, semantic_VV.png) per view, VV = viewIndex =\n"
       "12 * elevation level + heading step (headings 0..330 deg from +y, clockwise; elevations\n"
       "-30, 0, +30 deg), equirect_*.png and views.json (docs/rendering.md). --viewpoint uses\n"
-      "the node's heading 0 for --views 1.");
+      "the node's heading 0 for --views 1. --sheet: rgb_sheet.png, rows elevation +30 (top),\n"
+      "0, -30, columns headings 0..330, labelled. A warning on stderr when the body could not\n"
+      "stand at the pose: no walkable floor within its step height, or in collision there.");
   return [o] {
     if (o->world.empty() == o->scene.empty()) {
       throw InputError("--world/--scene", "", "give exactly one of --world and --scene");
@@ -106,6 +147,9 @@ Command addRender(CLI::App& app) {
     }
     if (o->views != 1 && o->views != 36) {
       throw InputError("--views", "", fmt::format("expected 1 or 36, got {}", o->views));
+    }
+    if (o->sheet && o->views != 36) {
+      throw InputError("--sheet", "", "a contact sheet is of the 36 views: drop --views 1");
     }
     sim::RenderConfig config;
     if (!o->config.empty()) config = sim::loadRenderConfig(o->config);
@@ -140,6 +184,10 @@ Command addRender(CLI::App& app) {
     } else {
       parsePose(o->pose, p_W_floor, heading_rad);
     }
+    if (const std::string why = offFloor(scene, world ? &*world : nullptr, body, p_W_floor);
+        !why.empty()) {
+      std::fprintf(stderr, "warning: the pose is outside the walkable floor: %s\n", why.c_str());
+    }
     const sim::CameraPose camera =
         sim::bodyCamera(p_W_floor, heading_rad, degToRad(o->elevation_deg), body);
     unsigned channels = sim::kRgb;
@@ -169,6 +217,10 @@ Command addRender(CLI::App& app) {
     } else {
       sim::Panorama pano;
       renderer.renderPanorama(camera.p_WC, 0.0, channels, pano);
+      if (o->sheet) {
+        sim::writeRgbPng(sim::contactSheet(pano), (fs::path(o->out) / "rgb_sheet.png").string());
+        meta["sheet"] = "rgb_sheet.png";
+      }
       for (int k = 0; k < sim::kPanoramaViews; ++k) {
         const std::string stem = fmt::format("{:02d}", k);
         writeView(pano.views[static_cast<std::size_t>(k)], o->out, stem, channels);
