@@ -170,7 +170,23 @@ TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
                             " --run " + shellQuote(path("run")) + " --episode 200024_0 --out " +
                             shellQuote(path("ep.png")));
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_FALSE(cv::imread(path("ep.png")).empty());
+  const cv::Mat ep = cv::imread(path("ep.png"));
+  EXPECT_FALSE(ep.empty());
+  // The house is not large: the default is the whole scene, and --crop makes it smaller.
+  const std::string episode = nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+                              " --run " + shellQuote(path("run")) + " --episode 200024_0";
+  const auto full = runCommand(episode + " --no-crop --out " + shellQuote(path("full.png")));
+  ASSERT_EQ(full.status, 0) << full.output;
+  const auto crop = runCommand(episode + " --crop --out " + shellQuote(path("crop.png")));
+  ASSERT_EQ(crop.status, 0) << crop.output;
+  EXPECT_EQ(cv::imread(path("full.png")).size(), ep.size());
+  EXPECT_LT(cv::imread(path("crop.png")).cols, ep.cols);
+  const auto both = runCommand(episode + " --crop --no-crop --out " + shellQuote(path("x.png")));
+  EXPECT_NE(both.status, 0);
+  const auto no_episode = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+                                     " --crop --out " + shellQuote(path("x.png")));
+  EXPECT_EQ(no_episode.status, 2) << no_episode.output;
+  EXPECT_THAT(no_episode.output, HasSubstr("--crop: crops to an episode"));
   const auto w = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
                             " --floor 0 --out " + shellQuote(path("world.png")));
   ASSERT_EQ(w.status, 0) << w.output;
