@@ -38,7 +38,7 @@ Command addMap(CLI::App& app) {
   app.add_flag("--no-labels", o->no_labels, "No object and room labels");
   auto* crop = app.add_flag("--crop", o->crop,
                             "With --episode: show only the episode (its paths, trajectory, "
-                            "start, goal and success circle) plus the margin");
+                            "start, goal and success circle) plus a 1 m margin");
   app.add_flag("--no-crop", o->no_crop, "With --episode: show the whole scene")->excludes(crop);
   app.add_option("--out", o->out, "The PNG file to write")->required();
   app.footer(
@@ -46,7 +46,7 @@ Command addMap(CLI::App& app) {
       "labelled, the graph; with --episode the reference path, planned paths, the true\n"
       "trajectory, failed moves (dashed, labelled with the outcome), contacts, start and goal.\n"
       "An episode map is cropped to the episode plus a 1 m margin by default when the whole\n"
-      "scene's panel would have more than twice the area of the cropped one (--crop, --no-crop\n"
+      "scene is more than twice as wide or twice as tall as the episode (--crop, --no-crop\n"
       "decide instead). See docs/reports.md.");
   return [o] {
     if (o->episode.empty() != o->run.empty())
