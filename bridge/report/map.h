@@ -8,7 +8,8 @@
 // pixel() gives the exact position where a point of W is drawn, for tests and overlays.
 //
 // Ownership: a TopDownMap copies what it draws into its picture; it keeps no reference to the
-// World. Not thread-safe (one thread draws one map); different maps are independent.
+// World. Not thread-safe, const members included (the finished picture is cached): one thread
+// draws one map; different maps are independent.
 
 #include <array>
 #include <cstdint>
@@ -128,8 +129,9 @@ MapEpisode parseMapEpisode(const std::string& json_line, const std::string& sour
 MapEpisode loadMapEpisode(const std::string& episodes_jsonl, const std::string& instr_id);
 
 /// The episode's extent in W (x, y): its reference path, discrete path, trajectory, planned
-/// paths, failed moves' targets, contacts, and the success circle of `success_radius_m` around
-/// the goal (the reference path's last node). Throws InputError for a viewpoint not in `graph`.
+/// paths, failed moves (start and target), contacts, off-graph ends and the success circle of
+/// `success_radius_m` around the goal (the reference path's last node). Throws InputError for a
+/// viewpoint not in `graph`.
 Eigen::AlignedBox2d episodeBounds(const MapEpisode& episode, const NavGraph& graph,
                                   double success_radius_m = 3.0);
 
@@ -217,9 +219,9 @@ class TopDownMap {
   void addNote(const std::string& text);
   /// The labels of the finished picture (rooms, objects, shaded cells, failed moves), where
   /// they are. Each is placed at its spot or at the first of a few offsets around it where it
-  /// lies inside its panel and overlaps no label placed before it nor the start and goal
-  /// markers; one that fits nowhere is left out. Failed moves are placed first, then cells,
-  /// rooms, objects.
+  /// lies inside its panel and overlaps no label placed before it, no graph node, marker (start,
+  /// goal, contacts, final position) or scale bar; one that fits nowhere is left out. Failed
+  /// moves are placed first, then cells, rooms, objects.
   std::vector<MapLabel> placedLabels() const;
   /// How many labels fitted nowhere and were left out.
   int skippedLabels() const;
