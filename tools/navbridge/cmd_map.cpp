@@ -10,6 +10,7 @@
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 #include "tools/navbridge/commands.h"
+#include "tools/navbridge/output_file.h"
 
 namespace navbridge::tools {
 
@@ -76,6 +77,7 @@ Command addMap(CLI::App& app) {
     mo.crop = o->crop      ? bridge::MapOptions::Crop::kOn
               : o->no_crop ? bridge::MapOptions::Crop::kOff
                            : bridge::MapOptions::Crop::kAuto;
+    checkReplaceable(o->out, "--out", "a PNG image", isPngFile);
     const bridge::World world = bridge::loadWorld(o->world);
     if (o->episode.empty()) {
       bridge::TopDownMap map(world, mo);

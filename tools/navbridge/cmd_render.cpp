@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -41,6 +42,17 @@ void parsePose(const std::string& text, Eigen::Vector3d& p_W, double& heading_ra
   }
   if (v.size() != 4) {
     throw InputError("--pose", "", "expected x,y,z,heading_deg (4 numbers), got '" + text + "'");
+  }
+  // Positions within 100 km of the origin (any building; far beyond it a float camera has no
+  // precision left), a finite heading.
+  constexpr double kMaxCoordinateM = 1e5;
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!std::isfinite(v[i]) || (i < 3 && std::abs(v[i]) > kMaxCoordinateM)) {
+      throw InputError("--pose", "",
+                       fmt::format("expected finite x, y, z within {} m of the origin and a finite "
+                                   "heading, got '{}'",
+                                   kMaxCoordinateM, text));
+    }
   }
   p_W = {v[0], v[1], v[2]};
   heading_rad = wrapTwoPi(degToRad(v[3]));
@@ -121,7 +133,8 @@ Command addRender(CLI::App& app) {
   app.add_option("--views", o->views,
                  "36: the panorama's discretised views; 1: one view at the pose's heading")
       ->default_val(36);
-  app.add_option("--elevation", o->elevation_deg, "Elevation of the single view (--views 1), deg");
+  app.add_option("--elevation", o->elevation_deg, "Elevation of the single view (--views 1), deg")
+      ->check(finiteIn(-90.0, 90.0));
   app.add_flag("--depth", o->depth, "Also write depth (16-bit PNG, 0.25 mm units)");
   app.add_flag("--semantic", o->semantic, "Also write object ids (16-bit PNG of id + 2)");
   app.add_flag("--equirect", o->equirect, "Also write an equirectangular image");
