@@ -19,7 +19,8 @@ void checkReplaceable(const std::string& path, const std::string& option,
   if (fs::is_symlink(link)) {
     throw InputError(path, option,
                      "is a symbolic link; navbridge does not write through it (remove it or "
-                     "choose another " + option + ")");
+                     "choose another " +
+                         option + ")");
   }
   if (!fs::is_regular_file(link)) {
     throw InputError(path, option, "exists and is not a regular file");
@@ -34,12 +35,13 @@ void checkReplaceable(const std::string& path, const std::string& option,
     throw InputError(path, option,
                      "exists and is not " + kind_name +
                          "; navbridge replaces only a file of the kind it writes (remove it or "
-                         "choose another " + option + ")");
+                         "choose another " +
+                         option + ")");
   }
 }
 
 bool isPngFile(const std::string& path) {
-  static constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P', 'N', 'G',
+  static constexpr std::array<unsigned char, 8> kSignature = {0x89, 'P',  'N',  'G',
                                                               '\r', '\n', 0x1a, '\n'};
   std::ifstream in(path, std::ios::binary);
   std::array<char, 8> head{};
