@@ -55,6 +55,7 @@ std::string recordToJson(const EpisodeRecord& r) {
   Json o = Json::object();
   o["instr_id"] = r.instr_id;
   o["scan"] = r.scan;
+  if (!r.split.empty()) o["split"] = r.split;
   o["mode"] = bridgeModeName(r.mode);
   o["agent"] = r.agent;
   o["end"] = episodeEndName(r.end);
@@ -188,6 +189,7 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
   EpisodeRecord r;
   r.instr_id = c["instr_id"].asString();
   r.scan = c["scan"].asString();
+  if (c.has("split")) r.split = c["split"].asString();
   r.mode = parseBridgeMode(c["mode"].asString(), source + ": mode");
   r.agent = c["agent"].asString();
   const JsonCursor end = c["end"];

@@ -110,6 +110,10 @@ struct ContinuousMetrics {
 struct EpisodeRecord {
   std::string instr_id;
   std::string scan;
+  /// The episode set the episode came from: its file's name without .json, .jsonl and .gz
+  /// (val_seen_r2r; a world's set files are named after their sets). Empty in records of older
+  /// runs, and then not written.
+  std::string split;
   BridgeMode mode = BridgeMode::kTeleport;
   std::string agent;
   std::vector<std::string> reference_path;  ///< the episode's reference viewpoints.

@@ -209,6 +209,29 @@ int summaryCount(const Json& s, const char* key, const char* sub) {
   return s[key][sub].is_number_integer() ? s[key][sub].get<int>() : 0;
 }
 
+// A table of summary.json's groups (`key`: by_scan or by_split), when it has more than one.
+void groupTable(std::string& h, const Json& s, const char* key, const char* title,
+                const char* head) {
+  if (!s.contains(key) || !s[key].is_object() || s[key].size() < 2) return;
+  h +=
+      fmt::format("<h3>{}</h3>\n<table><tr><th class=\"l\">{}</th><th>episodes</th>", title, head) +
+      "<th>errored</th><th>SR disc.</th><th>SR cont.</th><th>SPL disc.</th>"
+      "<th>SPL cont.</th><th>nDTW cont.</th></tr>\n";
+  const auto value = [](const Json& group, const char* family, const char* m) {
+    return group.contains(family) && group[family].contains(m) ? fmtNumber(group[family][m])
+                                                               : std::string("-");
+  };
+  for (const auto& [name, m] : s[key].items()) {
+    h += "<tr><td class=\"l\">" + htmlEscape(name) + "</td><td>" +
+         fmtNumber(m.value("episodes", Json(0))) + "</td><td>" +
+         fmtNumber(m.value("errored", Json(0))) + "</td><td>" + value(m, "discrete", "success") +
+         "</td><td>" + value(m, "continuous", "success") + "</td><td>" +
+         value(m, "discrete", "spl") + "</td><td>" + value(m, "continuous", "spl") + "</td><td>" +
+         value(m, "continuous", "ndtw") + "</td></tr>\n";
+  }
+  h += "</table>\n";
+}
+
 void evalSection(Context& c) {
   const Json& s = c.summary;
   std::string& h = c.html;
@@ -276,25 +299,9 @@ void evalSection(Context& c) {
         k));
   }
   for (const auto& note : notes) h += "<p><strong>" + htmlEscape(note) + ".</strong></p>\n";
-  // Per scan (summary.json's by_scan), when the run has more than one.
-  if (s.contains("by_scan") && s["by_scan"].is_object() && s["by_scan"].size() > 1) {
-    h += "<h3>Per scan</h3>\n<table><tr><th class=\"l\">scan</th><th>episodes</th>"
-         "<th>errored</th><th>SR disc.</th><th>SR cont.</th><th>SPL disc.</th>"
-         "<th>SPL cont.</th><th>nDTW cont.</th></tr>\n";
-    const auto value = [](const Json& scan, const char* family, const char* m) {
-      return scan.contains(family) && scan[family].contains(m) ? fmtNumber(scan[family][m])
-                                                               : std::string("-");
-    };
-    for (const auto& [scan, m] : s["by_scan"].items()) {
-      h += "<tr><td class=\"l\">" + htmlEscape(scan) + "</td><td>" +
-           fmtNumber(m.value("episodes", Json(0))) + "</td><td>" +
-           fmtNumber(m.value("errored", Json(0))) + "</td><td>" + value(m, "discrete", "success") +
-           "</td><td>" + value(m, "continuous", "success") + "</td><td>" +
-           value(m, "discrete", "spl") + "</td><td>" + value(m, "continuous", "spl") + "</td><td>" +
-           value(m, "continuous", "ndtw") + "</td></tr>\n";
-    }
-    h += "</table>\n";
-  }
+  // Per scan and per split (summary.json's by_scan, by_split), when the run has more than one.
+  groupTable(h, s, "by_scan", "Per scan", "scan");
+  groupTable(h, s, "by_split", "Per split", "split");
 
   // Per-episode facts.
   const std::string jsonl = (c.run / "episodes.jsonl").string();

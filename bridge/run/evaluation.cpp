@@ -18,6 +18,7 @@
 #include "bridge/run/agent_factory.h"
 #include "bridge/run/nav_graph_view.h"
 #include "bridge/run/run_folder.h"
+#include "bridge/run/run_inputs.h"
 #include "bridge/world/world.h"
 #include "sim/collision.h"
 #include "sim/core/error.h"
@@ -215,6 +216,8 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
         // scores as a failure, measured from the body's last true pose (docs/metrics.md).
         rec = failedEpisodeRecord(worlds, runner, e, seed, agent_name, ex.what(), options);
       }
+      // Summaries group by it (by_split); an episode made in memory has no file and no split.
+      if (!e.source.empty()) rec.split = splitOfFile(e.source);
       const std::string line = recordToJson(rec) + "\n";
       std::lock_guard<std::mutex> lock(out_mutex);
       out << line;

@@ -10,6 +10,20 @@ namespace navbridge::bridge {
 
 namespace fs = std::filesystem;
 
+std::string splitOfFile(const std::string& episode_file) {
+  std::string name = fs::path(episode_file).filename().string();
+  const auto strip = [&name](const std::string& ext) {
+    if (name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0) {
+      name.resize(name.size() - ext.size());
+      return true;
+    }
+    return false;
+  };
+  strip(".gz");
+  if (!strip(".jsonl")) strip(".json");
+  return name;
+}
+
 void recordRunInputs(const std::string& summary_path, const std::vector<std::string>& worlds,
                      const std::map<std::string, std::string>& robot_files) {
   Json s = parseJson(readFileText(summary_path), summary_path);

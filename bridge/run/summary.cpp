@@ -114,16 +114,20 @@ EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,
     records.push_back(recordFromJson(line, episodes_jsonl + ": episode " + id));
   std::vector<const EpisodeRecord*> all;
   std::map<std::string, std::vector<const EpisodeRecord*>> by_scan;
+  std::map<std::string, std::vector<const EpisodeRecord*>> by_split;
   for (const EpisodeRecord& r : records) {
     all.push_back(&r);
     by_scan[r.scan].push_back(&r);
+    if (!r.split.empty()) by_split[r.split].push_back(&r);
   }
   EvalSummary s = summarizeRecords(all);
-  for (const auto& [scan, scan_records] : by_scan) {
-    const EvalSummary one = summarizeRecords(scan_records);
-    s.by_scan[scan] = {one.episodes,   one.errored,           one.discrete,
+  const auto group = [](const std::vector<const EpisodeRecord*>& group_records) {
+    const EvalSummary one = summarizeRecords(group_records);
+    return ScanSummary{one.episodes,   one.errored,           one.discrete,
                        one.continuous, one.discrete_left_out, one.continuous_left_out};
-  }
+  };
+  for (const auto& [scan, scan_records] : by_scan) s.by_scan[scan] = group(scan_records);
+  for (const auto& [split, split_records] : by_split) s.by_split[split] = group(split_records);
   return s;
 }
 
@@ -176,16 +180,20 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
       {"count", s.ne_euclidean},
       {"sr0_ne_below_3m",
        {{"count", s.near_without_path}, {"first", s.near_without_path_episodes}}}};
-  Json scans = Json::object();
-  for (const auto& [scan, m] : s.by_scan) {
-    scans[scan] = {{"episodes", m.episodes},
+  const auto groups = [](const std::map<std::string, ScanSummary>& by) {
+    Json out = Json::object();
+    for (const auto& [name, m] : by) {
+      out[name] = {{"episodes", m.episodes},
                    {"errored", m.errored},
                    {"discrete", m.discrete},
                    {"continuous", m.continuous},
                    {"left_out_of_means",
                     {{"discrete", m.discrete_left_out}, {"continuous", m.continuous_left_out}}}};
-  }
-  o["by_scan"] = std::move(scans);
+    }
+    return out;
+  };
+  o["by_scan"] = groups(s.by_scan);
+  o["by_split"] = groups(s.by_split);
   return o.dump(2) + "\n";
 }
 

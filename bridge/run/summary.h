@@ -20,8 +20,8 @@ struct ErroredEpisode {
   std::string message;
 };
 
-/// Means of a run, as written to summary.json.
-/// The means of one scan's episodes (summary.json's by_scan), as EvalSummary's.
+/// The means of one group of a run's episodes, one scan's (summary.json's by_scan) or one
+/// split's (by_split), as EvalSummary's.
 struct ScanSummary {
   int episodes = 0;
   int errored = 0;
@@ -63,6 +63,9 @@ struct EvalSummary {
   std::vector<std::string> near_without_path_episodes;
   /// The same means per scan (world), by scan id.
   std::map<std::string, ScanSummary> by_scan;
+  /// The same means per split (the episode set a record came from, EpisodeRecord::split), by
+  /// split name; records without one (older runs) are in none.
+  std::map<std::string, ScanSummary> by_split;
 };
 
 /// The summary of `lines` (readRecordLines of the run's episodes.jsonl, named `episodes_jsonl`

@@ -178,6 +178,26 @@ TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">&lt;other&gt;</td><td>4</td><td>1</td>"));
 }
 
+TEST_F(Report, ARunOverSeveralSplitsHasAPerSplitTable) {
+  const std::string run = evalRun("run");
+  // The records carry the set they came from, and the summary groups by it.
+  for (const auto& r : readRecordFile(run + "/episodes.jsonl")) EXPECT_EQ(r.split, "val_seen_r2r");
+  Json summary = parseJson(readFileText(run + "/summary.json"), "summary.json");
+  ASSERT_TRUE(summary.contains("by_split"));
+  ASSERT_EQ(summary["by_split"].size(), 1u);
+  EXPECT_EQ(summary["by_split"]["val_seen_r2r"]["episodes"], 4);
+  EXPECT_EQ(summary["by_split"]["val_seen_r2r"]["discrete"], summary["discrete"]);
+  EXPECT_THAT(readFileText(writeReport(run, {{}, {}, 2, 500, true})), Not(HasSubstr("Per split")));
+  Json other = summary["by_split"]["val_seen_r2r"];
+  other["episodes"] = 3;
+  summary["by_split"]["train_r2r"] = other;
+  std::ofstream(run + "/summary.json", std::ios::trunc) << summary.dump(2);
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  EXPECT_THAT(html, HasSubstr("<h3>Per split</h3>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">train_r2r</td><td>3</td><td>0</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">val_seen_r2r</td><td>4</td><td>0</td>"));
+}
+
 TEST_F(Report, ARobustnessReportEscapesNamesAndDrawsSvgPlots) {
   RobustnessRow row;
   row.curve = "physics/<odd> & robot";

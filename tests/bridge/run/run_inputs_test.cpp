@@ -68,5 +68,14 @@ TEST_F(RunInputs, AnUnreadableSummaryNamesTheFile) {
               HasSubstr(path("summary.json")));
 }
 
+TEST(SplitOfFile, IsTheFileNameWithoutItsJsonAndGzipExtensions) {
+  EXPECT_EQ(splitOfFile("worlds/house_0001/episodes/val_seen_r2r.json"), "val_seen_r2r");
+  EXPECT_EQ(splitOfFile("/data/rxr_val_seen_guide.jsonl.gz"), "rxr_val_seen_guide");
+  EXPECT_EQ(splitOfFile("train.jsonl"), "train");
+  EXPECT_EQ(splitOfFile("paths.v2.json"), "paths.v2");
+  EXPECT_EQ(splitOfFile("episodes"), "episodes");
+  EXPECT_EQ(splitOfFile(".json"), ".json");  // nothing would be left
+}
+
 }  // namespace
 }  // namespace navbridge::bridge

@@ -81,6 +81,34 @@ TEST(Summary, EachScanHasItsOwnMeansAndTheyMakeUpTheWhole) {
   EXPECT_DOUBLE_EQ(j["by_scan"]["house"]["continuous"]["success"].get<double>(), 0.5);
 }
 
+TEST(Summary, EachSplitHasItsOwnMeansAcrossScansAndRecordsWithoutOneAreInNone) {
+  std::map<std::string, std::string> lines;
+  EpisodeRecord a = record("1_0", 1.0, 1.0);
+  a.split = "val_seen_r2r";
+  EpisodeRecord b = record("2_0", 0.0, 5.0);
+  b.split = "val_seen_r2r";
+  b.scan = "flat";  // the same split in another world: one group
+  EpisodeRecord c = record("3_0", 1.0, 2.0);
+  c.split = "train_r2r";
+  EpisodeRecord d = record("4_0", 1.0, 2.0);  // an older run's record: no split
+  for (const EpisodeRecord* r : {&a, &b, &c, &d}) lines[r->instr_id] = recordToJson(*r);
+  EXPECT_THAT(lines["1_0"], HasSubstr("\"split\":\"val_seen_r2r\""));
+  EXPECT_THAT(lines["4_0"], Not(HasSubstr("\"split\"")));
+  const EvalSummary s = summarizeLines(lines, "run/episodes.jsonl");
+  ASSERT_EQ(s.by_split.size(), 2u);
+  const ScanSummary& val = s.by_split.at("val_seen_r2r");
+  EXPECT_EQ(val.episodes, 2);
+  EXPECT_DOUBLE_EQ(val.discrete.at("success"), 0.5);
+  EXPECT_DOUBLE_EQ(val.continuous.at("navigation_error"), 3.0);
+  EXPECT_EQ(s.by_split.at("train_r2r").episodes, 1);
+  EXPECT_EQ(s.episodes, 4);
+  const Json j = parseJson(evalSummaryJson(s, EvalOptions{}), "summary.json");
+  EXPECT_EQ(j["by_split"]["val_seen_r2r"]["episodes"], 2);
+  EXPECT_DOUBLE_EQ(j["by_split"]["val_seen_r2r"]["discrete"]["success"].get<double>(), 0.5);
+  EXPECT_EQ(j["by_split"]["train_r2r"]["errored"], 0);
+  EXPECT_FALSE(j["by_split"].contains(""));
+}
+
 TEST(Summary, JsonHoldsTheRunSettingsAndBothFamilies) {
   std::map<std::string, std::string> lines;
   lines["1_0"] = recordToJson(record("1_0", 1.0, 0.5));
