@@ -11,9 +11,11 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <tuple>
 
 #include "bridge/report/map.h"
 #include "bridge/report/robustness_report.h"
+#include "bridge/run/run_inputs.h"
 #include "bridge/run/validation.h"
 #include "bridge/world/world.h"
 #include "sim/body_spec.h"
@@ -69,6 +71,8 @@ h1, code { overflow-wrap: anywhere; }
 table.levels td { white-space: nowrap; } table.levels td.l { white-space: normal; }
 figure { display: inline-block; margin: 0.3em 1em 1em 0; vertical-align: top; max-width: 100%; }
 figcaption { color: #777; font-size: 0.85em; max-width: 46em; }
+td.id { font-family: monospace; font-size: 0.9em; overflow-wrap: anywhere; }
+:target { outline: 2px solid #e0a000; } tr:target td { background: #fff3c4; }
 </style>
 )";
 
@@ -464,20 +468,52 @@ std::optional<EdgeVerdict> verdictFromName(const std::string& name) {
   return std::nullopt;
 }
 
-void validateSection(Context& c) {
-  const Json robots = c.summary["robots"].is_object() ? c.summary["robots"] : Json::object();
+// One line of a validate run's edges.jsonl, as the report shows it.
+struct EdgeRow {
+  std::string scan, robot, from, to;
+  EdgeVerdict verdict = EdgeVerdict::kFree;
+  std::string label;  // blocking_label, else "object N", else empty
+  Json plan_ratio;    // null without a plan
+  Json min_clearance_m;
+  std::string anchor;     // id of its row in the non-free edges table
+  int first_failing = 0;  // episodes whose first failing edge it is
+};
+
+// One line of a validate run's episodes.jsonl.
+struct PathRow {
+  std::string instr_id, scan, robot, split, first_failing_edge, reason;
+  bool executable = true;
+};
+
+// The verdicts that are not free, the worst first: no way through (blocked, step, no-floor,
+// slope, headroom), then a way round (detour).
+const std::vector<EdgeVerdict>& nonFreeBySeverity() {
+  static const std::vector<EdgeVerdict> kOrder = {EdgeVerdict::kBlocked,  EdgeVerdict::kStep,
+                                                  EdgeVerdict::kNoFloor,  EdgeVerdict::kSlope,
+                                                  EdgeVerdict::kHeadroom, EdgeVerdict::kDetour};
+  return kOrder;
+}
+
+std::string verdictSwatch(EdgeVerdict v) {
+  const Rgb col = verdictColour(v);
+  return fmt::format("<span style=\"color:rgb({},{},{})\">&#9632;</span> {}", col[0], col[1],
+                     col[2], edgeVerdictName(v));
+}
+
+std::string shareCell(int part, int whole) {
+  if (whole == 0) return "<td>-</td>";
+  return fmt::format("<td>{}/{} ({:.3f})</td>", part, whole, static_cast<double>(part) / whole);
+}
+
+// The verdict share table from summary.json (one column per robot).
+void verdictShareTable(Context& c, const Json& robots) {
   std::string& h = c.html;
-  h += "<h2>Validation</h2>\n<h3>Edge verdicts (share of edges)</h3>\n<table><tr>"
-       "<th class=\"l\">verdict</th>";
+  h += "<h3>Edge verdicts (share of edges)</h3>\n<table><tr><th class=\"l\">verdict</th>";
   for (const auto& r : robots.items()) h += "<th>" + htmlEscape(r.key()) + "</th>";
   h += "</tr>\n";
   for (EdgeVerdict v : allEdgeVerdicts()) {
     const std::string name = edgeVerdictName(v);
-    const Rgb col = verdictColour(v);
-    h += fmt::format(
-        "<tr><td class=\"l\"><span style=\"color:rgb({},{},{})\">&#9632;</span> {}"
-        "</td>",
-        col[0], col[1], col[2], name);
+    h += "<tr><td class=\"l\">" + verdictSwatch(v) + "</td>";
     for (const auto& r : robots.items()) {
       const Json e = r.value().is_object() ? r.value().value("edges", Json()) : Json();
       h += "<td>" + fmtNumber(field(e, "shares", name.c_str())) + "</td>";
@@ -490,51 +526,381 @@ void validateSection(Context& c) {
   h += "</tr>\n<tr><td class=\"l\">edges</td>";
   for (const auto& r : robots.items())
     h += "<td>" + fmtNumber(field(r.value(), "edges", "total")) + "</td>";
-  h += "</tr>\n";
-  std::set<std::string> groups;
-  for (const auto& r : robots.items()) {
-    if (r.value().is_object() && r.value().contains("episodes") &&
-        r.value()["episodes"].is_object()) {
-      for (const auto& g : r.value()["episodes"].items()) groups.insert(g.key());
-    }
-  }
-  for (const auto& g : groups) {
-    h += "<tr><td class=\"l\">episodes " + htmlEscape(g) + " (executable share)</td>";
-    for (const auto& r : robots.items()) {
-      const Json e = r.value().is_object() ? r.value().value("episodes", Json()) : Json();
-      h += "<td>" + fmtNumber(field(e, g.c_str(), "executable_share")) + "</td>";
-    }
-    h += "</tr>\n";
-  }
-  h += "</table>\n<h3>Graph maps, edges coloured by verdict</h3>\n";
+  h += "</tr>\n</table>\n";
+}
 
-  // With the worlds known, the verdicts are drawn over the sliced mesh; else validate's PNGs.
-  std::map<std::pair<std::string, std::string>, std::vector<std::pair<std::string, EdgeVerdict>>>
-      by_map;  // (scan, robot) -> (from->to, verdict)
-  std::map<std::pair<std::string, std::string>, std::vector<std::array<std::string, 2>>> ends;
+void validateSection(Context& c) {
+  const Json robots_json = c.summary["robots"].is_object() ? c.summary["robots"] : Json::object();
+  std::vector<std::string> robots;
+  for (const auto& r : robots_json.items()) robots.push_back(r.key());
+
+  // The records, which say everything the tables need (older runs' summaries lack by_scan).
+  std::vector<EdgeRow> edges;
   const std::string edges_path = (c.run / "edges.jsonl").string();
   for (const Json& e : parseJsonLines(readFileText(edges_path), edges_path)) {
     const auto v = verdictFromName(e.value("verdict", std::string()));
     if (!v) continue;
-    const auto k = std::make_pair(e.value("scan", std::string()), e.value("robot", std::string()));
-    by_map[k].push_back({"", *v});
-    ends[k].push_back({e.value("from", std::string()), e.value("to", std::string())});
+    EdgeRow row;
+    row.scan = e.value("scan", std::string());
+    row.robot = e.value("robot", std::string());
+    row.from = e.value("from", std::string());
+    row.to = e.value("to", std::string());
+    row.verdict = *v;
+    const Json label = e.value("blocking_label", Json());
+    const Json object = e.value("blocking_object", Json());
+    if (label.is_string()) {
+      row.label = label.get<std::string>();
+    } else if (object.is_number_integer()) {
+      row.label = "object " + std::to_string(object.get<long long>());
+    }
+    row.plan_ratio = e.value("plan_ratio", Json());
+    row.min_clearance_m = e.value("min_clearance_m", Json());
+    edges.push_back(std::move(row));
   }
-  ProgressBar bar(by_map.size(), "maps", c.options.quiet);
+  for (const auto& e : edges) {
+    if (std::find(robots.begin(), robots.end(), e.robot) == robots.end()) robots.push_back(e.robot);
+  }
+  std::vector<PathRow> paths;
+  const fs::path episodes_path = c.run / "episodes.jsonl";
+  if (fs::exists(episodes_path)) {
+    for (const Json& e :
+         parseJsonLines(readFileText(episodes_path.string()), episodes_path.string())) {
+      PathRow p;
+      p.instr_id = e.value("instr_id", std::string());
+      p.scan = e.value("scan", std::string());
+      p.robot = e.value("robot", std::string());
+      // Runs before `split` was recorded: the group (the file's name) gives it.
+      p.split = e.contains("split") && e["split"].is_string()
+                    ? e["split"].get<std::string>()
+                    : splitOfFile(e.value("group", std::string()));
+      p.executable = e.value("executable", true);
+      if (e.contains("first_failing_edge") && e["first_failing_edge"].is_string())
+        p.first_failing_edge = e["first_failing_edge"].get<std::string>();
+      if (e.contains("reason") && e["reason"].is_string())
+        p.reason = e["reason"].get<std::string>();
+      paths.push_back(std::move(p));
+    }
+  }
+
+  // Non-free edges, the worst verdict first, then by robot, scan and ids.
+  std::vector<std::size_t> non_free;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (edges[i].verdict != EdgeVerdict::kFree) non_free.push_back(i);
+  }
+  const auto severity = [](EdgeVerdict v) {
+    const auto& order = nonFreeBySeverity();
+    return std::find(order.begin(), order.end(), v) - order.begin();
+  };
+  std::stable_sort(non_free.begin(), non_free.end(), [&](std::size_t a, std::size_t b) {
+    const EdgeRow& x = edges[a];
+    const EdgeRow& y = edges[b];
+    return std::make_tuple(severity(x.verdict), x.robot, x.scan, x.from, x.to) <
+           std::make_tuple(severity(y.verdict), y.robot, y.scan, y.from, y.to);
+  });
+  const std::size_t max_rows = static_cast<std::size_t>(std::max(0, c.options.max_rows));
+  const std::size_t shown_edges = std::min(non_free.size(), max_rows);
+  // (robot, scan, from, to) -> edge; edges are validated once per pair unless --directed. Rows
+  // shown in the table get an anchor that episodes link to.
+  std::map<std::array<std::string, 4>, std::size_t> edge_of;
+  for (std::size_t k = 0; k < non_free.size(); ++k) {
+    EdgeRow& e = edges[non_free[k]];
+    if (k < shown_edges) e.anchor = fmt::format("edge-{}", k + 1);
+    edge_of.emplace(std::array<std::string, 4>{e.robot, e.scan, e.from, e.to}, non_free[k]);
+  }
+  const auto failingEdge = [&](const PathRow& p) -> EdgeRow* {
+    const auto arrow = p.first_failing_edge.find("->");
+    if (arrow == std::string::npos) return nullptr;
+    const std::string a = p.first_failing_edge.substr(0, arrow);
+    const std::string b = p.first_failing_edge.substr(arrow + 2);
+    for (const auto& key : {std::array<std::string, 4>{p.robot, p.scan, a, b},
+                            std::array<std::string, 4>{p.robot, p.scan, b, a}}) {
+      auto it = edge_of.find(key);
+      if (it != edge_of.end()) return &edges[it->second];
+    }
+    return nullptr;
+  };
+  std::vector<std::size_t> blocked;
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    if (paths[i].executable) continue;
+    blocked.push_back(i);
+    if (EdgeRow* e = failingEdge(paths[i])) ++e->first_failing;
+  }
+  std::stable_sort(blocked.begin(), blocked.end(), [&](std::size_t a, std::size_t b) {
+    const PathRow& x = paths[a];
+    const PathRow& y = paths[b];
+    if (x.robot != y.robot) return x.robot < y.robot;
+    if (x.scan != y.scan) return x.scan < y.scan;
+    if (x.split != y.split) return x.split < y.split;
+    return naturalLess(x.instr_id, y.instr_id);
+  });
+
+  std::string& h = c.html;
+  h += "<h2>Validation</h2>\n";
+  // First screen: what is not free, and which episodes fail where.
+  std::map<std::string, std::map<EdgeVerdict, int>> counts;  // robot -> verdict -> edges
+  std::map<std::string, int> totals;
+  for (const auto& e : edges) {
+    ++counts[e.robot][e.verdict];
+    ++totals[e.robot];
+  }
+  std::map<std::string, std::pair<int, int>> path_counts;  // robot -> (not executable, all)
+  for (const auto& p : paths) {
+    ++path_counts[p.robot].second;
+    if (!p.executable) ++path_counts[p.robot].first;
+  }
+  h += "<h3>Summary</h3>\n<table><tr><th class=\"l\">robot</th><th>edges</th>";
+  std::set<EdgeVerdict> shown_verdicts;  // those with a row in the non-free edges table
+  for (std::size_t k = 0; k < shown_edges; ++k) shown_verdicts.insert(edges[non_free[k]].verdict);
+  for (EdgeVerdict v : nonFreeBySeverity()) {
+    h += shown_verdicts.count(v)
+             ? fmt::format("<th><a href=\"#verdict-{0}\">{0}</a></th>", edgeVerdictName(v))
+             : fmt::format("<th>{}</th>", edgeVerdictName(v));
+  }
+  h += "<th>episodes not executable</th></tr>\n";
+  for (const auto& robot : robots) {
+    h += "<tr><td class=\"l\">" + htmlEscape(robot) + "</td><td>" + std::to_string(totals[robot]) +
+         "</td>";
+    for (EdgeVerdict v : nonFreeBySeverity()) {
+      const int n = counts[robot][v];
+      h += n > 0 ? fmt::format("<td><strong>{}</strong></td>", n) : std::string("<td>0</td>");
+    }
+    const auto [bad, all] = path_counts[robot];
+    h += all > 0 ? shareCell(bad, all) : std::string("<td>-</td>");
+    h += "</tr>\n";
+  }
+  h += "</table>\n";
+  // The first screen names the edges that fail the most episodes: one episode for each
+  // distinct first failing edge (an R2R path's three instructions fail on the same one), those
+  // that fail the most first.
+  constexpr std::size_t kFirstBlocked = 5;
+  if (paths.empty()) {
+    h += "<p class=\"muted\">No episodes were checked (validate --episodes).</p>\n";
+  } else if (blocked.empty()) {
+    h += "<p>Every episode checked is executable for every robot.</p>\n";
+  } else {
+    std::vector<std::size_t> distinct;
+    std::set<std::string> seen_edges;
+    for (std::size_t i : blocked) {
+      const PathRow& p = paths[i];
+      if (seen_edges.insert(p.robot + "|" + p.scan + "|" + p.first_failing_edge).second)
+        distinct.push_back(i);
+    }
+    const auto failures = [&](std::size_t i) {
+      const EdgeRow* e = failingEdge(paths[i]);
+      return e != nullptr ? e->first_failing : 1;
+    };
+    std::stable_sort(distinct.begin(), distinct.end(),
+                     [&](std::size_t a, std::size_t b) { return failures(a) > failures(b); });
+    h += fmt::format(
+        "<p><strong>{} episode paths are not executable</strong>, on {} distinct first failing "
+        "edges; those that fail the most episodes (all <a href=\"#blocked-episodes\">below</a>):"
+        "</p>\n<ul>\n",
+        blocked.size(), distinct.size());
+    for (std::size_t k = 0; k < std::min(kFirstBlocked, distinct.size()); ++k) {
+      const PathRow& p = paths[distinct[k]];
+      const EdgeRow* e = failingEdge(p);
+      std::string where = htmlEscape(p.first_failing_edge);
+      if (e != nullptr && !e->anchor.empty())
+        where = "<a href=\"#" + e->anchor + "\">" + where + "</a>";
+      // "blocked by wall"; a structure kind that names the verdict itself is said once.
+      std::string why = htmlEscape(p.reason);
+      if (e != nullptr && !e->label.empty()) {
+        why = e->label.rfind(p.reason, 0) == 0 || (p.reason == "no-floor" && e->label == "no floor")
+                  ? htmlEscape(e->label)
+                  : why + " by " + htmlEscape(e->label);
+      }
+      const int n = failures(distinct[k]);
+      h += "<li><code>" + htmlEscape(p.instr_id) + "</code> (" + htmlEscape(p.scan) + ", " +
+           htmlEscape(p.split) + ", " + htmlEscape(p.robot) + "): <code>" + where + "</code> " +
+           why +
+           (n > 1 ? fmt::format(" &mdash; the first failure of {} episodes", n) : std::string()) +
+           "</li>\n";
+    }
+    h += "</ul>\n";
+  }
+
+  verdictShareTable(c, robots_json);
+
+  // Per scan: non-free edges and non-executable episodes, per robot.
+  std::set<std::string> scans;
+  for (const auto& e : edges) scans.insert(e.scan);
+  for (const auto& p : paths) scans.insert(p.scan);
+  std::map<std::pair<std::string, std::string>, std::pair<int, int>> scan_edges;  // not free, all
+  std::map<std::pair<std::string, std::string>, std::pair<int, int>> scan_paths;  // executable
+  for (const auto& e : edges) {
+    auto& n = scan_edges[{e.scan, e.robot}];
+    ++n.second;
+    if (e.verdict != EdgeVerdict::kFree) ++n.first;
+  }
+  for (const auto& p : paths) {
+    if (p.split == "predictions") continue;
+    auto& n = scan_paths[{p.scan, p.robot}];
+    ++n.second;
+    if (p.executable) ++n.first;
+  }
+  h += "<h3>Per scan</h3>\n<table><tr><th class=\"l\" rowspan=\"2\">scan</th>";
+  for (const auto& robot : robots) h += "<th colspan=\"2\">" + htmlEscape(robot) + "</th>";
+  h += "</tr>\n<tr>";
+  for (std::size_t i = 0; i < robots.size(); ++i)
+    h += "<th>edges not free</th><th>episodes executable</th>";
+  h += "</tr>\n";
+  for (const auto& scan : scans) {
+    h += "<tr><td class=\"l\">" + htmlEscape(scan) + "</td>";
+    for (const auto& robot : robots) {
+      const auto e = scan_edges[{scan, robot}];
+      const auto p = scan_paths[{scan, robot}];
+      h += e.first > 0 ? fmt::format("<td><a href=\"#map-{}\">{}</a>/{}</td>",
+                                     htmlEscape(fileName(scan + "_" + robot)), e.first, e.second)
+                       : fmt::format("<td>0/{}</td>", e.second);
+      h += shareCell(p.first, p.second);
+    }
+    h += "</tr>\n";
+  }
+  h += "</table>\n";
+
+  // Per split and scan (a split of several worlds is never one row; its total follows them).
+  std::map<std::string, std::map<std::string, std::map<std::string, std::pair<int, int>>>>
+      split_paths;  // split -> scan -> robot -> (executable, all)
+  for (const auto& p : paths) {
+    auto& n = split_paths[p.split][p.scan][p.robot];
+    ++n.second;
+    if (p.executable) ++n.first;
+  }
+  if (!split_paths.empty()) {
+    h += "<h3>Per split</h3>\n<p class=\"muted\">Episodes executable, by episode set (the file's "
+         "name without .json) and scan.</p>\n<table><tr><th class=\"l\">split</th>"
+         "<th class=\"l\">scan</th>";
+    for (const auto& robot : robots) h += "<th>" + htmlEscape(robot) + "</th>";
+    h += "</tr>\n";
+    for (const auto& [split, by_scan] : split_paths) {
+      std::map<std::string, std::pair<int, int>> total;
+      for (const auto& [scan, by_robot] : by_scan) {
+        h += "<tr><td class=\"l\">" + htmlEscape(split) + "</td><td class=\"l\">" +
+             htmlEscape(scan) + "</td>";
+        for (const auto& robot : robots) {
+          auto it = by_robot.find(robot);
+          const auto n = it == by_robot.end() ? std::make_pair(0, 0) : it->second;
+          total[robot].first += n.first;
+          total[robot].second += n.second;
+          h += shareCell(n.first, n.second);
+        }
+        h += "</tr>\n";
+      }
+      if (by_scan.size() > 1) {
+        h += "<tr class=\"base\"><td class=\"l\">" + htmlEscape(split) +
+             fmt::format("</td><td class=\"l\">all {} scans</td>", by_scan.size());
+        for (const auto& robot : robots) h += shareCell(total[robot].first, total[robot].second);
+        h += "</tr>\n";
+      }
+    }
+    h += "</table>\n";
+  }
+
+  // Every non-free edge, the worst verdict first.
+  h += "<h3 id=\"non-free-edges\">Edges that are not free</h3>\n";
+  if (non_free.empty()) {
+    h += "<p>Every edge is free for every robot.</p>\n";
+  } else {
+    const std::size_t shown = shown_edges;
+    h += "<p class=\"muted\">Sorted by verdict, the worst first:";
+    std::map<EdgeVerdict, int> all_counts;
+    for (std::size_t i : non_free) ++all_counts[edges[i].verdict];
+    for (EdgeVerdict v : nonFreeBySeverity()) {
+      if (all_counts[v] == 0) continue;
+      h += shown_verdicts.count(v) ? fmt::format(" <a href=\"#verdict-{0}\">{0}</a> ({1})",
+                                                 edgeVerdictName(v), all_counts[v])
+                                   : fmt::format(" {} ({})", edgeVerdictName(v), all_counts[v]);
+    }
+    h += ". What blocked: the object's label (objects.json), else the kind of structure (wall, "
+         "door frame, step (stairs or a ledge), no floor); plan ratio: the detour's length over "
+         "the straight distance; min clearance: the smallest lateral margin along the straight "
+         "walk, m (docs/validate.md).";
+    if (shown < non_free.size())
+      h += fmt::format(" The first {} of {} (--max-rows); all are in edges.jsonl.", shown,
+                       non_free.size());
+    h += "</p>\n<table class=\"edges\"><tr><th class=\"l\">verdict</th><th class=\"l\">scan</th>"
+         "<th class=\"l\">robot</th><th class=\"l\">from</th><th class=\"l\">to</th>"
+         "<th class=\"l\">what blocked</th><th>plan ratio</th><th>min clearance</th>"
+         "<th>first failure of episodes</th></tr>\n";
+    std::set<EdgeVerdict> anchored;
+    for (std::size_t k = 0; k < shown; ++k) {
+      const EdgeRow& e = edges[non_free[k]];
+      std::string id = "id=\"" + e.anchor + "\"";
+      h += "<tr " + id + "><td class=\"l\">";
+      if (anchored.insert(e.verdict).second)
+        h += fmt::format("<span id=\"verdict-{}\"></span>", edgeVerdictName(e.verdict));
+      h += verdictSwatch(e.verdict) + "</td><td class=\"l\">" + htmlEscape(e.scan) +
+           "</td><td class=\"l\">" + htmlEscape(e.robot) + "</td><td class=\"l id\">" +
+           htmlEscape(e.from) + "</td><td class=\"l id\">" + htmlEscape(e.to) +
+           "</td><td class=\"l\">" + (e.label.empty() ? "-" : htmlEscape(e.label)) + "</td><td>" +
+           fmtNumber(e.plan_ratio) + "</td><td>" + fmtNumber(e.min_clearance_m) + "</td><td>" +
+           (e.first_failing > 0 ? std::to_string(e.first_failing) : std::string("-")) +
+           "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
+
+  // Every episode path that is not executable, with where it first fails.
+  if (!blocked.empty()) {
+    const std::size_t shown = std::min(blocked.size(), max_rows);
+    h += "<h3 id=\"blocked-episodes\">Episodes that are not executable</h3>\n";
+    if (shown < blocked.size())
+      h += fmt::format(
+          "<p class=\"muted\">The first {} of {} (--max-rows); all are in "
+          "episodes.jsonl.</p>\n",
+          shown, blocked.size());
+    h += "<table><tr><th class=\"l\">instr_id</th><th class=\"l\">robot</th>"
+         "<th class=\"l\">scan</th><th class=\"l\">split</th><th class=\"l\">first failing "
+         "edge</th><th class=\"l\">reason</th><th class=\"l\">what blocked</th></tr>\n";
+    for (std::size_t k = 0; k < shown; ++k) {
+      const PathRow& p = paths[blocked[k]];
+      const EdgeRow* e = failingEdge(p);
+      std::string where = htmlEscape(p.first_failing_edge);
+      if (e != nullptr && !e->anchor.empty())
+        where = "<a href=\"#" + e->anchor + "\">" + where + "</a>";
+      h += "<tr><td class=\"l\">" + htmlEscape(p.instr_id) + "</td><td class=\"l\">" +
+           htmlEscape(p.robot) + "</td><td class=\"l\">" + htmlEscape(p.scan) +
+           "</td><td class=\"l\">" + htmlEscape(p.split) + "</td><td class=\"l id\">" + where +
+           "</td><td class=\"l\">" + htmlEscape(p.reason) + "</td><td class=\"l\">" +
+           (e != nullptr && !e->label.empty() ? htmlEscape(e->label) : std::string("-")) +
+           "</td></tr>\n";
+    }
+    h += "</table>\n";
+  }
+
+  // Maps, only of the (scan, robot) pairs with an edge that is not free.
+  std::map<std::pair<std::string, std::string>, std::vector<const EdgeRow*>> by_map;
+  for (const auto& e : edges) by_map[{e.scan, e.robot}].push_back(&e);
+  std::vector<std::pair<std::string, std::string>> all_free;
+  std::vector<std::pair<std::string, std::string>> drawn;
+  for (const auto& [k, list] : by_map) {
+    const bool any = std::any_of(list.begin(), list.end(),
+                                 [](const EdgeRow* e) { return e->verdict != EdgeVerdict::kFree; });
+    (any ? drawn : all_free).push_back(k);
+  }
+  h += "<h3>Graph maps, edges coloured by verdict</h3>\n";
+  if (!all_free.empty()) {
+    std::string list;
+    for (const auto& [scan, robot] : all_free)
+      list += (list.empty() ? "" : ", ") + htmlEscape(scan) + " (" + htmlEscape(robot) + ")";
+    h += "<p class=\"muted\">All edges free, no map drawn: " + list + ".</p>\n";
+  }
+  if (drawn.empty()) return;
+  ProgressBar bar(drawn.size(), "maps", c.options.quiet);
   std::vector<std::pair<std::string, Rgb>> legend;
   for (EdgeVerdict v : allEdgeVerdicts()) legend.emplace_back(edgeVerdictName(v), verdictColour(v));
-  for (const auto& [k, edges] : by_map) {
+  for (const auto& k : drawn) {
     const auto& [scan, robot] = k;
     const std::string png = fileName(scan + "_" + robot) + ".png";
     const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
-    h += "<h3>" + htmlEscape(scan) + ", " + htmlEscape(robot) + "</h3>\n";
+    h += "<h3 id=\"map-" + htmlEscape(fileName(scan + "_" + robot)) + "\">" + htmlEscape(scan) +
+         ", " + htmlEscape(robot) + "</h3>\n";
     if (w != nullptr) {
       std::vector<MapEdgeColour> colours;
-      const auto& ft = ends.at(k);
-      for (std::size_t i = 0; i < edges.size(); ++i) {
-        const auto a = w->graph->find(ft[i][0]);
-        const auto b = w->graph->find(ft[i][1]);
-        if (a && b) colours.push_back({*a, *b, verdictColour(edges[i].second)});
+      for (const EdgeRow* e : by_map.at(k)) {
+        const auto a = w->graph->find(e->from);
+        const auto b = w->graph->find(e->to);
+        if (a && b) colours.push_back({*a, *b, verdictColour(e->verdict)});
       }
       MapOptions mo = c.map_options;
       if (c.summary.contains("robot_files") && c.summary["robot_files"].contains(robot) &&

@@ -52,10 +52,12 @@ std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
   }
   std::vector<Episode> episodes;
   std::vector<std::string> groups;  // per episode: its file's name
+  std::vector<std::string> splits;  // per episode: its file's split
   for (const auto& f : o.episodes) {
     for (auto& e : loadEpisodes(f)) {
       episodes.push_back(std::move(e));
       groups.push_back(fs::path(f).filename().string());
+      splits.push_back(splitOfFile(f));
     }
   }
   std::vector<Prediction> predictions;
@@ -134,6 +136,7 @@ std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
       PathValidation p = validatePath(r.graphs[by_scan.at(e.scan)], graphs.scan(e.scan), e.path);
       p.instr_id = e.instr_id;
       p.group = groups[i];
+      p.split = splits[i];
       r.paths.push_back(std::move(p));
     }
     for (std::size_t i = 0; i < predictions.size(); ++i) {
@@ -142,6 +145,7 @@ std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
           validatePath(r.graphs[by_scan.at(scan)], graphs.scan(scan), predictions[i].viewpoints);
       p.instr_id = predictions[i].instr_id;
       p.group = "predictions";
+      p.split = "predictions";
       r.paths.push_back(std::move(p));
     }
     for (const auto& t : trajectories) {

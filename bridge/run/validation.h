@@ -120,6 +120,9 @@ struct PathValidation {
   std::string scan;
   std::string robot;
   std::string group;  ///< the episode file's name, or "predictions".
+  /// The episode set (splitOfFile of the file: "val_seen_r2r"), or "predictions". Summaries
+  /// group by scan and split, so same-named files of several worlds stay apart.
+  std::string split;
   bool executable = true;
   std::string first_failing_edge;  ///< "FROM_VIEWPOINT->TO_VIEWPOINT", empty when executable.
   /// Why it fails: an edge verdict, "not-adjacent" (consecutive viewpoints with no edge) or
@@ -188,12 +191,14 @@ struct RobotValidation {
 /// blocking_object (null when none), blocking_label (null when unknown).
 std::string edgeValidationJson(const GraphValidation& graph_result, const NavGraph& graph,
                                const EdgeValidation& edge);
-/// One JSON line of episodes.jsonl: instr_id, scan, robot, group, executable,
+/// One JSON line of episodes.jsonl: instr_id, scan, robot, group, split, executable,
 /// first_failing_edge and reason (null when executable).
 std::string pathValidationJson(const PathValidation& path);
 /// summary.json: per robot, edge counts and shares per verdict, and per group the episode count,
 /// executable share and counts per failure reason; with trajectories, their count and
-/// collision-free share.
+/// collision-free share; by_scan (per scan: its edges' counts, and its episodes') and by_split
+/// (per split, then per scan: the episodes' counts, so a split of several worlds is never one
+/// row).
 std::string validationSummaryJson(const std::vector<RobotValidation>& robots);
 /// The side-by-side table of the robots: one row per edge verdict (share of edges), then one
 /// executable-share row per episode group, then the collision-free share of trajectories.

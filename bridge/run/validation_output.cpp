@@ -38,16 +38,71 @@ struct GroupStats {
   std::map<std::string, int> reasons;
 };
 
+void addPath(GroupStats& g, const PathValidation& p) {
+  ++g.episodes;
+  if (p.executable) {
+    ++g.executable;
+  } else {
+    ++g.reasons[p.reason];
+  }
+}
+
 std::map<std::string, GroupStats> groupStats(const RobotValidation& r) {
   std::map<std::string, GroupStats> out;
+  for (const auto& p : r.paths) addPath(out[p.group], p);
+  return out;
+}
+
+OJson groupJson(const GroupStats& g) {
+  return {
+      {"episodes", g.episodes},
+      {"executable", g.executable},
+      {"executable_share", g.episodes > 0 ? static_cast<double>(g.executable) / g.episodes : 0.0},
+      {"reasons", g.reasons},
+      {"reason_shares", shares(g.reasons, g.episodes)}};
+}
+
+// summary.json's by_scan: per scan its edges' verdict counts and its episodes' (the reference
+// paths of episode files; predictions are in by_split only).
+OJson byScanJson(const RobotValidation& r) {
+  std::map<std::string, std::map<std::string, int>> counts;
+  std::map<std::string, GroupStats> episodes;
+  for (const auto& g : r.graphs) {
+    auto& c = counts[g.scan];
+    for (EdgeVerdict v : allEdgeVerdicts()) c.try_emplace(edgeVerdictName(v), 0);
+    for (const auto& e : g.edges) ++c[edgeVerdictName(e.verdict)];
+  }
   for (const auto& p : r.paths) {
-    GroupStats& g = out[p.group];
-    ++g.episodes;
-    if (p.executable) {
-      ++g.executable;
-    } else {
-      ++g.reasons[p.reason];
+    if (p.split != "predictions") addPath(episodes[p.scan], p);
+  }
+  OJson out = OJson::object();
+  for (const auto& [scan, c] : counts) {
+    int total = 0;
+    int executable = 0;
+    for (const auto& [k, n] : c) {
+      total += n;
+      if (k == "free" || k == "detour") executable += n;
     }
+    OJson js = OJson::object();
+    js["edges"] = {{"total", total},
+                   {"counts", c},
+                   {"executable_share", total > 0 ? static_cast<double>(executable) / total : 0.0}};
+    auto it = episodes.find(scan);
+    js["episodes"] = groupJson(it == episodes.end() ? GroupStats{} : it->second);
+    out[scan] = std::move(js);
+  }
+  return out;
+}
+
+// summary.json's by_split: per split, then per scan, the paths' counts.
+OJson bySplitJson(const RobotValidation& r) {
+  std::map<std::string, std::map<std::string, GroupStats>> stats;
+  for (const auto& p : r.paths) addPath(stats[p.split][p.scan], p);
+  OJson out = OJson::object();
+  for (const auto& [split, scans] : stats) {
+    OJson js = OJson::object();
+    for (const auto& [scan, g] : scans) js[scan] = groupJson(g);
+    out[split] = std::move(js);
   }
   return out;
 }
@@ -193,6 +248,7 @@ std::string pathValidationJson(const PathValidation& path) {
   j["scan"] = path.scan;
   j["robot"] = path.robot;
   j["group"] = path.group;
+  j["split"] = path.split;
   j["executable"] = path.executable;
   j["first_failing_edge"] = path.executable ? OJson(nullptr) : OJson(path.first_failing_edge);
   j["reason"] = path.executable ? OJson(nullptr) : OJson(path.reason);
@@ -215,15 +271,10 @@ std::string validationSummaryJson(const std::vector<RobotValidation>& robots) {
                    {"shares", shares(counts, total)},
                    {"executable_share", total > 0 ? static_cast<double>(executable) / total : 0.0}};
     OJson groups = OJson::object();
-    for (const auto& [name, g] : groupStats(r)) {
-      groups[name] = {{"episodes", g.episodes},
-                      {"executable", g.executable},
-                      {"executable_share",
-                       g.episodes > 0 ? static_cast<double>(g.executable) / g.episodes : 0.0},
-                      {"reasons", g.reasons},
-                      {"reason_shares", shares(g.reasons, g.episodes)}};
-    }
+    for (const auto& [name, g] : groupStats(r)) groups[name] = groupJson(g);
     jr["episodes"] = groups;
+    jr["by_scan"] = byScanJson(r);
+    jr["by_split"] = bySplitJson(r);
     if (!r.trajectories.empty()) {
       int free = 0;
       for (const auto& t : r.trajectories) free += t.collision_free ? 1 : 0;

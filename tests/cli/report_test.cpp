@@ -79,6 +79,29 @@ std::string chromium() {
   return "";
 }
 
+// Loads a copy of the page (report/check.html) in headless Chromium at 1400 px wide and returns
+// its DOM after load: the body has data-images "loaded" when every image decoded (else
+// "missing") and data-scroll "none" when the page does not scroll horizontally.
+std::string chromiumChecks(const std::string& browser, const fs::path& report,
+                           const std::string& html) {
+  std::string check = html;
+  check.replace(check.rfind("</body>"), 7,
+                "<script>window.addEventListener('load', () => { document.body.setAttribute("
+                "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
+                "0) ? 'loaded' : 'missing'); document.body.setAttribute('data-scroll', "
+                "document.documentElement.scrollWidth > document.documentElement.clientWidth ? "
+                "'horizontal ' + document.documentElement.scrollWidth + ' > ' + "
+                "document.documentElement.clientWidth : 'none'); });</script></body>");
+  std::ofstream(report / "check.html") << check;
+  const auto dom =
+      runCommand(browser +
+                 " --headless --no-sandbox --disable-gpu --allow-file-access-from-files "
+                 "--window-size=1400,2400 --virtual-time-budget=10000 --dump-dom " +
+                 shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
+  EXPECT_EQ(dom.status, 0) << dom.output;
+  return dom.output;
+}
+
 class ReportCli : public navbridge::testing::TempDirTest {
  protected:
   // A physics eval of the fetch body on house_0002: the first 15 episodes include path 200024,
@@ -209,18 +232,59 @@ TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
   EXPECT_THAT(floor.output, HasSubstr("--floor"));
 }
 
-TEST_F(ReportCli, ValidateReportDrawsTheVerdictMapsOverTheMesh) {
-  const auto v = runCommand(
-      nb() + " validate --quiet --world " + shellQuote(kWorlds + "/house_0001") + " --robot " +
-      shellQuote(kRobots + "/fetch.yaml") + " --out " + shellQuote(path("val")));
+TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAnEdgeIsNotFree) {
+  // Two worlds with same-named episode files, two bodies: vlnce passes nearly everywhere, fetch
+  // (0.3 m radius) does not.
+  std::string worlds;
+  std::string episodes;
+  for (const char* w : {"house_0001", "house_0002"}) {
+    worlds += " --world " + shellQuote(kWorlds + "/" + w);
+    episodes += " " + shellQuote(kWorlds + "/" + w + "/episodes/val_seen_r2r.json");
+  }
+  const auto v = runCommand(nb() + " validate --quiet" + worlds + " --robot " +
+                            shellQuote(kRobots + "/vlnce.yaml") + " --robot " +
+                            shellQuote(kRobots + "/fetch.yaml") + " --episodes" + episodes +
+                            " --out " + shellQuote(path("val")));
   ASSERT_EQ(v.status, 0) << v.output;
   const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("val")));
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string html = readFileText(path("val/report/index.html"));
+  const fs::path report = path("val/report");
+  const std::string html = readFileText((report / "index.html").string());
   expectBalanced(html);
-  EXPECT_THAT(html, HasSubstr("Edge verdicts"));
-  const auto srcs = expectImagesArePngs(path("val/report"), html);
-  EXPECT_EQ(srcs, std::vector<std::string>{"images/house_0001_fetch.png"});
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  // The summary and the first failing episodes come before the share table and the maps.
+  const auto summary = html.find("<h3>Summary</h3>");
+  ASSERT_NE(summary, std::string::npos);
+  EXPECT_LT(summary, html.find("Edge verdicts"));
+  EXPECT_LT(html.find("episode paths are not executable"), html.find("Edge verdicts"));
+  EXPECT_THAT(html, HasSubstr("<h3 id=\"non-free-edges\">Edges that are not free</h3>"));
+  EXPECT_THAT(html, HasSubstr("<h3 id=\"blocked-episodes\">Episodes that are not executable</h3>"));
+  // The same file name in two worlds: two rows of the split, and their total.
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house_0001"));
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house_0002"));
+  EXPECT_THAT(html, HasSubstr("all 2 scans"));
+  // A map for each scan and robot with an edge that is not free, and no other.
+  std::set<std::string> not_free;
+  std::set<std::string> pairs;
+  for (const Json& e : parseJsonLines(readFileText(path("val/edges.jsonl")), "edges.jsonl")) {
+    const std::string png =
+        "images/" + e["scan"].get<std::string>() + "_" + e["robot"].get<std::string>() + ".png";
+    pairs.insert(png);
+    if (e["verdict"] != "free") not_free.insert(png);
+  }
+  ASSERT_FALSE(not_free.empty());
+  const auto srcs = expectImagesArePngs(report, html);
+  EXPECT_EQ(std::set<std::string>(srcs.begin(), srcs.end()), not_free);
+  ASSERT_LT(not_free.size(), pairs.size());  // vlnce is free on house_0001
+  EXPECT_THAT(html, HasSubstr("All edges free, no map drawn"));
+
+  const std::string browser = chromium();
+  if (browser.empty()) {
+    GTEST_SKIP() << "chromium is not installed: the page was checked structurally only";
+  }
+  const std::string dom = chromiumChecks(browser, report, html);
+  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
+  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
 }
 
 TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScrolling) {
@@ -255,24 +319,9 @@ TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScr
   if (browser.empty()) {
     GTEST_SKIP() << "chromium is not installed: the page was checked structurally only";
   }
-  // After load: every image decoded, and no horizontal scroll at 1400 px.
-  std::string check = html;
-  check.replace(check.rfind("</body>"), 7,
-                "<script>window.addEventListener('load', () => { document.body.setAttribute("
-                "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
-                "0) ? 'loaded' : 'missing'); document.body.setAttribute('data-scroll', "
-                "document.documentElement.scrollWidth > document.documentElement.clientWidth ? "
-                "'horizontal ' + document.documentElement.scrollWidth + ' > ' + "
-                "document.documentElement.clientWidth : 'none'); });</script></body>");
-  std::ofstream(report / "check.html") << check;
-  const auto dom =
-      runCommand(browser +
-                 " --headless --no-sandbox --disable-gpu --allow-file-access-from-files "
-                 "--window-size=1400,2400 --virtual-time-budget=10000 --dump-dom " +
-                 shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
-  ASSERT_EQ(dom.status, 0) << dom.output;
-  EXPECT_THAT(dom.output, HasSubstr("data-images=\"loaded\""));
-  EXPECT_THAT(dom.output, HasSubstr("data-scroll=\"none\""));
+  const std::string dom = chromiumChecks(browser, report, html);
+  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
+  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
 }
 
 TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {

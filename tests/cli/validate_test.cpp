@@ -174,6 +174,42 @@ TEST_F(ValidateCli, TrajectoriesOfAnEvalRunAreSwept) {
   EXPECT_EQ(summary["robots"]["vlnce"]["trajectories"]["collision_free_share"], 0.5);
 }
 
+TEST_F(ValidateCli, SameNamedEpisodeFilesOfTwoWorldsAreOneGroupButTwoScansOfTheirSplit) {
+  const std::string a = kWorlds + "/house_0001/episodes/val_seen_r2r.json";
+  const std::string b = kWorlds + "/house_0002/episodes/val_seen_r2r.json";
+  const auto r = runCommand(validate("--quiet --robot " + shellQuote(kRobots + "/fetch.yaml") +
+                                     " --episodes " + shellQuote(a) + " " + shellQuote(b) +
+                                     " --out " + shellQuote(path("out"))));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::map<std::string, int> episodes;    // scan -> paths
+  std::map<std::string, int> executable;  // scan -> executable paths
+  for (const auto& p : parseJsonLines(readFileText(path("out/episodes.jsonl")), "episodes")) {
+    EXPECT_EQ(p.at("group"), "val_seen_r2r.json");
+    EXPECT_EQ(p.at("split"), "val_seen_r2r");
+    ++episodes[p.at("scan").get<std::string>()];
+    if (p.at("executable").get<bool>()) ++executable[p.at("scan").get<std::string>()];
+  }
+  ASSERT_EQ(episodes.size(), 2u);
+  const Json summary = parseJson(readFileText(path("out/summary.json")), "summary.json");
+  const Json& fetch = summary.at("robots").at("fetch");
+  // The group merges the two files; by_split keeps their worlds apart.
+  EXPECT_EQ(fetch.at("episodes").at("val_seen_r2r.json").at("episodes"),
+            episodes["house_0001"] + episodes["house_0002"]);
+  const Json& split = fetch.at("by_split").at("val_seen_r2r");
+  ASSERT_EQ(split.size(), 2u);
+  int edges = 0;
+  for (const char* scan : {"house_0001", "house_0002"}) {
+    EXPECT_EQ(split.at(scan).at("episodes"), episodes[scan]) << scan;
+    EXPECT_EQ(split.at(scan).at("executable"), executable[scan]) << scan;
+    const Json& s = fetch.at("by_scan").at(scan);
+    EXPECT_EQ(s.at("episodes").at("episodes"), episodes[scan]) << scan;
+    edges += s.at("edges").at("total").get<int>();
+  }
+  EXPECT_EQ(edges, fetch.at("edges").at("total"));
+  EXPECT_EQ(fetch.at("by_scan").at("house_0001").at("edges").at("total"), 48);
+  EXPECT_LT(executable["house_0002"], episodes["house_0002"]);  // fetch fails some there
+}
+
 TEST_F(ValidateCli, MatterportLayoutGivesTheSameVerdictsAsTheWorldFolder) {
   // worlds/house_0001 laid out as Matterport3D data: a connectivity folder and a scenes folder.
   fs::create_directories(path("conn"));

@@ -3,6 +3,7 @@
 
 #include "bridge/report/report.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -234,6 +235,107 @@ TEST_F(Report, ARobustnessReportEscapesNamesAndDrawsSvgPlots) {
   fs::remove(path("sweep/robustness.json"));
   EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true})),
               HasSubstr("no robustness.json"));
+}
+
+// A validate run folder by hand: robot r on scans a and b (every edge of b free), robot q on a.
+std::string validateRun(const std::string& dir) {
+  fs::create_directories(dir);
+  std::ofstream(dir + "/summary.json") << R"({"robots": {"q": {"edges": {"total": 2}},
+                                                         "r": {"edges": {"total": 4}}}})";
+  const auto edge = [](const char* scan, const char* robot, const char* from, const char* to,
+                       const char* verdict, const char* label, const char* ratio) {
+    return fmt::format(
+               R"({{"scan": "{}", "from": "{}", "to": "{}", "robot": "{}", "verdict": "{}", )"
+               R"("straight_free": false, "min_clearance_m": 0.05, "plan_ratio": {}, )"
+               R"("blocking_object": null, "blocking_label": {}}})",
+               scan, from, to, robot, verdict, ratio, label) +
+           "\n";
+  };
+  std::ofstream(dir + "/edges.jsonl")
+      << edge("a", "r", "n1", "n2", "detour", "\"chair\"", "1.4")
+      << edge("a", "r", "n2", "n3", "blocked", "\"door frame\"", "null")
+      << edge("b", "r", "m1", "m2", "free", "null", "1.0")
+      << edge("b", "r", "m2", "m3", "free", "null", "1.0")
+      << edge("a", "q", "n1", "n2", "free", "null", "1.0")
+      << edge("a", "q", "n2", "n3", "step", "\"step (stairs or a ledge)\"", "null");
+  const auto path = [](const char* id, const char* scan, const char* robot, const char* split,
+                       const char* failing, const char* reason) {
+    const bool ok = failing == nullptr;
+    return fmt::format(R"({{"instr_id": "{}", "scan": "{}", "robot": "{}", "group": "{}.json", )"
+                       R"("split": "{}", "executable": {}, "first_failing_edge": {}, )"
+                       R"("reason": {}}})",
+                       id, scan, robot, split, split, ok ? "true" : "false",
+                       ok ? "null" : fmt::format("\"{}\"", failing),
+                       ok ? "null" : fmt::format("\"{}\"", reason)) +
+           "\n";
+  };
+  // 10_0 fails on n3->n2, the reverse of the edge validated once as n2->n3.
+  std::ofstream(dir + "/episodes.jsonl") << path("10_0", "a", "r", "train_r2r", "n3->n2", "blocked")
+                                         << path("2_0", "a", "r", "train_r2r", nullptr, nullptr)
+                                         << path("3_0", "b", "r", "train_r2r", nullptr, nullptr)
+                                         << path("2_0", "a", "q", "train_r2r", "n2->n3", "step")
+                                         << path("3_0", "b", "q", "train_r2r", nullptr, nullptr);
+  return dir;
+}
+
+TEST_F(Report, AValidateReportListsWhatIsNotFreeAndWhereEpisodesFailOnTheFirstScreen) {
+  const std::string run = validateRun(path("val"));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 500, true}));
+  // The summary first: non-free edges per verdict and robot, then the failing episodes.
+  const auto summary = html.find("<h3>Summary</h3>");
+  const auto shares = html.find("Edge verdicts (share of edges)");
+  ASSERT_NE(summary, std::string::npos);
+  ASSERT_LT(summary, shares);
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">r</td><td>4</td><td><strong>1</strong></td>"
+                              "<td>0</td><td>0</td><td>0</td><td>0</td><td><strong>1</strong>"
+                              "</td><td>1/3 (0.333)</td></tr>"));
+  const auto first = html.find("2 episode paths are not executable</strong>, on 2 distinct");
+  ASSERT_NE(first, std::string::npos);
+  EXPECT_LT(first, shares);
+  // Non-free edges, the worst first: blocked (edge-1), step (edge-2), detour (edge-3).
+  const auto blocked_row =
+      html.find("<tr id=\"edge-1\"><td class=\"l\"><span id=\"verdict-blocked\">");
+  const auto step_row = html.find("<tr id=\"edge-2\"><td class=\"l\"><span id=\"verdict-step\">");
+  const auto detour_row =
+      html.find("<tr id=\"edge-3\"><td class=\"l\"><span id=\"verdict-detour\">");
+  ASSERT_NE(blocked_row, std::string::npos);
+  EXPECT_LT(blocked_row, step_row);
+  EXPECT_LT(step_row, detour_row);
+  EXPECT_EQ(html.find("id=\"edge-4\""), std::string::npos);  // free edges are not listed
+  EXPECT_THAT(html,
+              HasSubstr("<td class=\"l\">door frame</td><td>-</td><td>0.0500</td><td>1</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">chair</td><td>1.4000</td>"));
+  // Each failing episode links to its first failing edge, whichever way it was validated.
+  EXPECT_THAT(html, HasSubstr("<code>10_0</code> (a, train_r2r, r): <code><a href=\"#edge-1\">"
+                              "n3-&gt;n2</a></code> blocked by door frame"));
+  EXPECT_THAT(html, HasSubstr("<code>2_0</code> (a, train_r2r, q): <code><a href=\"#edge-2\">"
+                              "n2-&gt;n3</a></code> step (stairs or a ledge)</li>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l id\"><a href=\"#edge-2\">n2-&gt;n3</a></td>"
+                              "<td class=\"l\">step</td>"));
+  // Per split: one row per split and scan, never the same-named files of two scans in one, then
+  // their total.
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">train_r2r</td><td class=\"l\">a</td>"
+                              "<td>0/1 (0.000)</td><td>1/2 (0.500)</td></tr>"));
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">train_r2r</td><td class=\"l\">b</td>"
+                              "<td>1/1 (1.000)</td><td>1/1 (1.000)</td></tr>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">all 2 scans</td><td>1/2 (0.500)</td>"
+                              "<td>2/3 (0.667)</td></tr>"));
+  // Per scan, and maps only where an edge is not free (no worlds here: validate's PNGs are
+  // absent, so no picture), the others named.
+  EXPECT_THAT(html, HasSubstr("<h3>Per scan</h3>"));
+  EXPECT_THAT(html, HasSubstr("All edges free, no map drawn: b (r)."));
+  EXPECT_THAT(html, HasSubstr("<h3 id=\"map-a_q\">a, q</h3>"));
+  EXPECT_THAT(html, HasSubstr("<h3 id=\"map-a_r\">a, r</h3>"));
+  EXPECT_THAT(html, Not(HasSubstr("<h3 id=\"map-b_r\">")));
+  EXPECT_THAT(html, Not(HasSubstr("<script")));
+}
+
+TEST_F(Report, AValidateReportCapsItsTablesAtMaxRowsAndSaysWhereTheRestIs) {
+  const std::string run = validateRun(path("val"));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 1, true}));
+  EXPECT_THAT(html, HasSubstr("The first 1 of 3 (--max-rows); all are in edges.jsonl."));
+  EXPECT_THAT(html, HasSubstr("The first 1 of 2 (--max-rows); all are in episodes.jsonl."));
+  EXPECT_EQ(html.find("id=\"edge-2\""), std::string::npos);
 }
 
 TEST_F(Report, AMalformedSummaryNamesTheFile) {
