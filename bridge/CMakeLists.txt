@@ -50,7 +50,8 @@ navbridge_library(navbridge_authoring
 navbridge_library(navbridge_run
   SOURCES run/agent_factory.cpp run/eval_setup.cpp run/evaluation.cpp run/robustness.cpp
           run/robustness_sweep.cpp run/run_folder.cpp run/run_inputs.cpp run/shard.cpp
-          run/summary.cpp run/validate_run.cpp run/validation.cpp run/validation_output.cpp
+          run/submission.cpp run/summary.cpp run/validate_run.cpp run/validation.cpp
+          run/validation_output.cpp
   PUBLIC navbridge_episode navbridge_world
   PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
 

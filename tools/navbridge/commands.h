@@ -42,7 +42,7 @@ struct CommandInfo {
 };
 
 /// Every sub-command, in the order `navbridge --help` lists them.
-inline constexpr std::array<CommandInfo, 14> kCommands{{
+inline constexpr std::array<CommandInfo, 15> kCommands{{
     {"graph-stats", "Print node, edge, edge-length and degree statistics of navigation graphs"},
     {"build-graph", "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)"},
     {"graph-fit",
@@ -56,6 +56,8 @@ inline constexpr std::array<CommandInfo, 14> kCommands{{
      "continuous metrics"},
     {"validate",
      "Check which graph edges, episodes and submissions a robot body can execute on the meshes"},
+    {"export-submission",
+     "Write an eval run's localised paths as an R2R submission for score and validate"},
     {"robustness",
      "Sweep actuation, slip, drift, localisation or start-pose noise: metrics with 95% "
      "intervals and plots"},
@@ -97,6 +99,7 @@ Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
 Command addMerge(CLI::App& app);
+Command addExportSubmission(CLI::App& app);
 Command addTrain(CLI::App& app);
 Command addRobustness(CLI::App& app);
 Command addMap(CLI::App& app);
