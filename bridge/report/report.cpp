@@ -678,26 +678,39 @@ void validateSection(Context& c) {
   } else if (blocked.empty()) {
     h += "<p>Every episode checked is executable for every robot.</p>\n";
   } else {
-    std::vector<std::size_t> distinct;
-    std::set<std::string> seen_edges;
+    // Grouped by the edge, either way, and its verdict, for every robot: (scan, a, b, reason)
+    // with a < b.
+    struct FailingEdge {
+      std::size_t first;  // its first episode, in `blocked` order
+      std::set<std::string> robots;
+      int episodes = 0;
+    };
+    std::vector<FailingEdge> distinct;
+    std::map<std::string, std::size_t> group_of;
     for (std::size_t i : blocked) {
       const PathRow& p = paths[i];
-      if (seen_edges.insert(p.robot + "|" + p.scan + "|" + p.first_failing_edge).second)
-        distinct.push_back(i);
+      std::string a = p.first_failing_edge;
+      std::string b;
+      if (const auto arrow = a.find("->"); arrow != std::string::npos) {
+        b = a.substr(arrow + 2);
+        a.resize(arrow);
+      }
+      const std::string key = p.scan + "|" + std::min(a, b) + "|" + std::max(a, b) + "|" + p.reason;
+      auto [it, added] = group_of.emplace(key, distinct.size());
+      if (added) distinct.push_back({i, {}, 0});
+      distinct[it->second].robots.insert(p.robot);
+      ++distinct[it->second].episodes;
     }
-    const auto failures = [&](std::size_t i) {
-      const EdgeRow* e = failingEdge(paths[i]);
-      return e != nullptr ? e->first_failing : 1;
-    };
-    std::stable_sort(distinct.begin(), distinct.end(),
-                     [&](std::size_t a, std::size_t b) { return failures(a) > failures(b); });
+    std::stable_sort(
+        distinct.begin(), distinct.end(),
+        [](const FailingEdge& x, const FailingEdge& y) { return x.episodes > y.episodes; });
     h += fmt::format(
         "<p><strong>{} episode paths are not executable</strong>, on {} distinct first failing "
-        "edges; those that fail the most episodes (all <a href=\"#blocked-episodes\">below</a>):"
-        "</p>\n<ul>\n",
+        "edges; those that fail the most (all <a href=\"#blocked-episodes\">below</a>):</p>\n"
+        "<ul>\n",
         blocked.size(), distinct.size());
     for (std::size_t k = 0; k < std::min(kFirstBlocked, distinct.size()); ++k) {
-      const PathRow& p = paths[distinct[k]];
+      const PathRow& p = paths[distinct[k].first];
       const EdgeRow* e = failingEdge(p);
       std::string where = htmlEscape(p.first_failing_edge);
       if (e != nullptr && !e->anchor.empty())
@@ -709,11 +722,13 @@ void validateSection(Context& c) {
                   ? htmlEscape(e->label)
                   : why + " by " + htmlEscape(e->label);
       }
-      const int n = failures(distinct[k]);
+      std::string who;
+      for (const auto& r : distinct[k].robots) who += (who.empty() ? "" : ", ") + r;
       h += "<li><code>" + htmlEscape(p.instr_id) + "</code> (" + htmlEscape(p.scan) + ", " +
            htmlEscape(p.split) + ", " + htmlEscape(p.robot) + "): <code>" + where + "</code> " +
            why +
-           (n > 1 ? fmt::format(" &mdash; the first failure of {} episodes", n) : std::string()) +
+           fmt::format(" &mdash; the first failure of {} episode path{} ({})", distinct[k].episodes,
+                       distinct[k].episodes == 1 ? "" : "s", htmlEscape(who)) +
            "</li>\n";
     }
     h += "</ul>\n";
@@ -840,6 +855,66 @@ void validateSection(Context& c) {
     h += "</table>\n";
   }
 
+  // Maps, only of the (scan, robot) pairs with an edge that is not free.
+  std::map<std::pair<std::string, std::string>, std::vector<const EdgeRow*>> by_map;
+  for (const auto& e : edges) by_map[{e.scan, e.robot}].push_back(&e);
+  std::vector<std::pair<std::string, std::string>> all_free;
+  std::vector<std::pair<std::string, std::string>> drawn;
+  for (const auto& [k, list] : by_map) {
+    const bool any = std::any_of(list.begin(), list.end(),
+                                 [](const EdgeRow* e) { return e->verdict != EdgeVerdict::kFree; });
+    (any ? drawn : all_free).push_back(k);
+  }
+  h += "<h3>Graph maps, edges coloured by verdict</h3>\n";
+  if (!all_free.empty()) {
+    std::string list;
+    for (const auto& [scan, robot] : all_free)
+      list += (list.empty() ? "" : ", ") + htmlEscape(scan) + " (" + htmlEscape(robot) + ")";
+    h += "<p class=\"muted\">All edges free, no map drawn: " + list + ".</p>\n";
+  }
+  if (!drawn.empty()) {
+    ProgressBar bar(drawn.size(), "maps", c.options.quiet);
+    std::vector<std::pair<std::string, Rgb>> legend;
+    for (EdgeVerdict v : allEdgeVerdicts())
+      legend.emplace_back(edgeVerdictName(v), verdictColour(v));
+    for (const auto& k : drawn) {
+      const auto& [scan, robot] = k;
+      const std::string png = fileName(scan + "_" + robot) + ".png";
+      const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
+      h += "<h3 id=\"map-" + htmlEscape(fileName(scan + "_" + robot)) + "\">" + htmlEscape(scan) +
+           ", " + htmlEscape(robot) + "</h3>\n";
+      if (w != nullptr) {
+        std::vector<MapEdgeColour> colours;
+        for (const EdgeRow* e : by_map.at(k)) {
+          const auto a = w->graph->find(e->from);
+          const auto b = w->graph->find(e->to);
+          if (a && b) colours.push_back({*a, *b, verdictColour(e->verdict)});
+        }
+        MapOptions mo = c.map_options;
+        if (c.summary.contains("robot_files") && c.summary["robot_files"].contains(robot) &&
+            c.summary["robot_files"][robot].is_string() &&
+            fs::exists(c.summary["robot_files"][robot].get<std::string>())) {
+          mo = MapOptions::fromBody(
+              sim::loadBodySpec(c.summary["robot_files"][robot].get<std::string>()));
+          mo.px_per_m = c.map_options.px_per_m;
+        }
+        mo.title = scan + "  validate: " + robot;
+        TopDownMap map(*w, mo);
+        map.drawGraph(*w->graph, colours, legend);
+        map.writePng((c.images / png).string());
+        h += img("images/" + png, "verdicts of " + scan + " for " + robot);
+      } else if (fs::exists(c.run / (scan + "_" + robot + ".png"))) {
+        fs::copy_file(c.run / (scan + "_" + robot + ".png"), c.images / png,
+                      fs::copy_options::overwrite_existing);
+        h += img("images/" + png, "verdicts of " + scan + " for " + robot);
+      } else {
+        h += "<p class=\"muted\">No map for this scan.</p>\n";
+      }
+      bar.tick();
+    }
+    bar.finish();
+  }
+
   // Every episode path that is not executable, with where it first fails.
   if (!blocked.empty()) {
     const std::size_t shown = std::min(blocked.size(), max_rows);
@@ -867,64 +942,6 @@ void validateSection(Context& c) {
     }
     h += "</table>\n";
   }
-
-  // Maps, only of the (scan, robot) pairs with an edge that is not free.
-  std::map<std::pair<std::string, std::string>, std::vector<const EdgeRow*>> by_map;
-  for (const auto& e : edges) by_map[{e.scan, e.robot}].push_back(&e);
-  std::vector<std::pair<std::string, std::string>> all_free;
-  std::vector<std::pair<std::string, std::string>> drawn;
-  for (const auto& [k, list] : by_map) {
-    const bool any = std::any_of(list.begin(), list.end(),
-                                 [](const EdgeRow* e) { return e->verdict != EdgeVerdict::kFree; });
-    (any ? drawn : all_free).push_back(k);
-  }
-  h += "<h3>Graph maps, edges coloured by verdict</h3>\n";
-  if (!all_free.empty()) {
-    std::string list;
-    for (const auto& [scan, robot] : all_free)
-      list += (list.empty() ? "" : ", ") + htmlEscape(scan) + " (" + htmlEscape(robot) + ")";
-    h += "<p class=\"muted\">All edges free, no map drawn: " + list + ".</p>\n";
-  }
-  if (drawn.empty()) return;
-  ProgressBar bar(drawn.size(), "maps", c.options.quiet);
-  std::vector<std::pair<std::string, Rgb>> legend;
-  for (EdgeVerdict v : allEdgeVerdicts()) legend.emplace_back(edgeVerdictName(v), verdictColour(v));
-  for (const auto& k : drawn) {
-    const auto& [scan, robot] = k;
-    const std::string png = fileName(scan + "_" + robot) + ".png";
-    const World* w = c.worlds ? c.worlds->find(scan) : nullptr;
-    h += "<h3 id=\"map-" + htmlEscape(fileName(scan + "_" + robot)) + "\">" + htmlEscape(scan) +
-         ", " + htmlEscape(robot) + "</h3>\n";
-    if (w != nullptr) {
-      std::vector<MapEdgeColour> colours;
-      for (const EdgeRow* e : by_map.at(k)) {
-        const auto a = w->graph->find(e->from);
-        const auto b = w->graph->find(e->to);
-        if (a && b) colours.push_back({*a, *b, verdictColour(e->verdict)});
-      }
-      MapOptions mo = c.map_options;
-      if (c.summary.contains("robot_files") && c.summary["robot_files"].contains(robot) &&
-          c.summary["robot_files"][robot].is_string() &&
-          fs::exists(c.summary["robot_files"][robot].get<std::string>())) {
-        mo = MapOptions::fromBody(
-            sim::loadBodySpec(c.summary["robot_files"][robot].get<std::string>()));
-        mo.px_per_m = c.map_options.px_per_m;
-      }
-      mo.title = scan + "  validate: " + robot;
-      TopDownMap map(*w, mo);
-      map.drawGraph(*w->graph, colours, legend);
-      map.writePng((c.images / png).string());
-      h += img("images/" + png, "verdicts of " + scan + " for " + robot);
-    } else if (fs::exists(c.run / (scan + "_" + robot + ".png"))) {
-      fs::copy_file(c.run / (scan + "_" + robot + ".png"), c.images / png,
-                    fs::copy_options::overwrite_existing);
-      h += img("images/" + png, "verdicts of " + scan + " for " + robot);
-    } else {
-      h += "<p class=\"muted\">No map for this scan.</p>\n";
-    }
-    bar.tick();
-  }
-  bar.finish();
 }
 
 void robustnessSection(Context& c) {

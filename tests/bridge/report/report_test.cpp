@@ -269,8 +269,9 @@ std::string validateRun(const std::string& dir) {
                        ok ? "null" : fmt::format("\"{}\"", reason)) +
            "\n";
   };
-  // 10_0 fails on n3->n2, the reverse of the edge validated once as n2->n3.
+  // 10_0 fails on n3->n2, the reverse of the edge validated once as n2->n3, 11_0 on n2->n3.
   std::ofstream(dir + "/episodes.jsonl") << path("10_0", "a", "r", "train_r2r", "n3->n2", "blocked")
+                                         << path("11_0", "a", "r", "train_r2r", "n2->n3", "blocked")
                                          << path("2_0", "a", "r", "train_r2r", nullptr, nullptr)
                                          << path("3_0", "b", "r", "train_r2r", nullptr, nullptr)
                                          << path("2_0", "a", "q", "train_r2r", "n2->n3", "step")
@@ -288,8 +289,8 @@ TEST_F(Report, AValidateReportListsWhatIsNotFreeAndWhereEpisodesFailOnTheFirstSc
   ASSERT_LT(summary, shares);
   EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">r</td><td>4</td><td><strong>1</strong></td>"
                               "<td>0</td><td>0</td><td>0</td><td>0</td><td><strong>1</strong>"
-                              "</td><td>1/3 (0.333)</td></tr>"));
-  const auto first = html.find("2 episode paths are not executable</strong>, on 2 distinct");
+                              "</td><td>2/4 (0.500)</td></tr>"));
+  const auto first = html.find("3 episode paths are not executable</strong>, on 2 distinct");
   ASSERT_NE(first, std::string::npos);
   EXPECT_LT(first, shares);
   // Non-free edges, the worst first: blocked (edge-1), step (edge-2), detour (edge-3).
@@ -303,23 +304,31 @@ TEST_F(Report, AValidateReportListsWhatIsNotFreeAndWhereEpisodesFailOnTheFirstSc
   EXPECT_LT(step_row, detour_row);
   EXPECT_EQ(html.find("id=\"edge-4\""), std::string::npos);  // free edges are not listed
   EXPECT_THAT(html,
-              HasSubstr("<td class=\"l\">door frame</td><td>-</td><td>0.0500</td><td>1</td>"));
+              HasSubstr("<td class=\"l\">door frame</td><td>-</td><td>0.0500</td><td>2</td>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">chair</td><td>1.4000</td>"));
   // Each failing episode links to its first failing edge, whichever way it was validated.
-  EXPECT_THAT(html, HasSubstr("<code>10_0</code> (a, train_r2r, r): <code><a href=\"#edge-1\">"
-                              "n3-&gt;n2</a></code> blocked by door frame"));
-  EXPECT_THAT(html, HasSubstr("<code>2_0</code> (a, train_r2r, q): <code><a href=\"#edge-2\">"
-                              "n2-&gt;n3</a></code> step (stairs or a ledge)</li>"));
+  EXPECT_THAT(
+      html,
+      HasSubstr(
+          "<code>10_0</code> (a, train_r2r, r): <code><a href=\"#edge-1\">"
+          "n3-&gt;n2</a></code> blocked by door frame &mdash; the first failure of 2 episode paths "
+          "(r)</li>"));
+  EXPECT_THAT(
+      html,
+      HasSubstr("<code>2_0</code> (a, train_r2r, q): <code><a href=\"#edge-2\">"
+                "n2-&gt;n3</a></code> step (stairs or a ledge) &mdash; the first failure of 1 "
+                "episode path (q)</li>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l id\"><a href=\"#edge-2\">n2-&gt;n3</a></td>"
                               "<td class=\"l\">step</td>"));
+  EXPECT_LT(html.find("<code>10_0</code>"), html.find("<code>2_0</code> (a, train_r2r, q)"));
   // Per split: one row per split and scan, never the same-named files of two scans in one, then
   // their total.
   EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">train_r2r</td><td class=\"l\">a</td>"
-                              "<td>0/1 (0.000)</td><td>1/2 (0.500)</td></tr>"));
+                              "<td>0/1 (0.000)</td><td>1/3 (0.333)</td></tr>"));
   EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">train_r2r</td><td class=\"l\">b</td>"
                               "<td>1/1 (1.000)</td><td>1/1 (1.000)</td></tr>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">all 2 scans</td><td>1/2 (0.500)</td>"
-                              "<td>2/3 (0.667)</td></tr>"));
+                              "<td>2/4 (0.500)</td></tr>"));
   // Per scan, and maps only where an edge is not free (no worlds here: validate's PNGs are
   // absent, so no picture), the others named.
   EXPECT_THAT(html, HasSubstr("<h3>Per scan</h3>"));
@@ -334,7 +343,7 @@ TEST_F(Report, AValidateReportCapsItsTablesAtMaxRowsAndSaysWhereTheRestIs) {
   const std::string run = validateRun(path("val"));
   const std::string html = readFileText(writeReport(run, {{}, {}, 6, 1, true}));
   EXPECT_THAT(html, HasSubstr("The first 1 of 3 (--max-rows); all are in edges.jsonl."));
-  EXPECT_THAT(html, HasSubstr("The first 1 of 2 (--max-rows); all are in episodes.jsonl."));
+  EXPECT_THAT(html, HasSubstr("The first 1 of 3 (--max-rows); all are in episodes.jsonl."));
   EXPECT_EQ(html.find("id=\"edge-2\""), std::string::npos);
 }
 
