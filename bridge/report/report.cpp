@@ -481,7 +481,7 @@ struct EdgeRow {
 
 // One line of a validate run's episodes.jsonl.
 struct PathRow {
-  std::string instr_id, scan, robot, split, first_failing_edge, reason;
+  std::string instr_id, scan, robot, group, split, first_failing_edge, reason;
   bool executable = true;
 };
 
@@ -569,10 +569,10 @@ void validateSection(Context& c) {
       p.instr_id = e.value("instr_id", std::string());
       p.scan = e.value("scan", std::string());
       p.robot = e.value("robot", std::string());
+      p.group = e.value("group", std::string());
       // Runs before `split` was recorded: the group (the file's name) gives it.
-      p.split = e.contains("split") && e["split"].is_string()
-                    ? e["split"].get<std::string>()
-                    : splitOfFile(e.value("group", std::string()));
+      p.split = e.contains("split") && e["split"].is_string() ? e["split"].get<std::string>()
+                                                              : splitOfFile(p.group);
       p.executable = e.value("executable", true);
       if (e.contains("first_failing_edge") && e["first_failing_edge"].is_string())
         p.first_failing_edge = e["first_failing_edge"].get<std::string>();
@@ -748,7 +748,7 @@ void validateSection(Context& c) {
     if (e.verdict != EdgeVerdict::kFree) ++n.first;
   }
   for (const auto& p : paths) {
-    if (p.split == "predictions") continue;
+    if (p.group == "predictions") continue;  // per scan: the episode files' paths
     auto& n = scan_paths[{p.scan, p.robot}];
     ++n.second;
     if (p.executable) ++n.first;

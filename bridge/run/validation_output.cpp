@@ -73,7 +73,7 @@ OJson byScanJson(const RobotValidation& r) {
     for (const auto& e : g.edges) ++c[edgeVerdictName(e.verdict)];
   }
   for (const auto& p : r.paths) {
-    if (p.split != "predictions") addPath(episodes[p.scan], p);
+    if (p.group != "predictions") addPath(episodes[p.scan], p);
   }
   OJson out = OJson::object();
   for (const auto& [scan, c] : counts) {
