@@ -29,13 +29,13 @@ std::string nb() { return navbridge::testing::navbridgeCommand(); }
 
 class ExportSubmissionCli : public navbridge::testing::TempDirTest {
  protected:
-  // The fetch body in kinematic mode: some of its moves fail, so the localised paths differ
-  // from the reference paths and the metrics are not all 1.
+  // The fetch body in kinematic mode over the whole file: some of its moves fail, so the
+  // localised paths differ from the reference paths and the metrics are not all 1.
   void runEval() {
     const auto r =
         runCommand(nb() + " eval --quiet --world " + shellQuote(kWorld) + " --episodes " +
-                   shellQuote(kEpisodes) + " --max-episodes 18 --mode kinematic --robot " +
-                   shellQuote(kRobot) + " --out " + shellQuote(path("run")));
+                   shellQuote(kEpisodes) + " --mode kinematic --robot " + shellQuote(kRobot) +
+                   " --out " + shellQuote(path("run")));
     ASSERT_EQ(r.status, 0) << r.output;
   }
 };
@@ -45,10 +45,10 @@ TEST_F(ExportSubmissionCli, ScoresToTheRunsDiscreteMetricsAndValidateReadsIt) {
   auto r = runCommand(nb() + " export-submission " + shellQuote(path("run")) + " --out " +
                       shellQuote(path("sub.json")));
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("18 trajectories"));
-  const Json sub = parseJson(readFileText(path("sub.json")), "sub.json");
-  ASSERT_EQ(sub.size(), 18u);
   const auto records = parseJsonLines(readFileText(path("run/episodes.jsonl")), "episodes.jsonl");
+  EXPECT_THAT(r.output, HasSubstr(std::to_string(records.size()) + " trajectories"));
+  const Json sub = parseJson(readFileText(path("sub.json")), "sub.json");
+  ASSERT_EQ(sub.size(), records.size());
   for (std::size_t i = 0; i < sub.size(); ++i) {
     EXPECT_EQ(sub[i]["instr_id"], records[i]["instr_id"]);
     ASSERT_EQ(sub[i]["trajectory"].size(), records[i]["discrete_path"].size());
@@ -62,24 +62,21 @@ TEST_F(ExportSubmissionCli, ScoresToTheRunsDiscreteMetricsAndValidateReadsIt) {
   fs::create_directories(path("conn"));
   std::ofstream(path("conn/scans.txt")) << "house_0002\n";
   fs::copy_file(kWorld + "/connectivity.json", path("conn/house_0002_connectivity.json"));
+  // Without --allow-missing: the submission has every episode of the file.
   r = runCommand(nb() + " score --connectivity " + shellQuote(path("conn")) + " --episodes " +
                  shellQuote(kEpisodes) + " --predictions " + shellQuote(path("sub.json")) +
-                 " --allow-missing --summary " + shellQuote(path("score.json")));
+                 " --summary " + shellQuote(path("score.json")));
   ASSERT_EQ(r.status, 0) << r.output;
   const Json summary = parseJson(readFileText(path("run/summary.json")), "summary.json");
   const Json score = parseJson(readFileText(path("score.json")), "score.json");
-  // Only the 18 episodes the run had are scored: the rest of the file is missing.
-  const int missing = score["overall"]["missing"].get<int>();
-  ASSERT_GT(missing, 0);
-  const int scored = score["overall"]["episodes"].get<int>() - missing;
-  ASSERT_EQ(scored, 18);
+  EXPECT_EQ(score["overall"]["episodes"], summary["episodes"]);
+  EXPECT_EQ(score["overall"]["missing"], 0);
   EXPECT_LT(summary["discrete"]["success"].get<double>(), 1.0);  // not a trivial run
   EXPECT_GT(summary["discrete"]["success"].get<double>(), 0.0);
-  // Every mean of the file's episodes, a missing one counting 0, is the run's over 18 of them.
-  const int n = score["overall"]["episodes"].get<int>();
-  for (const char* m : {"success", "oracle_success", "spl", "ndtw", "sdtw", "cls"}) {
-    EXPECT_NEAR(score["overall"]["mean"][m].get<double>() * n,
-                summary["discrete"][m].get<double>() * scored, 1e-9)
+  for (const char* m : {"success", "oracle_success", "spl", "spl_ref_length", "ndtw", "sdtw", "cls",
+                        "navigation_error", "oracle_error", "trajectory_length", "steps"}) {
+    EXPECT_NEAR(score["overall"]["mean"][m].get<double>(), summary["discrete"][m].get<double>(),
+                1e-9)
         << m;
   }
 
@@ -91,7 +88,7 @@ TEST_F(ExportSubmissionCli, ScoresToTheRunsDiscreteMetricsAndValidateReadsIt) {
   for (const Json& p : parseJsonLines(readFileText(path("val/episodes.jsonl")), "episodes")) {
     if (p["group"] == "predictions") ++predictions;
   }
-  EXPECT_EQ(predictions, 18);
+  EXPECT_EQ(predictions, static_cast<int>(sub.size()));
 }
 
 TEST_F(ExportSubmissionCli, ReplacesOnlyASubmission) {
@@ -108,7 +105,8 @@ TEST_F(ExportSubmissionCli, ReplacesOnlyASubmission) {
       << R"([{"instr_id": "x_0", "trajectory": [["a", 0, 0]]}])";
   r = runCommand(nb() + " export-submission " + shellQuote(path("run")) + out);
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(parseJson(readFileText(path("sub.json")), "sub.json").size(), 18u);
+  EXPECT_EQ(parseJson(readFileText(path("sub.json")), "sub.json").size(),
+            parseJsonLines(readFileText(path("run/episodes.jsonl")), "episodes.jsonl").size());
   // A folder that is no eval run.
   fs::create_directories(path("empty"));
   r = runCommand(nb() + " export-submission " + shellQuote(path("empty")) + out);
