@@ -19,14 +19,19 @@ NAVBRIDGE_PACKAGES=(
   libtorch-dev libsentencepiece-dev libopenblas0-pthread
 )
 
+# What only the tests use: headless Chromium loads every report page (tests/cli/report_test.cpp).
+NAVBRIDGE_TEST_PACKAGES=(chromium)
+
 log() { printf '\033[1m[navbridge]\033[0m %s\n' "$*" >&2; }
 
-# Installs the packages that are missing. As root it runs apt-get; otherwise it prints the exact
-# command to run and stops.
+# ensure_packages [test]: installs the packages that are missing (with `test`, the test-only ones
+# too). As root it runs apt-get; otherwise it prints the exact command to run and stops.
 ensure_packages() {
   local missing=()
   local p
-  for p in "${NAVBRIDGE_PACKAGES[@]}"; do
+  local wanted=("${NAVBRIDGE_PACKAGES[@]}")
+  [ "${1:-}" = test ] && wanted+=("${NAVBRIDGE_TEST_PACKAGES[@]}")
+  for p in "${wanted[@]}"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
       missing+=("$p")
     fi

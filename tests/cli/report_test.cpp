@@ -156,8 +156,8 @@ TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
 TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
   const std::string browser = chromium();
   if (browser.empty()) {
-    GTEST_SKIP() << "chromium is not installed (it is not in the set-up scripts: about 115 MB to "
-                    "download); the HTML and images are checked structurally by "
+    GTEST_SKIP() << "chromium is not installed (scripts/test installs it); the HTML and images "
+                    "are checked structurally by "
                     "EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng";
   }
   runEval();
@@ -165,20 +165,10 @@ TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
   ASSERT_EQ(r.status, 0) << r.output;
   const fs::path report = path("run/report");
   const std::string html = readFileText((report / "index.html").string());
-  // A copy of the page with a script that records, after load, whether every image decoded.
-  std::string check = html;
-  check.replace(check.rfind("</body>"), 7,
-                "<script>window.addEventListener('load', () => { document.body.setAttribute("
-                "'data-images', [...document.images].every(i => i.complete && i.naturalWidth > "
-                "0) ? 'loaded' : 'missing'); });</script></body>");
-  std::ofstream(report / "check.html") << check;
-  const std::string flags =
-      " --headless --no-sandbox --disable-gpu --allow-file-access-from-files ";
-  const auto dom =
-      runCommand(browser + flags + "--virtual-time-budget=10000 --dump-dom " +
-                 shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
-  ASSERT_EQ(dom.status, 0) << dom.output;
-  EXPECT_THAT(dom.output, HasSubstr("data-images=\"loaded\""));
+  const std::string dom = chromiumChecks(browser, report, html);
+  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
+  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
+  const std::string flags = " --headless --no-sandbox --disable-gpu ";
   const std::string shot = path("shot.png");
   const auto s =
       runCommand(browser + flags + "--window-size=1400,3000 --screenshot=" + shellQuote(shot) +
@@ -280,7 +270,8 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
 
   const std::string browser = chromium();
   if (browser.empty()) {
-    GTEST_SKIP() << "chromium is not installed: the page was checked structurally only";
+    GTEST_SKIP() << "chromium is not installed (scripts/test installs it): the page was checked "
+                    "structurally only";
   }
   const std::string dom = chromiumChecks(browser, report, html);
   EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
@@ -317,7 +308,8 @@ TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScr
 
   const std::string browser = chromium();
   if (browser.empty()) {
-    GTEST_SKIP() << "chromium is not installed: the page was checked structurally only";
+    GTEST_SKIP() << "chromium is not installed (scripts/test installs it): the page was checked "
+                    "structurally only";
   }
   const std::string dom = chromiumChecks(browser, report, html);
   EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));

@@ -96,7 +96,7 @@ Command addScore(CLI::App& app) {
       ->default_val(3.0)
       ->check(finiteIn(0.001, 1000.0));
   app.footer(
-      "Metrics (spec/VLN-FORMATS.md): distances are shortest paths on the graph (3-D edge\n"
+      "Metrics (docs/metrics.md): distances are shortest paths on the graph (3-D edge\n"
       "lengths). success = NE < 3 m; spl uses the shortest start-goal distance (official R2R),\n"
       "spl_ref_length the reference path's length (HAMT/DUET); ndtw/sdtw as R4R, cls as Jain et\n"
       "al. 2019. Exit status 2 on bad input, naming the file and field.");
