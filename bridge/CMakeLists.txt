@@ -67,3 +67,23 @@ navbridge_library(navbridge_train
   SOURCES train/marval_train.cpp train/marval_train_config.cpp train/marval_train_data.cpp
   PUBLIC navbridge_run navbridge_authoring navbridge_marval
   PRIVATE fmt::fmt yaml-cpp Threads::Threads)
+
+# Feature export: every node's 36-view features in the TSV layout (EnvDrop, Recurrent-VLN-BERT)
+# and, with Debian's HDF5 (libhdf5-dev), the HDF5 layout (HAMT, DUET). Without HDF5 the TSV
+# layout still builds and --format hdf5 is an error that says so.
+# FindHDF5 compiles a C test program to find the library; navbridge compiles no C itself.
+enable_language(C)
+find_package(HDF5 COMPONENTS C)
+navbridge_library(navbridge_features
+  SOURCES features/feature_export.cpp features/feature_file.cpp
+  PUBLIC navbridge_episode navbridge_world
+  PRIVATE fmt::fmt Threads::Threads)
+if(HDF5_FOUND)
+  target_include_directories(navbridge_features SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(navbridge_features PRIVATE ${HDF5_C_LIBRARIES})
+  target_compile_definitions(navbridge_features PRIVATE NAVBRIDGE_WITH_HDF5=1 ${HDF5_DEFINITIONS})
+  message(STATUS "navbridge: HDF5 feature files with HDF5 ${HDF5_VERSION}")
+else()
+  target_compile_definitions(navbridge_features PRIVATE NAVBRIDGE_WITH_HDF5=0)
+  message(STATUS "navbridge: HDF5 not found: features --format hdf5 is not built")
+endif()

@@ -14,8 +14,8 @@ NAVBRIDGE_PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libopencv-dev
   clang clang-format libclang-rt-14-dev
-  libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev
-  pybind11-dev python3-dev python3-numpy
+  libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev libhdf5-dev
+  pybind11-dev python3-dev python3-numpy python3-h5py
   libtorch-dev libsentencepiece-dev libopenblas0-pthread
 )
 

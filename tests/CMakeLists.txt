@@ -36,11 +36,12 @@ foreach(src ${NAVBRIDGE_TEST_SOURCES})
   string(REPLACE "/" "_" target ${target})
   add_executable(${target} ${src})
   target_link_libraries(${target} PRIVATE navbridge_test_common navbridge_report navbridge_authoring
-                                          ZLIB::ZLIB assimp::assimp opencv_core opencv_imgcodecs)
+                                          navbridge_features ZLIB::ZLIB assimp::assimp opencv_core
+                                          opencv_imgcodecs)
   target_include_directories(${target} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   # tests/agent/marval_loader_test.cpp is not one of them: it checks that the loader brings the
-  # library in.
-  if(rel MATCHES "^agent/marval/|^bridge/train/|configs_test")
+  # library in. The feature export test compares the export with MARVAL's training views.
+  if(rel MATCHES "^agent/marval/|^bridge/train/|^bridge/features/feature_export_test|configs_test")
     target_link_libraries(${target} PRIVATE navbridge_train)
   endif()
   navbridge_warnings(${target})
