@@ -72,6 +72,7 @@ navbridge_command(map addMap SOURCES cmd_map.cpp LIBS navbridge_report)
 navbridge_command(report addReport SOURCES cmd_report.cpp LIBS navbridge_report)
 navbridge_command(train addTrain SOURCES cmd_train.cpp LIBS navbridge_train)
 navbridge_command(render addRender SOURCES cmd_render.cpp LIBS navbridge_world navbridge_render)
+navbridge_command(features addFeatures SOURCES cmd_features.cpp LIBS navbridge_features)
 
 # `navbridge` and every command program: what the end-to-end tests run.
 add_custom_target(navbridge_programs ALL DEPENDS navbridge ${NAVBRIDGE_COMMAND_TARGETS})

@@ -69,6 +69,9 @@ inline constexpr std::array<CommandInfo, 15> kCommands{{
      "Train the MARVAL agent (pretraining on generated worlds, fine-tuning, DAgger) into a "
      "checkpoint for --agent marval:FILE"},
     {"render", "Render RGB, depth and object-id views or panoramas of a world off-screen (OSMesa)"},
+    {"features",
+     "Export every node's 36-view features (builtin, semantic) as TSV/base64 (EnvDrop) or HDF5 "
+     "(HAMT)"},
 }};
 
 /// The command called `name`, or null.
@@ -105,5 +108,6 @@ Command addRobustness(CLI::App& app);
 Command addMap(CLI::App& app);
 Command addReport(CLI::App& app);
 Command addRender(CLI::App& app);
+Command addFeatures(CLI::App& app);
 
 }  // namespace navbridge::tools
