@@ -114,7 +114,17 @@ NodeFeatures parseTsvLine(const std::string& line, const std::string& source,
 class WriterBase : public FeatureWriter {
  public:
   WriterBase(const std::string& path, const FeatureFileInfo& info)
-      : path_(path), tmp_(path + ".tmp"), info_(info) {}
+      : path_(path), tmp_(path + ".tmp"), info_(info) {
+    // The temporary is never someone else's file: one that exists (another run's, or left by a
+    // killed one) is refused, not replaced or removed.
+    std::error_code ec;
+    if (fs::exists(fs::symlink_status(tmp_, ec))) {
+      throw InputError(path, "",
+                       "its temporary " + tmp_ +
+                           " exists (another export running, or left by a killed one); remove "
+                           "it to write here");
+    }
+  }
   ~WriterBase() override {
     if (!closed_) {
       std::error_code ec;

@@ -13,7 +13,8 @@
 //   HDF5 (hdf5Supported()).
 //
 // Writers write to PATH.tmp and rename it onto PATH on close(), so a failed export leaves no
-// half-written file under the name. Readers throw InputError naming the file and line or key.
+// half-written file under the name; an existing PATH.tmp is refused (InputError), never replaced.
+// Readers throw InputError naming the file and line or key.
 
 #include <cstdint>
 #include <memory>

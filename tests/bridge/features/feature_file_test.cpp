@@ -133,6 +133,18 @@ TEST_F(FeatureFileTest, ARepeatedKeyIsRefusedAndNoFileIsLeft) {
   EXPECT_FALSE(fs::exists(p + ".tmp"));
 }
 
+TEST_F(FeatureFileTest, AnExistingTemporaryIsNeitherReplacedNorRemoved) {
+  const std::string p = path("busy.tsv");
+  std::ofstream(p + ".tmp") << "someone's\n";
+  EXPECT_NE(testing::inputErrorOf([&] {
+              makeFeatureWriter(FeatureFormat::kTsv, p, info());
+            }).find("its temporary " + p + ".tmp exists"),
+            std::string::npos);
+  std::ifstream in(p + ".tmp");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "someone's\n");
+  EXPECT_FALSE(fs::exists(p));
+}
+
 TEST_F(FeatureFileTest, ForeignFilesAreNotFeatureFiles) {
   const std::string text = path("notes.tsv");
   std::ofstream(text) << "a\tb\tc\n";
