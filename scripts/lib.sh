@@ -15,12 +15,13 @@ NAVBRIDGE_PACKAGES=(
   libopencv-dev
   clang clang-format libclang-rt-14-dev
   libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev libhdf5-dev
-  pybind11-dev python3-dev python3-numpy python3-h5py
+  pybind11-dev python3-dev python3-numpy
   libtorch-dev libsentencepiece-dev libopenblas0-pthread
 )
 
-# What only the tests use: headless Chromium loads every report page (tests/cli/report_test.cpp).
-NAVBRIDGE_TEST_PACKAGES=(chromium)
+# What only the tests use: headless Chromium loads every report page (tests/cli/report_test.cpp);
+# h5py reads the exported HDF5 features as HAMT/DUET do (tests/python/test_features_e2e.py).
+NAVBRIDGE_TEST_PACKAGES=(chromium python3-h5py)
 
 log() { printf '\033[1m[navbridge]\033[0m %s\n' "$*" >&2; }
 

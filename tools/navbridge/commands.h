@@ -42,7 +42,7 @@ struct CommandInfo {
 };
 
 /// Every sub-command, in the order `navbridge --help` lists them.
-inline constexpr std::array<CommandInfo, 15> kCommands{{
+inline constexpr std::array<CommandInfo, 16> kCommands{{
     {"graph-stats", "Print node, edge, edge-length and degree statistics of navigation graphs"},
     {"build-graph", "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)"},
     {"graph-fit",
