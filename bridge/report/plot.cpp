@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 
+#include "bridge/report/report.h"
 #include "sim/core/error.h"
 
 namespace navbridge::bridge {
@@ -23,29 +24,6 @@ double roundTo(double v, int decimals) {
   const double scale = std::pow(10.0, decimals);
   const double r = std::round(v * scale) / scale;
   return r == 0.0 ? 0.0 : r;  // no -0
-}
-
-std::string xmlEscape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 // Width of `text` at `font_px` in a sans-serif font, over-estimated (UTF-8 continuation bytes
@@ -203,7 +181,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
       "font-size=\"{2}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
       num(width), num(height), num(small));
   svg += fmt::format("<text x=\"{}\" y=\"20\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
-                     num(data.x), xmlEscape(plot.title));
+                     num(data.x), htmlEscape(plot.title));
   // Grid and ticks.
   for (double t : y_ticks) {
     const double y = py(t);
@@ -211,7 +189,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
         "<line x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" stroke=\"#e4e4e4\"/>\n"
         "<text class=\"y-tick\" x=\"{3}\" y=\"{4}\" text-anchor=\"end\">{5}</text>\n",
         num(data.x), num(y), num(data.x + W), num(data.x - 6.0), num(y + 4.0),
-        xmlEscape(tickText(t, y_step)));
+        htmlEscape(tickText(t, y_step)));
   }
   for (double t : x_ticks) {
     const double x = px(t);
@@ -224,7 +202,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
       svg += fmt::format(
           "<text class=\"x-tick\" x=\"{}\" y=\"{}\" text-anchor=\"middle\"{}>{}</text>\n", num(x),
           num(data.y + H + 6.0 + row_h * static_cast<double>(r + 1) - 3.0),
-          r > 0 ? " fill=\"#555\"" : "", xmlEscape(labels[r]));
+          r > 0 ? " fill=\"#555\"" : "", htmlEscape(labels[r]));
     }
   }
   // Captions of the tick rows, left of the axis.
@@ -235,7 +213,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
       svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"end\" fill=\"#555\">{}</text>\n",
                          num(data.x - 8.0),
                          num(data.y + H + 6.0 + row_h * static_cast<double>(r + 1) - 3.0),
-                         xmlEscape(captions[r]));
+                         htmlEscape(captions[r]));
     }
   }
   svg += fmt::format(
@@ -243,12 +221,12 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
       "stroke=\"#888\"/>\n",
       num(data.x), num(data.y), num(W), num(H));
   svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"{}\">{}</text>\n",
-                     num(data.x + W / 2), num(x_label_y), num(font), xmlEscape(plot.x_label));
+                     num(data.x + W / 2), num(x_label_y), num(font), htmlEscape(plot.x_label));
   const double yl_x = 14.0, yl_y = data.y + H / 2;
   svg += fmt::format(
       "<text x=\"{0}\" y=\"{1}\" text-anchor=\"middle\" font-size=\"{2}\" "
       "transform=\"rotate(-90 {0} {1})\">{3}</text>\n",
-      num(yl_x), num(yl_y), num(font), xmlEscape(plot.y_label));
+      num(yl_x), num(yl_y), num(font), htmlEscape(plot.y_label));
 
   // Bands, then curves, then points, each series in x order.
   auto order = [](const PlotSeries& s) {
@@ -278,7 +256,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
     svg += fmt::format(
         "<polygon class=\"band\" points=\"{}\" fill=\"{}\" fill-opacity=\"0.16\" "
         "stroke=\"none\"/>\n",
-        pts, xmlEscape(s.colour));
+        pts, htmlEscape(s.colour));
   }
   for (const PlotSeries& s : plot.series) {
     std::string pts;
@@ -291,15 +269,15 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
       svg += fmt::format(
           "<polyline class=\"series\" points=\"{}\" fill=\"none\" stroke=\"{}\" "
           "stroke-width=\"2\"{}/>\n",
-          pts, xmlEscape(s.colour), s.dashed ? " stroke-dasharray=\"6 4\"" : "");
+          pts, htmlEscape(s.colour), s.dashed ? " stroke-dasharray=\"6 4\"" : "");
     }
     for (std::size_t i : order(s)) {
       if (!std::isfinite(s.y[i])) continue;
       svg += fmt::format(
           "<circle class=\"point\" cx=\"{}\" cy=\"{}\" r=\"3.5\" fill=\"{}\" stroke=\"{}\" "
           "stroke-width=\"1.5\"/>\n",
-          num(px(s.x[i])), num(py(s.y[i])), s.dashed ? "white" : xmlEscape(s.colour),
-          xmlEscape(s.colour));
+          num(px(s.x[i])), num(py(s.y[i])), s.dashed ? "white" : htmlEscape(s.colour),
+          htmlEscape(s.colour));
     }
   }
 
@@ -318,10 +296,10 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
           "<circle cx=\"{5}\" cy=\"{1}\" r=\"3.5\" fill=\"{6}\" stroke=\"{3}\" "
           "stroke-width=\"1.5\"/>\n"
           "<text x=\"{7}\" y=\"{8}\" font-size=\"{9}\">{10}</text>\n",
-          num(lx), num(y), num(lx + 28.0), xmlEscape(s.colour),
+          num(lx), num(y), num(lx + 28.0), htmlEscape(s.colour),
           s.dashed ? " stroke-dasharray=\"6 4\"" : "", num(lx + 14.0),
-          s.dashed ? "white" : xmlEscape(s.colour), num(lx + 34.0), num(y + 4.0), num(font),
-          xmlEscape(s.name));
+          s.dashed ? "white" : htmlEscape(s.colour), num(lx + 34.0), num(y + 4.0), num(font),
+          htmlEscape(s.name));
       y += 18.0;
     }
     if (show_band) {
@@ -330,7 +308,7 @@ std::string svgLinePlot(const LinePlot& plot, PlotGeometry* geometry) {
           "fill-opacity=\"0.16\"/>\n"
           "<text x=\"{}\" y=\"{}\" font-size=\"{}\">{}</text>\n",
           num(lx), num(y - 5.0), num(lx + 34.0), num(y + 4.0), num(font),
-          xmlEscape(plot.band_label));
+          htmlEscape(plot.band_label));
     }
   }
   svg += "</svg>\n";

@@ -106,19 +106,6 @@ RobustnessInfo robustnessInfo(const RobustnessPlan& plan) {
   return info;
 }
 
-namespace {
-
-// "42 s", "3:05", "1:02:03".
-std::string clockText(double s) {
-  if (!std::isfinite(s) || s < 0.0) return "?";
-  const long v = std::lround(s);
-  if (v < 60) return fmt::format("{} s", v);
-  if (v < 3600) return fmt::format("{}:{:02d}", v / 60, v % 60);
-  return fmt::format("{}:{:02d}:{:02d}", v / 3600, (v / 60) % 60, v % 60);
-}
-
-}  // namespace
-
 std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
                                          const RobustnessRunner& run_one, bool lead) {
   const RobustnessSettings& s = plan.settings;
@@ -166,9 +153,9 @@ std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           std::string eta;
           if (done > 0) {
-            eta = fmt::format(
-                "  (elapsed {}, ETA {})", clockText(elapsed),
-                clockText(elapsed / static_cast<double>(done) * static_cast<double>(total - done)));
+            eta = fmt::format("  (elapsed {}, ETA {})", durationText(elapsed),
+                              durationText(elapsed / static_cast<double>(done) *
+                                           static_cast<double>(total - done)));
           }
           std::fprintf(stderr, "[%zu/%zu] %s%s\n", done + 1, total, what.c_str(), eta.c_str());
         }

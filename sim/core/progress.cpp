@@ -9,17 +9,13 @@
 
 namespace navbridge {
 
-namespace {
-
-std::string duration(double s) {
+std::string durationText(double s) {
   if (!std::isfinite(s) || s < 0.0) return "?";
   const long v = std::lround(s);
   if (v < 60) return fmt::format("{} s", v);
   if (v < 3600) return fmt::format("{}:{:02d}", v / 60, v % 60);
   return fmt::format("{}:{:02d}:{:02d}", v / 3600, (v / 60) % 60, v % 60);
 }
-
-}  // namespace
 
 ProgressBar::ProgressBar(std::size_t total, std::string unit, bool quiet)
     : total_(total),
@@ -43,9 +39,9 @@ std::string ProgressBar::line(std::size_t done, std::size_t total, const std::st
   if (rate > 0.0) {
     text += rate >= 10.0 ? fmt::format("  {:.0f}/s", rate) : fmt::format("  {:.2f}/s", rate);
     if (total > done) {
-      text += "  ETA " + duration(static_cast<double>(total - done) / rate);
+      text += "  ETA " + durationText(static_cast<double>(total - done) / rate);
     } else {
-      text += "  " + duration(elapsed_s);
+      text += "  " + durationText(elapsed_s);
     }
   }
   return text;

@@ -21,6 +21,9 @@
 
 namespace navbridge {
 
+/// A duration for people: "42 s", "3:05", "1:02:03"; "?" when not finite or negative.
+std::string durationText(double seconds);
+
 class ProgressBar {
  public:
   /// A bar for `total` items called `unit` ("episodes", "edges"). `quiet`: never draw.
