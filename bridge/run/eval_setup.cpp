@@ -145,19 +145,8 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
   checkWorldSource(o);
   std::map<std::string, std::string> origin;  // instruction id -> its episode file
   for (const auto& f : o.episodes) addEpisodes(s.episodes, origin, f);
-  for (const auto& set : o.episode_sets) {
-    if (o.worlds.empty()) throw InputError("--episode-set", "", "needs --world");
-    bool found = false;
-    for (const auto& dir : o.worlds) {
-      WorldLoadOptions wo;
-      wo.load_mesh = false;
-      const World w = loadWorld(dir, wo);
-      if (!w.spec.episodes.count(set)) continue;
-      found = true;
-      addEpisodes(s.episodes, origin, w.episodesPath(set));
-    }
-    if (!found) throw InputError("--episode-set", "", "no world given has a set named " + set);
-  }
+  for (const auto& f : episodeSetFiles(o.worlds, o.episode_sets, "--episode-set"))
+    addEpisodes(s.episodes, origin, f);
   if (s.episodes.empty())
     throw InputError("--episodes", "", "no episodes given (or none in the sets)");
   const bool embodied = s.options.bridge.mode != BridgeMode::kTeleport;

@@ -53,7 +53,10 @@ std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
   std::vector<Episode> episodes;
   std::vector<std::string> groups;  // per episode: its file's name
   std::vector<std::string> splits;  // per episode: its file's split
-  for (const auto& f : o.episodes) {
+  std::vector<std::string> files = o.episodes;
+  for (auto& f : episodeSetFiles(o.worlds, o.episode_sets, "--episode-set"))
+    files.push_back(std::move(f));
+  for (const auto& f : files) {
     for (auto& e : loadEpisodes(f)) {
       episodes.push_back(std::move(e));
       groups.push_back(fs::path(f).filename().string());

@@ -17,11 +17,13 @@ namespace navbridge::bridge {
 struct ValidateRequest : WorldSource {
   std::vector<std::string> robots;    ///< robot YAML files (--robot), at least one.
   std::vector<std::string> episodes;  ///< episode files whose reference paths are checked.
-  std::string predictions;            ///< an R2R submission, or empty.
-  std::string trajectories;           ///< an eval run's episodes.jsonl, or empty.
-  std::string planner;                ///< planner settings YAML, or empty (defaults).
-  bool directed = false;              ///< every edge in both directions.
-  unsigned threads = 0;               ///< 0: all cores; results do not depend on it.
+  /// Episode sets of the worlds by name (--episode-set), checked as their files are.
+  std::vector<std::string> episode_sets;
+  std::string predictions;   ///< an R2R submission, or empty.
+  std::string trajectories;  ///< an eval run's episodes.jsonl, or empty.
+  std::string planner;       ///< planner settings YAML, or empty (defaults).
+  bool directed = false;     ///< every edge in both directions.
+  unsigned threads = 0;      ///< 0: all cores; results do not depend on it.
   /// The run folder: edges.jsonl, episodes.jsonl, summary.json (with the worlds and robot files
   /// `navbridge report` needs), trajectories.jsonl, PNGs. Empty: nothing is written.
   std::string out;

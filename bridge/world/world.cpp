@@ -394,6 +394,28 @@ void addWorldGraph(NavGraphSet& set, const World& world) {
   set.add(std::make_unique<NavGraph>(g.scanId(), g.records(), g.source()));
 }
 
+std::vector<std::string> episodeSetFiles(const std::vector<std::string>& dirs,
+                                         const std::vector<std::string>& sets,
+                                         const std::string& option) {
+  std::vector<std::string> out;
+  if (sets.empty()) return out;
+  if (dirs.empty()) throw InputError(option, "", "needs --world");
+  WorldLoadOptions wo;
+  wo.load_mesh = false;
+  std::vector<World> worlds;
+  for (const auto& dir : dirs) worlds.push_back(loadWorld(dir, wo));
+  for (const auto& set : sets) {
+    bool found = false;
+    for (const World& w : worlds) {
+      if (!w.spec.episodes.count(set)) continue;
+      found = true;
+      out.push_back(w.episodesPath(set));
+    }
+    if (!found) throw InputError(option, "", "no world given has a set named " + set);
+  }
+  return out;
+}
+
 NavGraphSet loadWorldGraphs(const std::vector<std::string>& dirs) {
   NavGraphSet set;
   for (const std::string& dir : dirs) {

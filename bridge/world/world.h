@@ -157,4 +157,11 @@ void addWorldGraph(NavGraphSet& set, const World& world);
 /// Throws InputError as loadWorld does, and for two worlds with the same name.
 NavGraphSet loadWorldGraphs(const std::vector<std::string>& dirs);
 
+/// The episode files of the sets named `sets` (world.yaml's `episodes`, e.g. val_seen_r2r) of
+/// the worlds in `dirs`, set by set, in the order of `dirs`. Throws InputError naming `option`
+/// when `dirs` is empty or no world has a set.
+std::vector<std::string> episodeSetFiles(const std::vector<std::string>& dirs,
+                                         const std::vector<std::string>& sets,
+                                         const std::string& option);
+
 }  // namespace navbridge::bridge

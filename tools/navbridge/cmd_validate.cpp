@@ -14,6 +14,9 @@ Command addValidate(CLI::App& app) {
       ->required();
   app.add_option("--episodes", o->episodes,
                  "Episode files (R2R / RxR) whose reference paths are checked (repeatable)");
+  app.add_option("--episode-set", o->episode_sets,
+                 "Episode sets of the worlds by name (e.g. val_seen_r2r, from world.yaml), checked "
+                 "as --episodes files are (repeatable)");
   app.add_option("--predictions", o->predictions,
                  "An R2R submission whose predicted trajectories are checked");
   app.add_option("--trajectories", o->trajectories,

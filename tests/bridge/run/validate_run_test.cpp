@@ -143,6 +143,25 @@ TEST_F(ValidateRun, TrajectoriesAreSweptAndNothingIsWrittenWithoutOut) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
 }
 
+TEST_F(ValidateRun, AnEpisodeSetIsItsWorldsFile) {
+  ValidateRequest by_file = houseRequest();
+  by_file.episodes = {kEpisodes};
+  ValidateRequest by_set = houseRequest();
+  by_set.episode_sets = {"val_seen_r2r"};
+  const std::vector<RobotValidation> a = runValidation(by_file);
+  const std::vector<RobotValidation> b = runValidation(by_set);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  ASSERT_GT(a[0].paths.size(), 5u);
+  ASSERT_EQ(a[0].paths.size(), b[0].paths.size());
+  for (std::size_t i = 0; i < a[0].paths.size(); ++i)
+    EXPECT_EQ(pathValidationJson(a[0].paths[i]), pathValidationJson(b[0].paths[i])) << i;
+  ValidateRequest unknown = houseRequest();
+  unknown.episode_sets = {"nope"};
+  EXPECT_THAT(inputErrorOf([&] { runValidation(unknown); }),
+              HasSubstr("--episode-set: no world given has a set named nope"));
+}
+
 TEST_F(ValidateRun, BadInputNamesTheOptionOrFile) {
   ValidateRequest none = houseRequest();
   none.worlds.clear();
