@@ -4,10 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <regex>
 #include <string>
 #include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "tests/common/run_command.h"
 
 namespace navbridge::bridge {
 namespace {
@@ -51,7 +56,7 @@ TEST(NiceTicks, EveryTickIsAMultipleOfANiceStepCoveringTheRangeWithTheFinestStep
     const double lo = (unit(rng) - 0.3) * scale;
     const double hi = lo + unit(rng) * scale + 1e-3 * scale;
     const int max_ticks = 2 + static_cast<int>(unit(rng) * 9);
-    SCOPED_TRACE(testing::Message() << "lo " << lo << " hi " << hi << " max " << max_ticks);
+    SCOPED_TRACE(::testing::Message() << "lo " << lo << " hi " << hi << " max " << max_ticks);
     const std::vector<double> t = niceTicks(lo, hi, max_ticks);
     ASSERT_GE(t.size(), 2u);
     const int allowed = lo < 0.0 && hi > 0.0 ? std::max(max_ticks, 3) : max_ticks;
@@ -189,6 +194,73 @@ TEST(SvgLinePlot, TheLegendIsOutsideTheDataAndCoversNoPointCurveOrBand) {
     EXPECT_EQ(g.legend.x, legend.x);
     EXPECT_EQ(g.data.width, data.width);
   }
+}
+
+// `svg` drawn by headless Chromium at 1:1 (a PNG read back, BGR); empty when Chromium is not
+// installed.
+cv::Mat rasterise(const std::string& svg, const std::string& stem, double width, double height) {
+  const char* names[] = {"chromium", "chromium-browser"};
+  std::string browser;
+  for (const char* n : names) {
+    if (navbridge::testing::runCommand(std::string("command -v ") + n + " >/dev/null 2>&1")
+            .status == 0) {
+      browser = n;
+      break;
+    }
+  }
+  if (browser.empty()) return {};
+  const auto dir = std::filesystem::temp_directory_path() / ("navbridge_plot_" + stem);
+  std::filesystem::create_directories(dir);
+  const std::string file = (dir / "plot.svg").string();
+  const std::string png = (dir / "plot.png").string();
+  writeTextFile(file, svg);
+  const auto r = navbridge::testing::runCommand(
+      browser + " --headless --no-sandbox --disable-gpu --force-device-scale-factor=1 " +
+      "--hide-scrollbars --window-size=" + std::to_string(static_cast<int>(width) + 20) + "," +
+      std::to_string(static_cast<int>(height) + 20) +
+      " --screenshot=" + navbridge::testing::shellQuote(png) + " " +
+      navbridge::testing::shellQuote("file://" + file) + " >/dev/null 2>&1");
+  EXPECT_EQ(r.status, 0) << r.output;
+  cv::Mat out = cv::imread(png, cv::IMREAD_COLOR);
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+// By pixel, as a browser draws it: the legend changes no pixel outside its box, and without the
+// legend nothing at all is drawn where its box is (no curve, band, point, axis or label).
+TEST(SvgLinePlot, ByPixelTheLegendCoversNothingAndNothingIsUnderIt) {
+  PlotGeometry g;
+  const std::string svg = svgLinePlot(cornerPlot(8), &g);
+  const std::string bare_svg = svg.substr(0, svg.find("<rect class=\"legend\"")) + "</svg>\n";
+  const cv::Mat full = rasterise(svg, "full", g.width, g.height);
+  if (full.empty()) GTEST_SKIP() << "chromium is not installed (scripts/test installs it)";
+  const cv::Mat bare = rasterise(bare_svg, "bare", g.width, g.height);
+  ASSERT_EQ(full.size(), bare.size());
+  ASSERT_GE(full.cols, static_cast<int>(g.width));
+  const PlotBox& box = g.legend;
+  int inside = 0;
+  int differing_inside = 0;
+  for (int y = 0; y < full.rows; ++y) {
+    for (int x = 0; x < full.cols; ++x) {
+      const bool in_box = box.contains(x + 0.5, y + 0.5);
+      // The box's 1 px border, antialiased, reaches the pixels around it.
+      const bool near_box = x + 2 >= box.x && x <= box.x + box.width + 2 && y + 2 >= box.y &&
+                            y <= box.y + box.height + 2;
+      const cv::Vec3b a = full.at<cv::Vec3b>(y, x);
+      const cv::Vec3b b = bare.at<cv::Vec3b>(y, x);
+      if (!near_box) {
+        ASSERT_EQ(a, b) << "the legend changed pixel (" << x << ", " << y << ")";
+      }
+      if (in_box) {
+        ++inside;
+        ASSERT_EQ(b, cv::Vec3b(255, 255, 255))
+            << "something is drawn under the legend at (" << x << ", " << y << ")";
+        differing_inside += a != b ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(differing_inside, 200);  // the legend itself is drawn there
 }
 
 TEST(SvgLinePlot, TicksAreNiceAndTheXAxisShowsThePhysicalScale) {
