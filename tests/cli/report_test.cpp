@@ -14,6 +14,7 @@
 #include <set>
 
 #include "sim/core/json_input.h"
+#include "tests/common/chromium.h"
 #include "tests/common/run_command.h"
 #include "tests/common/temp_dir_test.h"
 #include "tests/common/test_data.h"
@@ -72,13 +73,6 @@ std::vector<std::string> expectImagesArePngs(const fs::path& report_dir, const s
   return srcs;
 }
 
-std::string chromium() {
-  for (const char* exe : {"chromium", "chromium-browser"}) {
-    if (runCommand(std::string("command -v ") + exe).status == 0) return exe;
-  }
-  return "";
-}
-
 // Loads a copy of the page (report/check.html) in headless Chromium at 1400 px wide and returns
 // its DOM after load: the body has data-images "loaded" when every image decoded (else
 // "missing") and data-scroll "none" when the page does not scroll horizontally.
@@ -100,6 +94,19 @@ std::string chromiumChecks(const std::string& browser, const fs::path& report,
                  shellQuote("file://" + (report / "check.html").string()) + " 2>/dev/null");
   EXPECT_EQ(dom.status, 0) << dom.output;
   return dom.output;
+}
+
+// In headless Chromium at 1400 px: every image decodes and the page has no horizontal scroll.
+// Skips the test, saying so, without Chromium (the page was then checked structurally only).
+void expectLoadsInChromium(const fs::path& report, const std::string& html) {
+  const std::string browser = navbridge::testing::chromiumBrowser();
+  if (browser.empty()) {
+    GTEST_SKIP() << "chromium is not installed (scripts/test installs it): the page was checked "
+                    "structurally only";
+  }
+  const std::string dom = chromiumChecks(browser, report, html);
+  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
+  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
 }
 
 class ReportCli : public navbridge::testing::TempDirTest {
@@ -154,7 +161,7 @@ TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
 }
 
 TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
-  const std::string browser = chromium();
+  const std::string browser = navbridge::testing::chromiumBrowser();
   if (browser.empty()) {
     GTEST_SKIP() << "chromium is not installed (scripts/test installs it); the HTML and images "
                     "are checked structurally by "
@@ -268,14 +275,7 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
   ASSERT_LT(not_free.size(), pairs.size());  // vlnce is free on house_0001
   EXPECT_THAT(html, HasSubstr("All edges free, no map drawn"));
 
-  const std::string browser = chromium();
-  if (browser.empty()) {
-    GTEST_SKIP() << "chromium is not installed (scripts/test installs it): the page was checked "
-                    "structurally only";
-  }
-  const std::string dom = chromiumChecks(browser, report, html);
-  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
-  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
+  expectLoadsInChromium(report, html);
 }
 
 TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScrolling) {
@@ -306,14 +306,7 @@ TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScr
   }
   EXPECT_EQ(srcs.size(), 5u);  // success, SPL, nDTW, collisions, navigation error
 
-  const std::string browser = chromium();
-  if (browser.empty()) {
-    GTEST_SKIP() << "chromium is not installed (scripts/test installs it): the page was checked "
-                    "structurally only";
-  }
-  const std::string dom = chromiumChecks(browser, report, html);
-  EXPECT_THAT(dom, HasSubstr("data-images=\"loaded\""));
-  EXPECT_THAT(dom, HasSubstr("data-scroll=\"none\""));
+  expectLoadsInChromium(report, html);
 }
 
 TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {

@@ -12,6 +12,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "tests/common/chromium.h"
 #include "tests/common/run_command.h"
 
 namespace navbridge::bridge {
@@ -199,15 +200,7 @@ TEST(SvgLinePlot, TheLegendIsOutsideTheDataAndCoversNoPointCurveOrBand) {
 // `svg` drawn by headless Chromium at 1:1 (a PNG read back, BGR); empty when Chromium is not
 // installed.
 cv::Mat rasterise(const std::string& svg, const std::string& stem, double width, double height) {
-  const char* names[] = {"chromium", "chromium-browser"};
-  std::string browser;
-  for (const char* n : names) {
-    if (navbridge::testing::runCommand(std::string("command -v ") + n + " >/dev/null 2>&1")
-            .status == 0) {
-      browser = n;
-      break;
-    }
-  }
+  const std::string browser = navbridge::testing::chromiumBrowser();
   if (browser.empty()) return {};
   const auto dir = std::filesystem::temp_directory_path() / ("navbridge_plot_" + stem);
   std::filesystem::create_directories(dir);
