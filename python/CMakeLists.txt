@@ -24,10 +24,11 @@ target_link_libraries(navbridge_pycommon PUBLIC navbridge_core pybind11::headers
 set_target_properties(navbridge_pycommon PROPERTIES POSITION_INDEPENDENT_CODE ON)
 navbridge_warnings(navbridge_pycommon)
 
-# The worlds both modules share, and MatterSim's bodies (python/embodiment.h): a library of its
-# own, which the MatterSim module loads only when it needs a body or a world folder.
+# The worlds both modules share, and MatterSim's bodies and camera images (python/embodiment.h):
+# a library of its own, which the MatterSim module loads only when it needs a body, a world
+# folder or an image.
 navbridge_library(navbridge_python_embodiment
-  SOURCES embodiment.cpp worlds.cpp
+  SOURCES embodiment.cpp scene_images.cpp worlds.cpp
   PUBLIC navbridge_run)
 
 pybind11_add_module(navbridge_python MODULE navbridge_module.cpp)

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bridge/episode/session.h"
+#include "python/scene_images.h"
 #include "python/world_dirs.h"
 #include "python/worlds.h"
 #include "sim/core/error.h"
@@ -83,6 +84,9 @@ class SessionBatch : public Embodiment {
     if (!per_scan_ || mode_ == bridge::BridgeMode::kTeleport) return worlds_->world(scan);
     auto& w = scene_worlds_[scan];
     if (!w) {
+      // A scan without a mesh is fine until a body needs it; then the error names the scan and
+      // every file looked for.
+      if (worlds_->graphs().find(scan) != nullptr) (void)scanMeshPath(options_.dataset_path, scan);
       w = sharedWorlds(options_.nav_graph_path, options_.dataset_path, options_.robot_yaml, true,
                        mode_ == bridge::BridgeMode::kPhysics, scan);
     }
@@ -115,7 +119,7 @@ std::unique_ptr<Embodiment> make(const EmbodimentOptions& o) {
   return std::make_unique<SessionBatch>(o);
 }
 
-const EmbodimentLibrary kLibrary{&check, &make};
+const EmbodimentLibrary kLibrary{&check, &make, &makeSceneImages};
 
 }  // namespace
 }  // namespace navbridge::python

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bridge/graph/nav_graph.h"
 
@@ -61,6 +62,37 @@ class Embodiment {
   virtual BodyState state(std::size_t agent) const = 0;
 };
 
+/// One camera image MatterSim's state shows (state.rgb, state.depth).
+struct CameraRequest {
+  std::string scan;
+  double p_W_floor[3] = {0, 0, 0};  ///< the floor point below the camera, m, world frame.
+  double camera_height_m = 0.0;     ///< the optical centre is this far above p_W_floor.
+  double heading_rad = 0.0;         ///< camera heading (sim/core/angles.h convention).
+  double elevation_rad = 0.0;       ///< camera elevation, positive up.
+  int width = 0, height = 0;        ///< pixels.
+  double vfov_rad = 0.0;            ///< vertical field of view.
+  bool depth = false;               ///< also render depth.
+};
+
+/// A rendered camera image, row-major, top row first.
+struct CameraImages {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> bgr;        ///< width * height * 3, B, G, R (MatterSim's cv::Mat).
+  std::vector<std::uint16_t> depth_mm;  ///< width * height, z-depth in mm, 0 = no reading.
+};
+
+/// Renders the scenes of one navGraphPath (world folders' meshes, or a connectivity folder's
+/// `<dataset>/<scan>/<scan>.glb`), with sim::Renderer exactly as `navbridge render` does at the
+/// same camera. Scenes are loaded on the first image of a scan. Not thread-safe (one per
+/// Simulator, used with the GIL held).
+class SceneImages {
+ public:
+  virtual ~SceneImages() = default;
+  /// Renders `request`; InputError naming the scan and the files looked for when the scan has
+  /// no mesh.
+  virtual void render(const CameraRequest& request, CameraImages& out) = 0;
+};
+
 /// The library's entry points (navbridge_python_embodiment()).
 struct EmbodimentLibrary {
   /// Checks mode, robot, noise and max_actions as setEmbodiment() must (InputError).
@@ -68,6 +100,9 @@ struct EmbodimentLibrary {
   /// Loads the worlds (shared by the process, like MatterSim's NavGraph singleton) and makes
   /// the batch; InputError for bad paths or files.
   std::unique_ptr<Embodiment> (*make)(const EmbodimentOptions& options);
+  /// The renderer of the scenes of options.nav_graph_path / options.dataset_path (only those two
+  /// fields are read); InputError for a path that is no world or connectivity folder.
+  std::unique_ptr<SceneImages> (*makeImages)(const EmbodimentOptions& options);
 };
 
 /// Loads libnavbridge_python_embodiment.so from the folder of libnavbridge_graph.so on first

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -49,9 +50,34 @@ py::object toPy(const ViewPoint& v) {
                               v.rel_distance});
 }
 
+/// An image as MatterSim's cv::Mat shows it to Python: rows x cols x channels through the
+/// buffer protocol (`np.array(state.rgb, copy=False)`, or memoryview without numpy), uint8
+/// BGR or uint16 depth, sharing the rendered pixels.
+struct PyMat {
+  std::shared_ptr<CameraImages> images;
+  bool depth = false;
+  int rows() const { return images->height; }
+  int cols() const { return images->width; }
+  int channels() const { return depth ? 1 : 3; }
+  void* data() const {
+    return depth ? static_cast<void*>(images->depth_mm.data())
+                 : static_cast<void*>(images->bgr.data());
+  }
+};
+
+/// One observation's camera images: the camera settings when the observation began, its pose
+/// once its view is built; rendered on the first access of rgb or depth and shared by every
+/// view of the observation (the live state, v0.1 copies).
+struct ObservationImages {
+  CameraRequest request;
+  bool posed = false;
+  std::shared_ptr<CameraImages> images;  // null until rendered
+};
+
 /// Embodied extras of one agent.
 struct EmbodiedExtras {
   double pose[4] = {0, 0, 0, 0};  // true floor point x, y, z and body heading
+  double camera_height_m = 0.0;   // the body's camera above the floor point
   std::string outcome;            // last move's outcome ("" before any)
   std::string reason;
   bool off_graph = false;
@@ -69,6 +95,7 @@ struct StateView {
   int viewIndex = 0;
   py::list navigable;  // of PyViewPoint; [0] is the location
   EmbodiedExtras extras;
+  std::shared_ptr<ObservationImages> images;
 };
 
 /// Everything a Simulator owns; SimState proxies share it so they stay valid.
@@ -81,6 +108,9 @@ struct Impl {
   int cache_size = 200;
   // Embodiment (setEmbodiment; the paths are filled in at load).
   EmbodimentOptions body_options{"teleport", "", "", 1000, "", "", 1};
+  // setEmbodiment's new_episode_moves: an embodied newEpisode to a node the body can reach on
+  // its scan drives there (docs/python.md).
+  bool new_episode_moves = true;
   // Runtime. The graphs are either `teleport_graphs` (a connectivity folder in teleport mode) or
   // the bodies' (`body`, from the embodiment library).
   bool initialized = false;
@@ -99,6 +129,12 @@ struct Impl {
   // none), which becomes the next observation's location.
   std::vector<std::shared_ptr<StateView>> views;
   std::vector<py::object> moved_to;
+  // Camera images: shots[a] is agent a's current observation's (made by every state change; null
+  // with rendering off);
+  // the renderer comes from the embodiment library on the first image.
+  std::vector<std::shared_ptr<ObservationImages>> shots;
+  std::unique_ptr<SceneImages> scene_images;
+  long images_rendered = 0;
 
   bool embodied() const { return body_options.mode != "teleport"; }
   const NavGraphSet& graphs() const { return body ? body->graphs() : *teleport_graphs; }
@@ -129,8 +165,63 @@ struct Impl {
       }
     }
     if (embodied()) v->extras = extras[a];  // teleport: none (the pose is derived on access)
+    v->images = shots[a];
+    if (v->images && !v->images->posed) poseCamera(s, v->extras, *v->images);
     if (!fresh) views[a] = v;
     return v;
+  }
+
+  /// The camera of observation `s`: teleport, the location's graph camera (MatterSim's float32
+  /// position) as its floor point plus the node's camera height, which is state.pose; embodied,
+  /// the body's true floor point plus the body's camera height. Heading and elevation are the
+  /// state's (the camera's).
+  void poseCamera(const SimState& s, const EmbodiedExtras& ex, ObservationImages& shot) const {
+    CameraRequest& r = shot.request;
+    r.scan = s.scanId;
+    if (embodied()) {
+      for (int i = 0; i < 3; ++i) r.p_W_floor[i] = ex.pose[i];
+      r.camera_height_m = ex.camera_height_m;
+    } else {
+      const ViewPoint& loc = s.location;
+      r.camera_height_m = graphs().scan(s.scanId).record(loc.ix).height;
+      r.p_W_floor[0] = loc.x;
+      r.p_W_floor[1] = loc.y;
+      r.p_W_floor[2] = loc.z - r.camera_height_m;
+    }
+    r.heading_rad = s.heading;
+    r.elevation_rad = s.elevation;
+    shot.posed = true;
+  }
+
+  /// A new observation's images: the camera settings now (none with rendering off).
+  std::shared_ptr<ObservationImages> newShot() const {
+    if (!rendering) return nullptr;
+    auto shot = std::make_shared<ObservationImages>();
+    shot->request.width = config.camera_width_px;
+    shot->request.height = config.camera_height_px;
+    shot->request.vfov_rad = config.vfov_rad;
+    shot->request.depth = depth;
+    return shot;
+  }
+
+  /// The observation's image (depth or rgb): None with rendering off (and depth with depth
+  /// off), as in MatterSim; else rendered once.
+  py::object image(ObservationImages* observation, bool want_depth) {
+    if (!observation || (want_depth && !observation->request.depth)) return py::none();
+    ObservationImages& shot = *observation;
+    if (!shot.images) {
+      if (!scene_images) {
+        EmbodimentOptions o;
+        o.nav_graph_path = nav_graph_path;
+        o.dataset_path = dataset_path;
+        scene_images = embodimentLibrary().makeImages(o);
+      }
+      auto images = std::make_shared<CameraImages>();
+      scene_images->render(shot.request, *images);
+      shot.images = std::move(images);
+      ++images_rendered;
+    }
+    return py::cast(PyMat{shot.images, want_depth});
   }
 
   static void zeroRel(const py::object& o) {
@@ -156,6 +247,7 @@ struct Impl {
   /// After any state change.
   void changed() {
     for (auto& v : views) v.reset();
+    for (auto& shot : shots) shot = newShot();
   }
 };
 
@@ -233,7 +325,7 @@ class Simulator {
 
   /// navbridge's extra setter: "teleport" (MatterSim), "kinematic" or "physics" on `robot`.
   void setEmbodiment(const std::string& mode, const std::string& robot, const py::object& noise,
-                     int max_actions) {
+                     int max_actions, bool new_episode_moves) {
     EmbodimentOptions o;
     o.mode = mode;
     o.robot_yaml = robot;
@@ -244,6 +336,7 @@ class Simulator {
       embodimentLibrary().check(o);
     }
     impl_->body_options = o;
+    impl_->new_episode_moves = new_episode_moves;
     impl_->episode_started = false;
     if (impl_->initialized) load();
   }
@@ -271,11 +364,11 @@ class Simulator {
   /// v0.1: newEpisode(scanId, viewpointId="", heading=0, elevation=0); an empty viewpoint is a
   /// random one, drawn as MatterSim v0.1 draws it (the heading and elevation are kept).
   void newEpisodeV01(const std::string& scan, const std::string& vp, double heading,
-                     double elevation) {
+                     double elevation, bool reset) {
     if (!impl_->initialized) init();
     requireOneAgent("newEpisode");
     const std::string start = vp.empty() ? impl_->sim->drawRandomViewpoint(scan) : vp;
-    newEpisode({scan}, {start}, {heading}, {elevation});
+    newEpisode({scan}, {start}, {heading}, {elevation}, reset);
   }
 
   /// v0.1: makeAction(index, heading, elevation) with scalars.
@@ -284,8 +377,10 @@ class Simulator {
     makeAction({index}, {heading}, {elevation});
   }
 
+  /// `reset`: embodied, start every agent's body afresh even where newEpisode would be a move.
   void newEpisode(const std::vector<std::string>& scans, const std::vector<std::string>& vps,
-                  const std::vector<double>& headings, const std::vector<double>& elevations) {
+                  const std::vector<double>& headings, const std::vector<double>& elevations,
+                  bool reset) {
     initialize();
     Impl& im = *impl_;
     if (!im.embodied()) {
@@ -294,10 +389,10 @@ class Simulator {
       startObservation();
       return;
     }
-    // Validate exactly as GraphSim does (same messages), then start one body per agent.
+    // Validate exactly as GraphSim does (same messages), then start (or move) one body per agent.
     GraphSim check(im.graphs(), im.config);
     check.newEpisode(scans, vps, headings, elevations);
-    startEmbodied(check);
+    startEmbodied(check, reset ? std::vector<bool>(im.batch(), false) : movesOf(check));
     startObservation();
   }
 
@@ -306,7 +401,7 @@ class Simulator {
     Impl& im = *impl_;
     im.sim->newRandomEpisode(scans);
     im.episode_started = true;
-    if (im.embodied()) startEmbodied(*im.sim);
+    if (im.embodied()) startEmbodied(*im.sim, std::vector<bool>(im.batch(), false));
     startObservation();
   }
 
@@ -336,9 +431,14 @@ class Simulator {
     return std::move(out);
   }
 
-  void close() {}
-  void resetTimers() {}
-  std::string timingInfo() const { return "navbridge MatterSim: no rendering, no timers"; }
+  /// Releases the renderers (MatterSim's close releases its GL context); the next image makes
+  /// them again.
+  void close() { impl_->scene_images.reset(); }
+  void resetTimers() { impl_->images_rendered = 0; }
+  std::string timingInfo() const {
+    return "navbridge MatterSim: rendered " + std::to_string(impl_->images_rendered) +
+           " images (each on the first access of a state's rgb or depth); no timers";
+  }
 
   const std::shared_ptr<Impl>& impl() const { return impl_; }
 
@@ -395,6 +495,8 @@ class Simulator {
       im.proxies.push_back(py::cast(PyState{impl_, a, nullptr}));
     im.views.assign(im.batch(), nullptr);
     im.moved_to.assign(im.batch(), py::object());
+    im.shots.assign(im.batch(), nullptr);
+    im.changed();
   }
 
   void refreshEmbodied(std::size_t a) {
@@ -407,6 +509,7 @@ class Simulator {
     const Eigen::Vector3f& p = g.positionF(ix);
     st.location = ViewPoint{&g.viewpointId(ix), ix, p.x(), p.y(), p.z(), 0.0, 0.0, 0.0};
     for (int i = 0; i < 4; ++i) ex.pose[i] = b.pose[i];
+    ex.camera_height_m = b.camera_height_m;
     ex.ended = b.ended;
     // The node's candidates, filtered and ordered as MatterSim does at the node (what agents
     // index), measured from the body's horizontal position at the node's camera height
@@ -418,15 +521,76 @@ class Simulator {
     if (origin != p) bridge::remeasureNavigable(g, origin, st);
   }
 
-  void startEmbodied(const GraphSim& from) {
+  /// Which agents' newEpisode is a move (new_episode_moves): a running body, not ended, on the
+  /// same scan, whose localised node reaches the new viewpoint in the graph.
+  std::vector<bool> movesOf(const GraphSim& to) const {
+    const Impl& im = *impl_;
+    std::vector<bool> moves(im.batch(), false);
+    if (!im.new_episode_moves || !im.episode_started) return moves;
+    for (std::size_t a = 0; a < im.batch(); ++a) {
+      const SimState& st = im.emb_states[a];
+      const SimState& dst = to.getState()[a];
+      if (st.scanId != dst.scanId || im.extras[a].ended) continue;
+      const NavGraph& g = im.graphs().scan(st.scanId);
+      moves[a] = std::isfinite(g.distance(st.location.ix, dst.location.ix));
+    }
+    return moves;
+  }
+
+  /// Drives agent a's body along the graph's shortest path from its localised node to `to`'s
+  /// location, edge by edge as makeAction moves (each a step, its outcome in actionOutcome),
+  /// re-planned from wherever the body is localised after each move; stops at the target, at a
+  /// move whose outcome is not "reached" (the caller sees why) or when the body's episode ends.
+  /// Then the camera takes `to`'s heading and elevation.
+  void moveEmbodied(std::size_t a, const SimState& to) {
+    Impl& im = *impl_;
+    SimState& st = im.emb_states[a];
+    EmbodiedExtras& ex = im.extras[a];
+    const NavGraph& g = im.graphs().scan(st.scanId);
+    const int target = to.location.ix;
+    // Re-planning after a move localised off the path may lengthen the way; this bounds it.
+    const std::size_t limit = 2 * g.shortestPath(st.location.ix, target).size() + 2;
+    for (std::size_t moves = 0; moves < limit && st.location.ix != target && !ex.ended; ++moves) {
+      const std::vector<int> path = g.shortestPath(st.location.ix, target);
+      if (path.size() < 2) break;
+      const bridge::IndexRange nbrs = g.neighbours(path[0]);
+      const auto k = static_cast<int>(std::find(nbrs.begin(), nbrs.end(), path[1]) - nbrs.begin());
+      {
+        py::gil_scoped_release release;
+        im.body->step(a, k);
+      }
+      st.step += 1;
+      const BodyState b = im.body->state(a);
+      if (b.acted) {
+        ex.outcome = b.outcome;
+        ex.reason = b.reason;
+        ex.off_graph = b.off_graph;
+      }
+      refreshEmbodied(a);
+      if (!b.acted || b.outcome != "reached") break;
+    }
+    st.heading = to.heading;
+    st.elevation = to.elevation;
+    st.viewIndex = to.viewIndex;
+    refreshEmbodied(a);
+  }
+
+  /// Starts each agent's body at `from`'s state, or (moves[a]) drives it there.
+  void startEmbodied(const GraphSim& from, const std::vector<bool>& moves) {
     Impl& im = *impl_;
     {
-      // Every agent's scan is loaded (or named as missing) before any body changes.
+      // Every new body's scan is loaded (or named as missing) before any body changes.
       py::gil_scoped_release release;
-      for (std::size_t a = 0; a < im.batch(); ++a) im.body->prepare(from.getState()[a].scanId);
+      for (std::size_t a = 0; a < im.batch(); ++a) {
+        if (!moves[a]) im.body->prepare(from.getState()[a].scanId);
+      }
     }
     for (std::size_t a = 0; a < im.batch(); ++a) {
       const SimState& src = from.getState()[a];
+      if (moves[a]) {
+        moveEmbodied(a, src);
+        continue;
+      }
       {
         py::gil_scoped_release release;
         im.body->reset(a, src.scanId, src.location.viewpointId(), src.heading,
@@ -541,6 +705,24 @@ PYBIND11_MODULE(MatterSim, m) {
         return "<ViewPoint " + v.viewpointId + " ix=" + std::to_string(v.ix) + ">";
       });
 
+  py::class_<PyMat>(m, "Mat", py::buffer_protocol())
+      .def_buffer([](const PyMat& mat) {
+        const py::ssize_t item = mat.depth ? 2 : 1;
+        return py::buffer_info(
+            mat.data(), item,
+            mat.depth ? py::format_descriptor<std::uint16_t>::format()
+                      : py::format_descriptor<std::uint8_t>::format(),
+            3, {py::ssize_t{mat.rows()}, py::ssize_t{mat.cols()}, py::ssize_t{mat.channels()}},
+            {item * mat.channels() * mat.cols(), item * mat.channels(), item});
+      })
+      .def_property_readonly(
+          "shape",
+          [](const PyMat& mat) { return py::make_tuple(mat.rows(), mat.cols(), mat.channels()); })
+      .def("__repr__", [](const PyMat& mat) {
+        return "<Mat " + std::to_string(mat.rows()) + "x" + std::to_string(mat.cols()) + "x" +
+               std::to_string(mat.channels()) + (mat.depth ? " uint16 depth (mm)>" : " uint8 BGR>");
+      });
+
   py::class_<PyState>(m, "SimState")
       .def_property_readonly("scanId", [](const PyState& p) { return p.v()->scanId; })
       .def_property_readonly("step", [](const PyState& p) { return p.v()->step; })
@@ -557,9 +739,11 @@ PYBIND11_MODULE(MatterSim, m) {
             const py::list& nav = p.v()->navigable;
             return py::reinterpret_steal<py::list>(PyList_GetSlice(nav.ptr(), 0, PY_SSIZE_T_MAX));
           })
-      // Rendering is not available yet (docs/python.md): rgb and depth are None.
-      .def_property_readonly("rgb", [](const PyState&) { return py::none(); })
-      .def_property_readonly("depth", [](const PyState&) { return py::none(); })
+      // MatterSim's images, rendered at the state's camera on first access (docs/python.md).
+      .def_property_readonly(
+          "rgb", [](const PyState& p) { return p.impl->image(p.v()->images.get(), false); })
+      .def_property_readonly(
+          "depth", [](const PyState& p) { return p.impl->image(p.v()->images.get(), true); })
       // navbridge extras (both modes): the body's true pose and the last move's outcome.
       .def_property_readonly("embodiment",
                              [](const PyState& p) { return p.impl->body_options.mode; })
@@ -599,13 +783,18 @@ PYBIND11_MODULE(MatterSim, m) {
       .def("setSeed", &Simulator::setSeed)
       .def("setEmbodiment", &Simulator::setEmbodiment, py::arg("mode"), py::arg("robot") = "",
            py::arg("noise") = py::none(), py::arg("max_actions") = 1000,
-           "navbridge: 'teleport' (MatterSim), or 'kinematic' / 'physics' on the robot YAML")
+           py::arg("new_episode_moves") = true,
+           "navbridge: 'teleport' (MatterSim), or 'kinematic' / 'physics' on the robot YAML; "
+           "new_episode_moves: a newEpisode on the running scan to a node the body reaches "
+           "drives it there (newEpisode(..., reset=True) starts afresh)")
       .def("embodiment", &Simulator::embodiment)
       .def("initialize", &Simulator::initialize)
       .def("init", &Simulator::init, "the v0.1 API's initialize(): one agent, scalar calls")
-      .def("newEpisode", &Simulator::newEpisode)
+      .def("newEpisode", &Simulator::newEpisode, py::arg("scanIds"), py::arg("viewpointIds"),
+           py::arg("headings"), py::arg("elevations"), py::kw_only(), py::arg("reset") = false)
       .def("newEpisode", &Simulator::newEpisodeV01, py::arg("scanId"), py::arg("viewpointId") = "",
-           py::arg("heading") = 0.0, py::arg("elevation") = 0.0)
+           py::arg("heading") = 0.0, py::arg("elevation") = 0.0, py::kw_only(),
+           py::arg("reset") = false)
       .def("newRandomEpisode", &Simulator::newRandomEpisode)
       .def("makeAction", &Simulator::makeAction)
       .def("makeAction", &Simulator::makeActionV01)

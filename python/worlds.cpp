@@ -50,4 +50,17 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
   return worlds;
 }
 
+std::string scanMeshPath(const std::string& scenes_dir, const std::string& scan) {
+  std::string looked;
+  for (const char* ext : {".glb", ".gltf", ".obj", ".ply"}) {
+    const fs::path p = fs::path(scenes_dir) / scan / (scan + ext);
+    if (fs::exists(p)) return p.string();
+    looked += (looked.empty() ? "" : ", ") + p.string();
+  }
+  throw InputError(scenes_dir.empty() ? "setDatasetPath" : scenes_dir, "",
+                   "no mesh " + scan + "/" + scan + ".glb (or .gltf, .obj, .ply) for scan " + scan +
+                       ", which an embodied episode or an image needs; looked for " + looked +
+                       " (the dataset folder is setDatasetPath's)");
+}
+
 }  // namespace navbridge::python

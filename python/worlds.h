@@ -21,4 +21,9 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
                                                        bool need_scene, bool need_physics,
                                                        const std::string& only_scan = "");
 
+/// The mesh of `scan` in a Matterport3D-style dataset folder: the first of
+/// `<scenes_dir>/<scan>/<scan>.glb`, `.gltf`, `.obj`, `.ply` that exists (EvalWorlds'
+/// order). Throws InputError naming the scan and every path looked for when there is none.
+std::string scanMeshPath(const std::string& scenes_dir, const std::string& scan);
+
 }  // namespace navbridge::python

@@ -40,8 +40,10 @@ def main():
     bodies = {}
     for robot in ROBOTS:
         bodies[robot] = L.make_sim(L.WORLDS, batch=1, config=config)
+        # Each sweep places the body on its node afresh (newEpisode is no move here).
         bodies[robot].setEmbodiment("kinematic",
-                                    os.path.join(L.SOURCE, "configs", "robots", robot + ".yaml"))
+                                    os.path.join(L.SOURCE, "configs", "robots", robot + ".yaml"),
+                                    new_episode_moves=False)
     states = 0
     for scan in worlds.scans():
         g = worlds.graph(scan)
