@@ -259,7 +259,8 @@ def check_connectivity(tmp):
     except ValueError as e:
         msg = str(e)
         looked = os.path.join(scans, "ZMojNkEp431", "ZMojNkEp431")
-        assert "for scan ZMojNkEp431" in msg and looked + ".glb" in msg and looked + ".ply" in msg, msg
+        assert "for scan ZMojNkEp431" in msg, msg
+        assert looked + ".glb" in msg and looked + ".ply" in msg, msg
     return 2
 
 
