@@ -81,7 +81,15 @@ class SessionBatch : public Embodiment {
 
  private:
   const bridge::EmbodiedWorld& worldOf(const std::string& scan) {
-    if (!per_scan_ || mode_ == bridge::BridgeMode::kTeleport) return worlds_->world(scan);
+    if (mode_ == bridge::BridgeMode::kTeleport) return worlds_->world(scan);
+    if (!per_scan_) {
+      const bridge::EmbodiedWorld& w = worlds_->world(scan);
+      if (w.collision == nullptr) {
+        throw InputError(options_.nav_graph_path, "",
+                         worldFolderMissing(options_.nav_graph_path, scan));
+      }
+      return w;
+    }
     auto& w = scene_worlds_[scan];
     if (!w) {
       // A scan without a mesh is fine until a body needs it; then the error names the scan and

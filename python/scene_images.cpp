@@ -32,7 +32,7 @@ constexpr std::size_t kMaxRenderers = 8;
 class RendererImages : public SceneImages {
  public:
   explicit RendererImages(const EmbodimentOptions& o)
-      : dataset_(o.dataset_path), world_dirs_(worldDirsOf(o.nav_graph_path)) {
+      : path_(o.nav_graph_path), dataset_(o.dataset_path), world_dirs_(worldDirsOf(path_)) {
     if (world_dirs_.empty() && !fs::exists(fs::path(o.nav_graph_path) / "scans.txt")) {
       throw InputError(o.nav_graph_path, "",
                        "not a connectivity folder (no scans.txt), a world folder (no world.yaml) "
@@ -114,11 +114,15 @@ class RendererImages : public SceneImages {
       for (const auto& dir : world_dirs_) dir_of_[bridge::loadWorld(dir, graph_only).name()] = dir;
     }
     auto it = dir_of_.find(scan);
-    if (it == dir_of_.end()) throw InputError("worlds", "", "unknown scan " + scan);
+    if (it == dir_of_.end()) {
+      // The scan is known (the state is on it): a graph beside the world folders.
+      throw InputError(path_, "", worldFolderMissing(path_, scan));
+    }
     bridge::World w = bridge::loadWorld(it->second);
     return std::make_shared<const sim::Scene>(std::move(*w.scene));
   }
 
+  std::string path_;
   std::string dataset_;
   std::vector<std::string> world_dirs_;
   std::map<std::string, std::string> dir_of_;  // world name -> folder

@@ -1,5 +1,6 @@
 #include "python/worlds.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -11,6 +12,21 @@
 namespace navbridge::python {
 
 namespace fs = std::filesystem;
+
+std::vector<std::string> graphFilesBeside(const std::string& path) {
+  std::vector<std::string> scans;
+  if (fs::exists(fs::path(path) / "world.yaml") || !fs::is_directory(path)) return scans;
+  const std::string suffix = "_connectivity.json";
+  for (const auto& e : fs::directory_iterator(path)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.size() > suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      scans.push_back(name.substr(0, name.size() - suffix.size()));
+    }
+  }
+  std::sort(scans.begin(), scans.end());
+  return scans;
+}
 
 std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
                                                        const std::string& scenes_dir,
@@ -28,8 +44,12 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
   const auto dirs = worldDirsOf(path);
   std::shared_ptr<const bridge::EvalWorlds> worlds;
   if (!dirs.empty()) {
-    worlds = std::make_shared<const bridge::EvalWorlds>(
-        bridge::EvalWorlds::fromWorldDirs(dirs, body, need_scene, need_physics));
+    bridge::EvalWorlds loaded =
+        bridge::EvalWorlds::fromWorldDirs(dirs, body, need_scene, need_physics);
+    // Graphs kept beside the world folders (clients list Matterport3D scans they never run on).
+    const std::vector<std::string> extra = graphFilesBeside(path);
+    if (!extra.empty()) loaded.addGraphs(path, extra, body);
+    worlds = std::make_shared<const bridge::EvalWorlds>(std::move(loaded));
   } else {
     if (!fs::exists(fs::path(path) / "scans.txt")) {
       throw InputError(path, "",
@@ -48,6 +68,14 @@ std::shared_ptr<const bridge::EvalWorlds> sharedWorlds(const std::string& path,
   }
   cache[key] = worlds;
   return worlds;
+}
+
+std::string worldFolderMissing(const std::string& path, const std::string& scan) {
+  return "scan " + scan +
+         " has no mesh: " + (fs::path(path) / (scan + "_connectivity.json")).string() +
+         " is its graph only, and no world folder in " + path +
+         " (looked for a subfolder whose world.yaml is named " + scan +
+         ") brings its scene; an embodied episode or an image needs one";
 }
 
 std::string scanMeshPath(const std::string& scenes_dir, const std::string& scan) {

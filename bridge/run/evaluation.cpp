@@ -118,6 +118,24 @@ EvalWorlds EvalWorlds::fromConnectivity(const std::string& connectivity_dir,
   return out;
 }
 
+void EvalWorlds::addGraphs(const std::string& connectivity_dir,
+                           const std::vector<std::string>& scans, const sim::BodySpec& body) {
+  const NavGraphSet more = NavGraphSet::load(connectivity_dir, scans);
+  for (const auto& scan : more.scanIds()) {
+    if (graphs_.find(scan) != nullptr) {
+      throw InputError((fs::path(connectivity_dir) / (scan + "_connectivity.json")).string(), "",
+                       "a graph named " + scan + " is already loaded (a world folder)");
+    }
+    const NavGraph& g = more.scan(scan);
+    graphs_.add(std::make_unique<NavGraph>(g.scanId(), g.records(), g.source()));
+    auto ew = std::make_unique<EmbodiedWorld>();
+    ew->name = scan;
+    ew->graph = &graphs_.scan(scan);
+    ew->body = body;
+    worlds_[scan] = std::move(ew);
+  }
+}
+
 const EmbodiedWorld& EvalWorlds::world(const std::string& scan) const {
   auto it = worlds_.find(scan);
   if (it == worlds_.end()) throw InputError("worlds", "", "unknown scan " + scan);

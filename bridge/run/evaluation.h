@@ -46,6 +46,12 @@ class EvalWorlds {
   EvalWorlds(EvalWorlds&&) noexcept;
   EvalWorlds& operator=(EvalWorlds&&) noexcept;
 
+  /// Adds graph-only scans (no mesh) from `<connectivity_dir>/<scan>_connectivity.json`, e.g. a
+  /// Matterport3D graph kept beside world folders; their world() has no collision or physics.
+  /// Throws InputError naming the file for a scan already loaded.
+  void addGraphs(const std::string& connectivity_dir, const std::vector<std::string>& scans,
+                 const sim::BodySpec& body);
+
   const NavGraphSet& graphs() const { return graphs_; }
   /// The embodied world of a scan; throws InputError for an unknown scan.
   const EmbodiedWorld& world(const std::string& scan) const;

@@ -47,6 +47,51 @@ def check_meshes_per_scan(mode, robot):
             sys.exit("an episode on a scan without a mesh did not raise")
         except ValueError as e:
             assert "no mesh ZMojNkEp431/ZMojNkEp431.glb" in str(e), str(e)
+            # ... naming every file looked for.
+            for ext in (".glb", ".gltf", ".obj", ".ply"):
+                looked = os.path.join(scenes, "ZMojNkEp431", "ZMojNkEp431" + ext)
+                assert looked in str(e), (looked, str(e))
+        assert [s.pose for s in sim.getState()] == before
+
+
+def check_graph_beside_worlds(mode, robot):
+    """A folder of worlds plus a Matterport3D graph kept beside them (ZMojNkEp431's, for angle
+    features) initialises, in teleport and embodied; teleport runs on that graph; an embodied
+    episode there, or an image of it, is a ValueError naming the scan, its graph file and where
+    its world folder was looked for, raised before any body changes."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ("house_0001", "house_0002"):
+            os.symlink(os.path.join(L.WORLDS, name), os.path.join(tmp, name))
+        shutil.copy(os.path.join(L.WORLDS, "house_0003", "connectivity.json"),
+                    os.path.join(tmp, "ZMojNkEp431_connectivity.json"))
+        worlds = navbridge.Worlds(tmp)
+        assert sorted(worlds.scans()) == ["ZMojNkEp431", "house_0001", "house_0002"], \
+            worlds.scans()
+        a = [v for v in worlds.graph("house_0001").viewpoints()][0]
+        b = [v for v in worlds.graph("ZMojNkEp431").viewpoints()][0]
+        graph_file = os.path.join(tmp, "ZMojNkEp431_connectivity.json")
+        teleport = L.make_sim(tmp, batch=1)
+        teleport.setRenderingEnabled(True)
+        teleport.initialize()
+        teleport.newEpisode(["ZMojNkEp431"], [b], [0.0], [0.0])
+        assert teleport.getState()[0].location.viewpointId == b
+        try:
+            teleport.getState()[0].rgb
+            sys.exit("an image of a graph-only scan did not raise")
+        except ValueError as e:
+            assert "scan ZMojNkEp431 has no mesh" in str(e) and graph_file in str(e), str(e)
+        sim = L.make_sim(tmp, batch=2)
+        sim.setEmbodiment(mode, robot)
+        sim.newEpisode(["house_0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
+        before = [s.pose for s in sim.getState()]
+        try:
+            sim.newEpisode(["house_0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0],
+                           reset=True)
+            sys.exit("an embodied episode on a graph-only scan did not raise")
+        except ValueError as e:
+            msg = str(e)
+            assert "scan ZMojNkEp431 has no mesh" in msg and graph_file in msg, msg
+            assert "world.yaml is named ZMojNkEp431" in msg, msg
         assert [s.pose for s in sim.getState()] == before
 
 
@@ -103,6 +148,7 @@ def main(mode):
     except ValueError as e:
         assert "no body" in str(e), str(e)
     check_meshes_per_scan(mode, robot)
+    check_graph_beside_worlds(mode, robot)
     print("OK: %s: %d episodes, SR %.3f, nDTW %.3f, last outcomes %s" %
           (mode, len(scores), sr, ndtw, sorted(outcomes)))
     return 0
