@@ -129,9 +129,8 @@ struct Impl {
   // none), which becomes the next observation's location.
   std::vector<std::shared_ptr<StateView>> views;
   std::vector<py::object> moved_to;
-  // Camera images: shots[a] is agent a's current observation's (made by every state change; null
-  // with rendering off);
-  // the renderer comes from the embodiment library on the first image.
+  // Camera images: shots[a] is agent a's current observation's, made by every state change (null
+  // with rendering off); the renderer comes from the embodiment library on the first image.
   std::vector<std::shared_ptr<ObservationImages>> shots;
   std::unique_ptr<SceneImages> scene_images;
   long images_rendered = 0;

@@ -97,7 +97,8 @@ class RendererImages : public SceneImages {
     if (!have || have->width != config.width || have->height != config.height ||
         have->vfov_deg != config.vfov_deg) {
       e.renderer.reset();
-      e.renderer = std::make_unique<sim::Renderer>(*e.scene, config, "MatterSim camera");
+      e.renderer =
+          std::make_unique<sim::Renderer>(*e.scene, config, "setCameraResolution/setCameraVFOV");
     }
     return e;
   }

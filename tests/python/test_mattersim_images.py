@@ -221,7 +221,25 @@ def check_settings():
     # The buffer is writable and shared, as a cv::Mat's: np.array(state.rgb, copy=False).
     view = memoryview(sim.getState().rgb)
     assert not view.readonly
-    return 4
+    try:
+        import numpy as np
+    except ImportError:  # numpy is no requirement of the module
+        np = None
+    if np is not None:
+        rgb = np.array(sim.getState().rgb, copy=False)
+        depth = np.array(sim.getState().depth, copy=False)
+        assert (rgb.shape, rgb.dtype, depth.shape, depth.dtype) == \
+            ((30, 40, 3), np.uint8, (30, 40, 1), np.uint16), (rgb.dtype, depth.dtype)
+        assert rgb.tobytes() == memoryview(sim.getState().rgb).tobytes()
+    # A field of view the renderer refuses is a ValueError naming the setters.
+    sim.setCameraVFOV(math.radians(170))
+    sim.makeAction(0, 0.0, 0.0)
+    try:
+        sim.getState().rgb
+        sys.exit("a 170 degree field of view did not raise")
+    except ValueError as e:
+        assert "setCameraResolution/setCameraVFOV" in str(e) and "vfov_deg" in str(e), str(e)
+    return 5
 
 
 def check_connectivity(tmp):
