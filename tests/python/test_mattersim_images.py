@@ -242,6 +242,28 @@ def check_settings():
     return 5
 
 
+def check_batch():
+    """A batch on two scans: each agent's image is the one a batch-1 simulator shows at the same
+    state (one renderer per scan, used in turn)."""
+    other = json.load(open(os.path.join(L.WORLDS, "house_0002", "connectivity.json")))
+    starts = [("house_0001", sorted(nodes())[3]),
+              ("house_0002", sorted(r["image_id"] for r in other if r["included"])[2])]
+    batch = make_sim(L.WORLDS)
+    batch.setBatchSize(2)
+    batch.initialize()
+    batch.newEpisode([s for s, _ in starts], [v for _, v in starts], [0.3, 2.0], [0.0, 0.1])
+    batch.makeAction([0, 0], [0.6, -0.6], [0.0, 0.0])
+    images = [memoryview(s.rgb).tobytes() for s in batch.getState()]
+    assert images[0] != images[1]
+    for (scan, vp), h, e, image in zip(starts, [0.3, 2.0], [0.0, 0.1], images):
+        one = make_sim(L.WORLDS)
+        one.initialize()
+        one.newEpisode([scan], [vp], [h], [e])
+        one.makeAction([0], [0.6 if scan == "house_0001" else -0.6], [0.0])
+        assert memoryview(one.getState()[0].rgb).tobytes() == image, scan
+    return 2
+
+
 def check_connectivity(tmp):
     """A connectivity folder: images from <datasetPath>/<scan>/<scan>.glb; a scan without a
     mesh (MP3D's ZMojNkEp431 in clients' lists) initialises and runs on the graph, and its
@@ -286,7 +308,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         teleport = check_teleport(tmp)
         physics = check_physics(tmp)
-        settings = check_settings()
+        settings = check_settings() + check_batch()
         conn = check_connectivity(tmp)
     print("OK: state.rgb/depth equal navbridge render at %d teleport and %d physics states; "
           "%d settings checks; %d connectivity-folder checks" % (teleport, physics, settings, conn))
