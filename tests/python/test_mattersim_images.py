@@ -3,7 +3,9 @@ render` at the same camera pixel for pixel (RGB as BGR, depth in millimetres aga
 0.25 mm), in teleport (the node's graph camera) and in physics (the body's true camera, its
 camera height); the settings that shape them (setRenderingEnabled, setDepthEnabled,
 setCameraResolution, setCameraVFOV, discretized angles) are honoured; an observation is rendered
-once however often it is read; a connectivity folder reads `<datasetPath>/<scan>/<scan>.glb`,
+once however often it is read; the renderer is loaded only with the first image (a teleport
+run on a connectivity folder maps no embodiment library or OSMesa before); a connectivity folder
+reads `<datasetPath>/<scan>/<scan>.glb`,
 and a scan without a mesh is fine until an image (or a body) of it is asked for, then a
 ValueError naming the scan and the paths looked for. Reads the buffers with memoryview only
 (numpy is not needed).
@@ -289,6 +291,26 @@ def check_connectivity(tmp):
     world.initialize()
     world.newEpisode(["house_0001"], [start], [0.3], [0.1])
     assert memoryview(s.rgb).tobytes() == memoryview(world.getState()[0].rgb).tobytes()
+    # Loaded on demand: in a fresh process, a teleport run on the connectivity folder with
+    # rendering on maps neither the embodiment library nor OSMesa until an image is read.
+    probe = """
+import sys, MatterSim
+def mapped():
+    maps = open("/proc/self/maps").read()
+    return ("libnavbridge_python_embodiment" in maps, "libOSMesa" in maps)
+sim = MatterSim.Simulator()
+sim.setNavGraphPath(sys.argv[1]); sim.setDatasetPath(sys.argv[2]); sim.setBatchSize(1)
+sim.initialize()
+sim.newEpisode(["house_0001"], [sys.argv[3]], [0.3], [0.1])
+s = sim.getState()[0]
+before = mapped()
+s.rgb
+print(before, mapped())
+"""
+    r = subprocess.run([sys.executable, "-c", probe, conn, scans, start], stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True)
+    assert r.returncode == 0 and r.stdout.split() == ["(False,", "False)", "(True,", "True)"], \
+        r.stdout
     other = json.load(open(os.path.join(L.WORLDS, "house_0002", "connectivity.json")))
     vp = [r["image_id"] for r in other if r["included"]][0]
     sim.newEpisode(["ZMojNkEp431"], [vp], [0.0], [0.0])
@@ -301,7 +323,7 @@ def check_connectivity(tmp):
         looked = os.path.join(scans, "ZMojNkEp431", "ZMojNkEp431")
         assert "for scan ZMojNkEp431" in msg, msg
         assert looked + ".glb" in msg and looked + ".ply" in msg, msg
-    return 2
+    return 3
 
 
 def main():
