@@ -5,10 +5,9 @@ camera height); the settings that shape them (setRenderingEnabled, setDepthEnabl
 setCameraResolution, setCameraVFOV, discretized angles) are honoured; an observation is rendered
 once however often it is read; the renderer is loaded only with the first image (a teleport
 run on a connectivity folder maps no embodiment library or OSMesa before); a connectivity folder
-reads `<datasetPath>/<scan>/<scan>.glb`,
-and a scan without a mesh is fine until an image (or a body) of it is asked for, then a
-ValueError naming the scan and the paths looked for. Reads the buffers with memoryview only
-(numpy is not needed).
+reads `<datasetPath>/<scan>/<scan>.glb`, and a scan without a mesh is fine until an image (or a
+body) of it is asked for, then a ValueError naming the scan and the paths looked for. Reads the
+buffers with memoryview (numpy is not needed; where it is present, np.array(copy=False) too).
 
     PYTHONPATH=build/python NAVBRIDGE_BINARY_DIR=build python3 tests/python/test_mattersim_images.py
 """
