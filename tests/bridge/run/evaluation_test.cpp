@@ -334,5 +334,22 @@ TEST_F(Evaluation, MergeComparesRunSettingsButTheShard) {
   EXPECT_FALSE(fs::exists(path("m")));
 }
 
+TEST_F(Evaluation, GraphsAddedBesideWorldsAreGraphOnlyAndNeverReplaceOne) {
+  fs::copy_file(kWorld + "/connectivity.json", path("ZMojNkEp431_connectivity.json"));
+  EvalWorlds w = EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, true, false);
+  w.addGraphs(path(""), {"ZMojNkEp431"}, sim::BodySpec{});
+  EXPECT_EQ(w.graphs().scanIds(), (std::vector<std::string>{"house_0001", "ZMojNkEp431"}));
+  EXPECT_NE(w.world("house_0001").collision, nullptr);
+  EXPECT_EQ(w.world("ZMojNkEp431").collision, nullptr);
+  EXPECT_EQ(w.world("ZMojNkEp431").graph, &w.graphs().scan("ZMojNkEp431"));
+  EXPECT_EQ(w.graphs().scan("ZMojNkEp431").size(), w.graphs().scan("house_0001").size());
+  // A graph named like a loaded world is refused, naming its file.
+  fs::copy_file(kWorld + "/connectivity.json", path("house_0001_connectivity.json"));
+  const std::string message =
+      fx::inputErrorOf([&] { w.addGraphs(path(""), {"house_0001"}, sim::BodySpec{}); });
+  EXPECT_THAT(message, HasSubstr("house_0001_connectivity.json"));
+  EXPECT_THAT(message, HasSubstr("a graph named house_0001 is already loaded"));
+}
+
 }  // namespace
 }  // namespace navbridge::bridge
