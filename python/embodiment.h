@@ -77,8 +77,9 @@ struct CameraRequest {
 /// A rendered camera image, row-major, top row first.
 struct CameraImages {
   int width = 0, height = 0;
-  std::vector<std::uint8_t> bgr;        ///< width * height * 3, B, G, R (MatterSim's cv::Mat).
-  std::vector<std::uint16_t> depth_mm;  ///< width * height, z-depth in mm, 0 = no reading.
+  std::vector<std::uint8_t> bgr;  ///< width * height * 3, B, G, R (MatterSim's cv::Mat).
+  /// width * height, z-depth in 0.25 mm (value / 4000 = metres, MatterSim's unit), 0 = none.
+  std::vector<std::uint16_t> depth;
 };
 
 /// Renders the scenes of one navGraphPath (world folders' meshes, or a connectivity folder's

@@ -60,7 +60,7 @@ struct PyMat {
   int cols() const { return images->width; }
   int channels() const { return depth ? 1 : 3; }
   void* data() const {
-    return depth ? static_cast<void*>(images->depth_mm.data())
+    return depth ? static_cast<void*>(images->depth.data())
                  : static_cast<void*>(images->bgr.data());
   }
 };
@@ -719,7 +719,8 @@ PYBIND11_MODULE(MatterSim, m) {
           [](const PyMat& mat) { return py::make_tuple(mat.rows(), mat.cols(), mat.channels()); })
       .def("__repr__", [](const PyMat& mat) {
         return "<Mat " + std::to_string(mat.rows()) + "x" + std::to_string(mat.cols()) + "x" +
-               std::to_string(mat.channels()) + (mat.depth ? " uint16 depth (mm)>" : " uint8 BGR>");
+               std::to_string(mat.channels()) +
+               (mat.depth ? " uint16 depth (0.25 mm)>" : " uint8 BGR>");
       });
 
   py::class_<PyState>(m, "SimState")

@@ -61,12 +61,14 @@ class RendererImages : public SceneImages {
       out.bgr[3 * i + 1] = view_.rgb[3 * i + 1];
       out.bgr[3 * i + 2] = view_.rgb[3 * i];
     }
-    out.depth_mm.clear();
+    // MatterSim's (and Matterport3D's, and sim::writeDepthPng's) unit: 0.25 mm, value / 4000
+    // = metres, rounded, 0 = no reading.
+    out.depth.clear();
     if (r.depth) {
-      out.depth_mm.resize(n);
+      out.depth.resize(n);
       for (std::size_t i = 0; i < n; ++i) {
-        const double mm = std::round(static_cast<double>(view_.depth_m[i]) * 1000.0);
-        out.depth_mm[i] = static_cast<std::uint16_t>(std::clamp(mm, 0.0, 65535.0));
+        const double q = std::round(static_cast<double>(view_.depth_m[i]) * 4000.0);
+        out.depth[i] = static_cast<std::uint16_t>(std::clamp(q, 0.0, 65535.0));
       }
     }
   }

@@ -1,6 +1,6 @@
 """MatterSim's state.rgb and state.depth: the image at the state's camera equals `navbridge
-render` at the same camera pixel for pixel (RGB as BGR, depth in millimetres against the PNG's
-0.25 mm), in teleport (the node's graph camera) and in physics (the body's true camera, its
+render` at the same camera pixel for pixel (RGB as BGR, depth in MatterSim's 0.25 mm, as the
+PNG's), in teleport (the node's graph camera) and in physics (the body's true camera, its
 camera height); the settings that shape them (setRenderingEnabled, setDepthEnabled,
 setCameraResolution, setCameraVFOV, discretized angles) are honoured; an observation is rendered
 once however often it is read; the renderer is loaded only with the first image (a teleport
@@ -90,7 +90,8 @@ def render_tool(tmp, world, floor, heading, elevation, robot, config):
 
 
 def check_equal(state, tool_rgb, tool_depth, what):
-    """state.rgb is the tool's RGB as BGR, byte for byte; state.depth its depth in mm."""
+    """state.rgb is the tool's RGB as BGR, byte for byte; state.depth its depth PNG, value for
+    value (0.25 mm, MatterSim's unit)."""
     w, h, _, rgb = tool_rgb
     view = memoryview(state.rgb)
     assert (view.format, view.shape) == ("B", (h, w, 3)), (what, view.format, view.shape)
@@ -102,11 +103,10 @@ def check_equal(state, tool_rgb, tool_depth, what):
                  (what, diff, len(bgr)))
     dview = memoryview(state.depth)
     assert (dview.format, dview.shape) == ("H", (h, w, 1)), (what, dview.format, dview.shape)
-    mm = list(dview.cast("B").cast("H"))
-    quarter = tool_depth[3]
-    bad = [(a, b) for a, b in zip(mm, quarter) if abs(4 * a - b) > 2 or (a == 0) != (b == 0)]
-    assert not bad, (what, "depth (mm, 0.25 mm) differs", bad[:5], len(bad))
-    assert sum(1 for a in mm if a > 0) > len(mm) // 2, (what, "the view sees mostly nothing")
+    mine = list(dview.cast("B").cast("H"))
+    bad = [(a, b) for a, b in zip(mine, tool_depth[3]) if a != b]
+    assert not bad, (what, "depth (0.25 mm) differs", bad[:5], len(bad))
+    assert sum(1 for a in mine if a > 0) > len(mine) // 2, (what, "the view sees mostly nothing")
 
 
 def camera_files(tmp, height_m):
