@@ -4,13 +4,15 @@
 find_package(ompl REQUIRED CONFIG PATHS /usr/share/ompl/cmake)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
+find_package(ZLIB REQUIRED)
 
-# Graphs, episodes, the teleport simulator, graph statistics; metrics and scoring.
+# Graphs, episodes (R2R, RxR and VLN-CE files: zlib writes .json.gz), the teleport simulator,
+# graph statistics; metrics and scoring.
 navbridge_library(navbridge_graph
   SOURCES graph/episodes.cpp graph/graph_sim.cpp graph/graph_stats.cpp graph/nav_graph.cpp
-          metrics/continuous.cpp metrics/metrics.cpp metrics/scoring.cpp
+          graph/vlnce_episodes.cpp metrics/continuous.cpp metrics/metrics.cpp metrics/scoring.cpp
   PUBLIC navbridge_core Eigen3::Eigen
-  PRIVATE fmt::fmt)
+  PRIVATE fmt::fmt ZLIB::ZLIB)
 
 # World folders: world.yaml, the scene mesh, the graph, objects and episode sets.
 navbridge_library(navbridge_world
