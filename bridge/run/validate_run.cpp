@@ -33,61 +33,56 @@ std::string predictionScan(const Prediction& p,
 
 }  // namespace
 
-std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
+ValidationInputs loadValidationInputs(const ValidateRequest& request) {
   const ValidateRequest& o = request;
   checkWorldSource(o);
   if (!o.connectivity.empty() && o.scenes.empty())
     throw InputError("--scenes", "", "required with --connectivity");
   if (o.robots.empty()) throw InputError("--robot", "", "give at least one robot");
-  ValidationConfig config;
-  config.directed = o.directed;
-  config.threads = o.threads;
-  if (!o.planner.empty()) config.planner = loadPlannerConfig(o.planner);
-  std::vector<sim::BodySpec> bodies;
+  ValidationInputs in;
+  in.config.directed = o.directed;
+  in.config.threads = o.threads;
+  if (!o.planner.empty()) in.config.planner = loadPlannerConfig(o.planner);
   std::set<std::string> names;
   for (const auto& f : o.robots) {
-    bodies.push_back(sim::loadBodySpec(f));
-    if (!names.insert(bodies.back().name).second)
-      throw InputError(f, "name", "robot name " + bodies.back().name + " given twice");
+    in.bodies.push_back(sim::loadBodySpec(f));
+    if (!names.insert(in.bodies.back().name).second)
+      throw InputError(f, "name", "robot name " + in.bodies.back().name + " given twice");
   }
-  std::vector<Episode> episodes;
-  std::vector<std::string> groups;  // per episode: its file's name
-  std::vector<std::string> splits;  // per episode: its file's split
+  std::vector<Episode>& episodes = in.episodes;
   std::vector<std::string> files = o.episodes;
   for (auto& f : episodeSetFiles(o.worlds, o.episode_sets, "--episode-set"))
     files.push_back(std::move(f));
   for (const auto& f : files) {
     for (auto& e : loadEpisodes(f)) {
       episodes.push_back(std::move(e));
-      groups.push_back(fs::path(f).filename().string());
-      splits.push_back(splitOfFile(f));
+      in.groups.push_back(fs::path(f).filename().string());
+      in.splits.push_back(splitOfFile(f));
     }
   }
-  std::vector<Prediction> predictions;
+  std::vector<Prediction>& predictions = in.predictions;
   if (!o.predictions.empty()) predictions = loadPredictions(o.predictions);
-  std::vector<Trajectory> trajectories;
+  std::vector<Trajectory>& trajectories = in.trajectories;
   if (!o.trajectories.empty()) trajectories = loadTrajectories(o.trajectories);
 
   // Scenes are loaded once and shared by every robot (collision queries take the body).
-  EvalWorlds worlds;
-  std::map<std::string, std::vector<SceneObjectInfo>> objects;
   if (!o.worlds.empty()) {
-    worlds = EvalWorlds::fromWorldDirs(o.worlds, bodies.front(), true, false);
+    in.worlds = EvalWorlds::fromWorldDirs(o.worlds, in.bodies.front(), true, false);
     for (const auto& dir : o.worlds) {
       WorldLoadOptions wo;
       wo.load_mesh = false;
       World w = loadWorld(dir, wo);
-      objects[w.name()] = std::move(w.objects);
+      in.objects[w.name()] = std::move(w.objects);
     }
   } else {
     std::vector<std::string> scans;
     for (const auto& e : episodes) scans.push_back(e.scan);
     for (const auto& t : trajectories) scans.push_back(t.scan);
     if (scans.empty()) scans = NavGraphSet::load(o.connectivity).scanIds();
-    worlds = EvalWorlds::fromConnectivity(o.connectivity, o.scenes, o.scene_up, scans,
-                                          bodies.front(), true, false);
+    in.worlds = EvalWorlds::fromConnectivity(o.connectivity, o.scenes, o.scene_up, scans,
+                                             in.bodies.front(), true, false);
   }
-  const NavGraphSet& graphs = worlds.graphs();
+  const NavGraphSet& graphs = in.worlds.graphs();
   validateEpisodes(episodes, graphs);
   for (std::size_t i = 0; i < trajectories.size(); ++i) {
     if (!graphs.find(trajectories[i].scan))
@@ -97,74 +92,88 @@ std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
   }
   std::map<std::string, std::string> episode_scans;
   for (const auto& e : episodes) episode_scans[e.instr_id] = e.scan;
-  std::vector<std::string> prediction_scans;
   for (const auto& p : predictions)
-    prediction_scans.push_back(predictionScan(p, episode_scans, graphs, o.predictions));
+    in.prediction_scans.push_back(predictionScan(p, episode_scans, graphs, o.predictions));
 
   // The scans to validate: every world, or the scans the episodes and predictions use.
-  std::set<std::string> scans;
   if (!o.worlds.empty() || (episodes.empty() && predictions.empty() && trajectories.empty())) {
-    scans.insert(graphs.scanIds().begin(), graphs.scanIds().end());
+    in.scans.insert(graphs.scanIds().begin(), graphs.scanIds().end());
   } else {
-    for (const auto& e : episodes) scans.insert(e.scan);
-    scans.insert(prediction_scans.begin(), prediction_scans.end());
-    for (const auto& t : trajectories) scans.insert(t.scan);
+    for (const auto& e : episodes) in.scans.insert(e.scan);
+    in.scans.insert(in.prediction_scans.begin(), in.prediction_scans.end());
+    for (const auto& t : trajectories) in.scans.insert(t.scan);
   }
+  for (const auto& scan : in.scans) {
+    if (in.worlds.world(scan).collision == nullptr)
+      throw InputError("--scenes", "", "no scene mesh loaded for scan " + scan);
+  }
+  return in;
+}
+
+std::vector<RobotValidation> validateInputs(const ValidationInputs& in, bool quiet) {
+  const NavGraphSet& graphs = in.worlds.graphs();
+  ValidationConfig config = in.config;
   const std::vector<SceneObjectInfo> no_objects;
   std::size_t edge_count = 0;
-  for (const auto& scan : scans) {
+  for (const auto& scan : in.scans) {
     const NavGraph& g = graphs.scan(scan);
     for (int i = 0; i < g.size(); ++i) {
-      for (int j : g.neighbours(i)) edge_count += (o.directed || j > i) ? 1 : 0;
+      for (int j : g.neighbours(i)) edge_count += (config.directed || j > i) ? 1 : 0;
     }
   }
-  ProgressBar progress(edge_count * bodies.size(), "edges", o.quiet);
+  ProgressBar progress(edge_count * in.bodies.size(), "edges", quiet);
   config.progress = &progress;
   std::vector<RobotValidation> results;
-  for (const auto& body : bodies) {
+  for (const auto& body : in.bodies) {
     RobotValidation r;
     r.robot = body.name;
     std::map<std::string, std::size_t> by_scan;
-    for (const auto& scan : scans) {
-      const EmbodiedWorld& w = worlds.world(scan);
-      if (w.collision == nullptr)
-        throw InputError("--scenes", "", "no scene mesh loaded for scan " + scan);
+    for (const auto& scan : in.scans) {
+      const EmbodiedWorld& w = in.worlds.world(scan);
       by_scan[scan] = r.graphs.size();
-      auto it = objects.find(scan);
+      auto it = in.objects.find(scan);
       r.graphs.push_back(validateGraph(*w.collision, *w.graph, body, config,
-                                       it == objects.end() ? no_objects : it->second));
+                                       it == in.objects.end() ? no_objects : it->second));
     }
-    for (std::size_t i = 0; i < episodes.size(); ++i) {
-      const Episode& e = episodes[i];
+    for (std::size_t i = 0; i < in.episodes.size(); ++i) {
+      const Episode& e = in.episodes[i];
       PathValidation p = validatePath(r.graphs[by_scan.at(e.scan)], graphs.scan(e.scan), e.path);
       p.instr_id = e.instr_id;
-      p.group = groups[i];
-      p.split = splits[i];
+      p.group = in.groups[i];
+      p.split = in.splits[i];
       r.paths.push_back(std::move(p));
     }
-    for (std::size_t i = 0; i < predictions.size(); ++i) {
-      const std::string& scan = prediction_scans[i];
+    for (std::size_t i = 0; i < in.predictions.size(); ++i) {
+      const std::string& scan = in.prediction_scans[i];
       PathValidation p =
-          validatePath(r.graphs[by_scan.at(scan)], graphs.scan(scan), predictions[i].viewpoints);
-      p.instr_id = predictions[i].instr_id;
+          validatePath(r.graphs[by_scan.at(scan)], graphs.scan(scan), in.predictions[i].viewpoints);
+      p.instr_id = in.predictions[i].instr_id;
       p.group = "predictions";
       p.split = "predictions";
       r.paths.push_back(std::move(p));
     }
-    for (const auto& t : trajectories) {
-      auto it = objects.find(t.scan);
-      r.trajectories.push_back(validateTrajectory(*worlds.world(t.scan).collision, body, t,
-                                                  it == objects.end() ? no_objects : it->second));
+    for (const auto& t : in.trajectories) {
+      auto it = in.objects.find(t.scan);
+      r.trajectories.push_back(
+          validateTrajectory(*in.worlds.world(t.scan).collision, body, t,
+                             it == in.objects.end() ? no_objects : it->second));
     }
     results.push_back(std::move(r));
   }
   progress.finish();
-  if (!o.out.empty()) {
-    writeValidation(results, graphs, o.out);
+  return results;
+}
+
+std::vector<RobotValidation> runValidation(const ValidateRequest& request) {
+  const ValidationInputs inputs = loadValidationInputs(request);
+  std::vector<RobotValidation> results = validateInputs(inputs, request.quiet);
+  if (!request.out.empty()) {
+    writeValidation(results, inputs.worlds.graphs(), request.out);
     // What `navbridge report` needs to draw the verdicts over the meshes.
     std::map<std::string, std::string> robot_files;
-    for (std::size_t i = 0; i < bodies.size(); ++i) robot_files[bodies[i].name] = o.robots[i];
-    recordRunInputs((fs::path(o.out) / "summary.json").string(), o.worlds, robot_files);
+    for (std::size_t i = 0; i < inputs.bodies.size(); ++i)
+      robot_files[inputs.bodies[i].name] = request.robots[i];
+    recordRunInputs((fs::path(request.out) / "summary.json").string(), request.worlds, robot_files);
   }
   return results;
 }

@@ -4,11 +4,16 @@
 // and worlds of a request, validates the graphs, paths and trajectories for every robot
 // (bridge/run/validation.h) and writes the run folder (docs/validate.md).
 
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "bridge/graph/episodes.h"
+#include "bridge/run/evaluation.h"
 #include "bridge/run/validation.h"
 #include "bridge/world/world_source.h"
+#include "sim/body_spec.h"
 
 namespace navbridge::bridge {
 
@@ -39,5 +44,28 @@ struct ValidateRequest : WorldSource {
 /// for bad input (before any edge is validated). Scenes are shared by every robot; edges run on
 /// request.threads threads.
 std::vector<RobotValidation> runValidation(const ValidateRequest& request);
+
+/// What runValidation loads from a request before it validates anything: commands that build on
+/// the verdicts (`navbridge convert`) load once and use the same worlds and episodes.
+struct ValidationInputs {
+  ValidationConfig config;            ///< from --planner, --directed, --threads.
+  std::vector<sim::BodySpec> bodies;  ///< one per --robot, in order.
+  std::vector<Episode> episodes;      ///< --episodes files, then --episode-set files.
+  std::vector<std::string> groups;    ///< per episode: its file's name.
+  std::vector<std::string> splits;    ///< per episode: splitOfFile of its file.
+  std::vector<Prediction> predictions;
+  std::vector<std::string> prediction_scans;  ///< per prediction: the scan it runs in.
+  std::vector<Trajectory> trajectories;
+  EvalWorlds worlds;  ///< graphs and collision worlds (no physics).
+  std::map<std::string, std::vector<SceneObjectInfo>> objects;  ///< per scan, from world folders.
+  std::set<std::string> scans;                                  ///< the scans to validate.
+};
+
+/// Loads and checks the inputs of `request` as runValidation does (same errors).
+ValidationInputs loadValidationInputs(const ValidateRequest& request);
+
+/// Validates loaded inputs: one RobotValidation per body (the results of runValidation, which
+/// this is, less the writing of request.out). Ticks a progress bar unless request.quiet.
+std::vector<RobotValidation> validateInputs(const ValidationInputs& inputs, bool quiet);
 
 }  // namespace navbridge::bridge
