@@ -20,7 +20,8 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 
 Eigen::Vector3d readPoint(const JsonCursor& c) {
-  if (c.arraySize() != 3) c.fail("expected [x, y, z], got " + std::to_string(c.arraySize()) + " numbers");
+  if (c.arraySize() != 3)
+    c.fail("expected [x, y, z], got " + std::to_string(c.arraySize()) + " numbers");
   return Eigen::Vector3d(c[0].asDouble(), c[1].asDouble(), c[2].asDouble());
 }
 
@@ -110,9 +111,9 @@ VlnceEpisode readEpisode(const JsonCursor& c) {
   for (std::size_t i = 0; i < path.arraySize(); ++i)
     e.reference_path_W.push_back(worldFromHabitat(readPoint(path[i])));
   e.instruction = readInstruction(c["instruction"]);
-  static const std::set<std::string> kKnown = {
-      "episode_id", "trajectory_id", "scene_id",       "start_position", "start_rotation",
-      "info",       "goals",         "reference_path", "instruction"};
+  static const std::set<std::string> kKnown = {"episode_id",     "trajectory_id",  "scene_id",
+                                               "start_position", "start_rotation", "info",
+                                               "goals",          "reference_path", "instruction"};
   for (const auto& [key, value] : c.json().items()) {
     if (kKnown.count(key) == 0) e.extra[key] = value;
   }
@@ -201,9 +202,9 @@ std::string scanOfSceneId(const std::string& scene_id, const std::string& source
                           const std::string& field) {
   const std::string scan = std::filesystem::path(scene_id).stem().string();
   if (scan.empty())
-    throw InputError(source, field,
-                     "expected a scene file such as mp3d/<scan>/<scan>.glb, got \"" + scene_id +
-                         "\"");
+    throw InputError(
+        source, field,
+        "expected a scene file such as mp3d/<scan>/<scan>.glb, got \"" + scene_id + "\"");
   return scan;
 }
 
@@ -220,9 +221,8 @@ VlnceEpisodeFile parseVlnceEpisodes(const std::string& text, const std::string& 
   for (std::size_t i = 0; i < episodes.arraySize(); ++i) {
     out.episodes.push_back(readEpisode(episodes[i]));
     if (!ids.insert(out.episodes.back().episode_id).second)
-      episodes[i]["episode_id"].fail("episode_id " +
-                                     std::to_string(out.episodes.back().episode_id) +
-                                     " is given twice");
+      episodes[i]["episode_id"].fail(
+          "episode_id " + std::to_string(out.episodes.back().episode_id) + " is given twice");
   }
   if (root.has("instruction_vocab")) {
     root["instruction_vocab"].expectObject();
@@ -252,7 +252,8 @@ void writeVlnceEpisodes(const VlnceEpisodeFile& file, const std::string& path) {
     std::size_t done = 0;
     bool ok = true;
     while (ok && done < text.size()) {
-      const unsigned chunk = static_cast<unsigned>(std::min<std::size_t>(text.size() - done, 1u << 20));
+      const unsigned chunk =
+          static_cast<unsigned>(std::min<std::size_t>(text.size() - done, 1u << 20));
       ok = gzwrite(f, text.data() + done, chunk) == static_cast<int>(chunk);
       done += chunk;
     }

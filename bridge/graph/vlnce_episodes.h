@@ -64,7 +64,7 @@ struct VlnceEpisode {
   std::vector<VlnceGoal> goals;                   ///< at least one (VLN-CE files have one).
   std::vector<Eigen::Vector3d> reference_path_W;  ///< floor points, start to goal, W.
   std::optional<double> geodesic_distance_m;      ///< info.geodesic_distance, when given.
-  Json info_extra = Json::object();  ///< the other members of `info`, kept as read.
+  Json info_extra = Json::object();               ///< the other members of `info`, kept as read.
   VlnceInstruction instruction;
   /// Members of the episode object navbridge does not use (Habitat's scene_dataset_config,
   /// ...), kept as read and written back unchanged; an object.

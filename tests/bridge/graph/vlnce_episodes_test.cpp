@@ -70,8 +70,7 @@ TEST(VlnceFrames, HeadingsOfHandWorkedRotations) {
   // 180 degrees: facing -y_W, heading pi. A non-unit quaternion is normalised.
   EXPECT_NEAR(vlnceHeading({0.0, 2.0, 0.0, 0.0}), kPi, 1e-12);
   // 45 degrees about +y_H (the first episode of kFile): heading 7pi/4, i.e. towards -x, +y.
-  EXPECT_NEAR(vlnceHeading({0.0, 0.3826834323650898, 0.0, 0.9238795325112867}), 1.75 * kPi,
-              1e-12);
+  EXPECT_NEAR(vlnceHeading({0.0, 0.3826834323650898, 0.0, 0.9238795325112867}), 1.75 * kPi, 1e-12);
 }
 
 TEST(VlnceFrames, HeadingsRoundTripThroughRotations) {
@@ -96,8 +95,8 @@ TEST_F(VlnceEpisodes, ReadsR2rCeAndRxrCeEpisodesInTheWorldFrame) {
   EXPECT_EQ(a.episode_id, 1);
   EXPECT_EQ(a.trajectory_id, 4);
   EXPECT_EQ(a.scan, "7y3sRwLe3Va");
-  EXPECT_EQ(a.start_W, Eigen::Vector3d(-16.267200469970703, -0.7195709943771362,
-                                       0.15164250135421753));
+  EXPECT_EQ(a.start_W,
+            Eigen::Vector3d(-16.267200469970703, -0.7195709943771362, 0.15164250135421753));
   ASSERT_EQ(a.goals.size(), 1u);
   EXPECT_EQ(a.goals[0].position_W, Eigen::Vector3d(-12.0, -3.25, 0.15));
   EXPECT_EQ(a.goals[0].radius_m, 3.0);
