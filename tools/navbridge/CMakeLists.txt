@@ -63,6 +63,7 @@ navbridge_command(sample addSample SOURCES cmd_sample.cpp LIBS navbridge_authori
 navbridge_command(eval addEval LIBS navbridge_tool_run)
 navbridge_command(merge addMerge LIBS navbridge_tool_run)
 navbridge_command(validate addValidate LIBS navbridge_tool_run)
+navbridge_command(convert addConvert SOURCES cmd_convert.cpp LIBS navbridge_run)
 navbridge_command(export-submission addExportSubmission SOURCES cmd_export_submission.cpp
                   LIBS navbridge_run)
 # robustness also writes its plots and report (navbridge_report).

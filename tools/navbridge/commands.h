@@ -42,7 +42,7 @@ struct CommandInfo {
 };
 
 /// Every sub-command, in the order `navbridge --help` lists them.
-inline constexpr std::array<CommandInfo, 16> kCommands{{
+inline constexpr std::array<CommandInfo, 17> kCommands{{
     {"graph-stats", "Print node, edge, edge-length and degree statistics of navigation graphs"},
     {"build-graph", "Build a navigation graph for any mesh and body (MARVAL's Gibson edge rule)"},
     {"graph-fit",
@@ -56,6 +56,9 @@ inline constexpr std::array<CommandInfo, 16> kCommands{{
      "continuous metrics"},
     {"validate",
      "Check which graph edges, episodes and submissions a robot body can execute on the meshes"},
+    {"convert",
+     "Convert R2R/RxR episodes to VLN-CE episodes (.json.gz) for a robot body: kept, repaired "
+     "or dropped with the reason"},
     {"export-submission",
      "Write an eval run's localised paths as an R2R submission for score and validate"},
     {"robustness",
@@ -101,6 +104,7 @@ Command addWorldgen(CLI::App& app);
 Command addSample(CLI::App& app);
 Command addEval(CLI::App& app);
 Command addValidate(CLI::App& app);
+Command addConvert(CLI::App& app);
 Command addMerge(CLI::App& app);
 Command addExportSubmission(CLI::App& app);
 Command addTrain(CLI::App& app);
