@@ -3,9 +3,11 @@
 #include <zlib.h>
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "sim/core/angles.h"
@@ -264,6 +266,81 @@ void writeVlnceEpisodes(const VlnceEpisodeFile& file, const std::string& path) {
   if (!out) throw InputError(path, "", "cannot open the file for writing");
   out << text;
   if (!out) throw InputError(path, "", "cannot write the file");
+}
+
+std::vector<std::string> tokenizeInstruction(const std::string& text) {
+  std::string s;
+  for (char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    s += (c < 0x80) ? static_cast<char>(std::tolower(c)) : ch;
+  }
+  std::string kept;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.compare(i, 2, "'s") == 0) kept += ' ';
+    if (s[i] != ',' && s[i] != '?') kept += s[i];
+  }
+  const auto word = [](char ch) {
+    const auto c = static_cast<unsigned char>(ch);
+    return c >= 0x80 || std::isalnum(c) || c == '_' || c == '-';
+  };
+  const auto strip = [](const std::string& t) {
+    const auto b = t.find_first_not_of(" \t\n\r\f\v");
+    if (b == std::string::npos) return std::string();
+    return t.substr(b, t.find_last_not_of(" \t\n\r\f\v") - b + 1);
+  };
+  std::vector<std::string> out;
+  std::size_t i = 0;
+  while (i < kept.size()) {
+    const bool w = word(kept[i]);
+    std::size_t j = i;
+    while (j < kept.size() && word(kept[j]) == w) ++j;
+    std::string t = strip(kept.substr(i, j - i));
+    if (!t.empty()) out.push_back(std::move(t));
+    i = j;
+  }
+  return out;
+}
+
+Json instructionVocab(const std::vector<std::string>& texts) {
+  std::set<std::string> words;
+  for (const auto& t : texts) {
+    for (auto& w : tokenizeInstruction(t)) words.insert(std::move(w));
+  }
+  std::vector<std::string> list = {"<pad>", "<unk>", "<s>", "</s>"};
+  for (const auto& w : words) {
+    if (w != "<pad>" && w != "<unk>" && w != "<s>" && w != "</s>") list.push_back(w);
+  }
+  Json index = Json::object();
+  for (std::size_t k = 0; k < list.size(); ++k) index[list[k]] = k;
+  Json vocab = Json::object();
+  vocab["word_list"] = list;
+  vocab["word2idx_dict"] = index;
+  vocab["itos"] = list;
+  vocab["stoi"] = index;
+  vocab["num_vocab"] = list.size();
+  vocab["UNK_INDEX"] = kVlnceUnkIndex;
+  vocab["PAD_INDEX"] = kVlncePadIndex;
+  return vocab;
+}
+
+std::vector<std::int64_t> instructionTokens(const std::string& text, const Json& vocab,
+                                            std::size_t count) {
+  NAVBRIDGE_CHECK(vocab.is_object() && vocab.contains("word_list"), "a vocabulary has a word_list");
+  std::map<std::string, std::int64_t> index;
+  const Json& list = vocab["word_list"];
+  for (std::size_t k = 0; k < list.size(); ++k)
+    index.emplace(list[k].get<std::string>(), static_cast<std::int64_t>(k));
+  const auto unk = index.find("<unk>");
+  const auto pad = index.find("<pad>");
+  std::vector<std::int64_t> out;
+  for (const auto& w : tokenizeInstruction(text)) {
+    if (out.size() == count) break;
+    const auto it = index.find(w);
+    out.push_back(it != index.end() ? it->second
+                                    : (unk != index.end() ? unk->second : kVlnceUnkIndex));
+  }
+  out.resize(count, pad != index.end() ? pad->second : kVlncePadIndex);
+  return out;
 }
 
 bool isVlnceEpisodeFile(const std::string& path) {

@@ -116,6 +116,30 @@ std::string vlnceEpisodesJson(const VlnceEpisodeFile& file);
 /// cannot be written.
 void writeVlnceEpisodes(const VlnceEpisodeFile& file, const std::string& path);
 
+/// Habitat's instruction tokenizer (habitat.datasets.utils.tokenize, which R2R-CE's tokens come
+/// from): lower-cased (ASCII), "'s" split off as its own word, "," and "?" removed, then split
+/// at runs of characters that are not word characters or '-' ([^\w-]+; bytes of multi-byte
+/// UTF-8 count as word characters), keeping those runs, stripped of white space, as tokens
+/// when anything is left ("walk. turn" -> "walk", ".", "turn").
+std::vector<std::string> tokenizeInstruction(const std::string& text);
+
+/// The number of instruction_tokens R2R-CE episodes carry (padded with kVlncePadIndex).
+constexpr std::size_t kVlnceTokenCount = 200;
+constexpr std::int64_t kVlncePadIndex = 0;  ///< "<pad>"
+constexpr std::int64_t kVlnceUnkIndex = 1;  ///< "<unk>"
+
+/// An instruction_vocab for these instructions, as Habitat's VocabDict serialises: word_list
+/// ("<pad>", "<unk>", "<s>", "</s>", then every token of the texts in byte order),
+/// word2idx_dict and stoi (word -> index), itos (= word_list), num_vocab, UNK_INDEX 1,
+/// PAD_INDEX 0.
+Json instructionVocab(const std::vector<std::string>& texts);
+
+/// The instruction_tokens of `text` with `vocab` (instructionVocab's, or a file's with a
+/// word_list): the index of each token (UNK_INDEX for words it lacks), cut or padded with
+/// PAD_INDEX to `count` tokens.
+std::vector<std::int64_t> instructionTokens(const std::string& text, const Json& vocab,
+                                            std::size_t count = kVlnceTokenCount);
+
 /// Whether `path` reads as a VLN-CE episode file (for output-file replacement checks).
 bool isVlnceEpisodeFile(const std::string& path);
 

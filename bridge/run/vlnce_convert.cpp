@@ -285,6 +285,26 @@ ConvertResult convertEpisodes(const ConvertRequest& request) {
     result.files[c.split].episodes.push_back(std::move(out));
     result.episodes.push_back(std::move(c));
   }
+  // R2R-CE files carry instruction tokens and their vocabulary (Habitat's R2R loader reads it):
+  // one vocabulary over every R2R instruction converted, so that all files index alike.
+  std::vector<std::string> r2r_texts;
+  for (const auto& [split, file] : result.files) {
+    for (const auto& e : file.episodes) {
+      if (!e.instruction.language) r2r_texts.push_back(e.instruction.text);
+    }
+  }
+  if (!r2r_texts.empty()) {
+    const Json vocab = instructionVocab(r2r_texts);
+    for (auto& [split, file] : result.files) {
+      bool r2r = false;
+      for (auto& e : file.episodes) {
+        if (e.instruction.language) continue;
+        e.instruction.tokens = instructionTokens(e.instruction.text, vocab);
+        r2r = true;
+      }
+      if (r2r) file.instruction_vocab = vocab;
+    }
+  }
   return result;
 }
 

@@ -85,10 +85,11 @@ struct ConvertResult {
 /// Converts the episodes of `request`. Episode ids are 1-based positions in the split's input
 /// episodes (dropped ones included), so the same episode has the same id for every body;
 /// trajectory_id is the path_id when it is an integer, else the 1-based position of the path in
-/// the split. R2R episodes (no language) get {instruction_text}; RxR ones {instruction_id,
-/// language, instruction_text}. Throws InputError naming the option or file for bad input (as
-/// runValidation does, and for repair_radius_m < 0, max_detour < 1, goal_radius_m <= 0, no
-/// episodes).
+/// the split. R2R episodes (no language) get {instruction_text, instruction_tokens} and their
+/// files an instruction_vocab (instructionVocab over every R2R instruction converted, shared by
+/// all files); RxR ones {instruction_id, language, instruction_text}. Throws InputError naming the
+/// option or file for bad input (as runValidation does, and for repair_radius_m < 0, max_detour <
+/// 1, goal_radius_m <= 0, no episodes).
 ConvertResult convertEpisodes(const ConvertRequest& request);
 
 /// One JSON line of episodes.jsonl (no newline): instr_id, scan, split, group, robot, status,

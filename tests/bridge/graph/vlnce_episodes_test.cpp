@@ -153,6 +153,38 @@ TEST_F(VlnceEpisodes, RxrCeFilesHaveNoVocabulary) {
   EXPECT_TRUE(parseVlnceEpisodes(text, "t").instruction_vocab.is_null());
 }
 
+TEST(VlnceInstructions, TokenizeAsHabitatDoes) {
+  // Lower case, "'s" split off, "," and "?" removed, other punctuation kept as tokens, '-' and
+  // digits inside words.
+  EXPECT_EQ(tokenizeInstruction("Walk past the sofa's end, then turn-left. Stop at room 2?"),
+            (std::vector<std::string>{"walk", "past", "the", "sofa", "'", "s", "end", "then",
+                                      "turn-left", ".", "stop", "at", "room", "2"}));
+  EXPECT_EQ(tokenizeInstruction("  Go (slowly)!  "),
+            (std::vector<std::string>{"go", "(", "slowly", ")!"}));
+  EXPECT_TRUE(tokenizeInstruction(" , ? ").empty());
+  // Multi-byte UTF-8 stays inside its word.
+  EXPECT_EQ(tokenizeInstruction("caf\xC3\xA9 left"),
+            (std::vector<std::string>{"caf\xC3\xA9", "left"}));
+}
+
+TEST(VlnceInstructions, VocabularyAndTokensAsR2rCeFilesHaveThem) {
+  const Json vocab = instructionVocab({"Turn left.", "walk LEFT"});
+  EXPECT_EQ(vocab["word_list"],
+            Json::array({"<pad>", "<unk>", "<s>", "</s>", ".", "left", "turn", "walk"}));
+  EXPECT_EQ(vocab["itos"], vocab["word_list"]);
+  EXPECT_EQ(vocab["stoi"]["turn"], 6);
+  EXPECT_EQ(vocab["word2idx_dict"], vocab["stoi"]);
+  EXPECT_EQ(vocab["num_vocab"], 8);
+  EXPECT_EQ(vocab["UNK_INDEX"], kVlnceUnkIndex);
+  EXPECT_EQ(vocab["PAD_INDEX"], kVlncePadIndex);
+  const std::vector<std::int64_t> tokens = instructionTokens("Walk left, then stop.", vocab);
+  ASSERT_EQ(tokens.size(), kVlnceTokenCount);
+  EXPECT_EQ(std::vector<std::int64_t>(tokens.begin(), tokens.begin() + 6),
+            (std::vector<std::int64_t>{7, 5, 1, 1, 4, 0}));
+  EXPECT_EQ(tokens.back(), 0);
+  EXPECT_EQ(instructionTokens("walk walk walk", vocab, 2), (std::vector<std::int64_t>{7, 7}));
+}
+
 // kFile with one edit to its first episode.
 std::string edited(const std::string& key, const Json& value) {
   Json doc = Json::parse(kFile);

@@ -221,10 +221,20 @@ TEST_F(VlnceConvert, WrittenFilesReadBackToTheSameEpisodesOnTheWalkingSurface) {
       EXPECT_GE(*v.geodesic_distance_m, *e->distance_m * 0.9);
     }
   }
-  // RxR episodes carry their instruction id and language.
+  // R2R episodes carry tokens of the file's vocabulary; RxR episodes their instruction id and
+  // language, and their file no vocabulary.
+  ASSERT_TRUE(r2r.instruction_vocab.is_object());
+  for (const VlnceEpisode& v : r2r.episodes) {
+    ASSERT_TRUE(v.instruction.tokens.has_value());
+    EXPECT_EQ(*v.instruction.tokens, instructionTokens(v.instruction.text, r2r.instruction_vocab));
+    EXPECT_NE(v.instruction.tokens->front(), kVlnceUnkIndex);
+    EXPECT_NE(v.instruction.tokens->front(), kVlncePadIndex);
+  }
+  EXPECT_TRUE(result.files.at("val_seen_rxr").instruction_vocab.is_null());
   for (const VlnceEpisode& v : result.files.at("val_seen_rxr").episodes) {
     EXPECT_TRUE(v.instruction.instruction_id.has_value());
     EXPECT_TRUE(v.instruction.language.has_value());
+    EXPECT_FALSE(v.instruction.tokens.has_value());
   }
 }
 
