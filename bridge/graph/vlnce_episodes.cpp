@@ -10,6 +10,7 @@
 #include <map>
 #include <set>
 
+#include "bridge/graph/nav_graph.h"
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
 
@@ -157,6 +158,28 @@ Json episodeJson(const VlnceEpisode& e) {
   return out;
 }
 
+VlnceEpisodeFile fromJson(const Json& doc, const std::string& source) {
+  const JsonCursor root(doc, source);
+  if (!root.isObject())
+    root.fail("expected a VLN-CE episode file: an object {\"episodes\": [...]}, got " +
+              jsonTypeName(doc));
+  const JsonCursor episodes = root["episodes"];
+  if (episodes.arraySize() == 0) episodes.fail("the file has no episodes");
+  VlnceEpisodeFile out;
+  std::set<std::int64_t> ids;
+  for (std::size_t i = 0; i < episodes.arraySize(); ++i) {
+    out.episodes.push_back(readEpisode(episodes[i]));
+    if (!ids.insert(out.episodes.back().episode_id).second)
+      episodes[i]["episode_id"].fail(
+          "episode_id " + std::to_string(out.episodes.back().episode_id) + " is given twice");
+  }
+  if (root.has("instruction_vocab")) {
+    root["instruction_vocab"].expectObject();
+    out.instruction_vocab = doc.at("instruction_vocab");
+  }
+  return out;
+}
+
 }  // namespace
 
 bool operator==(const VlnceInstruction& a, const VlnceInstruction& b) {
@@ -211,24 +234,63 @@ std::string scanOfSceneId(const std::string& scene_id, const std::string& source
 }
 
 VlnceEpisodeFile parseVlnceEpisodes(const std::string& text, const std::string& source) {
-  const Json doc = parseJson(text, source);
-  const JsonCursor root(doc, source);
-  if (!root.isObject())
-    root.fail("expected a VLN-CE episode file: an object {\"episodes\": [...]}, got " +
-              jsonTypeName(doc));
-  const JsonCursor episodes = root["episodes"];
-  if (episodes.arraySize() == 0) episodes.fail("the file has no episodes");
-  VlnceEpisodeFile out;
-  std::set<std::int64_t> ids;
-  for (std::size_t i = 0; i < episodes.arraySize(); ++i) {
-    out.episodes.push_back(readEpisode(episodes[i]));
-    if (!ids.insert(out.episodes.back().episode_id).second)
-      episodes[i]["episode_id"].fail(
-          "episode_id " + std::to_string(out.episodes.back().episode_id) + " is given twice");
-  }
-  if (root.has("instruction_vocab")) {
-    root["instruction_vocab"].expectObject();
-    out.instruction_vocab = doc["instruction_vocab"];
+  return fromJson(parseJson(text, source), source);
+}
+
+std::optional<VlnceEpisodeFile> vlnceEpisodesIn(const std::string& text,
+                                                const std::string& source) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos || text[first] != '{') return std::nullopt;
+  // JSON Lines fail to parse as one document: not a VLN-CE file.
+  Json doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object() || !doc.contains("episodes")) return std::nullopt;
+  return fromJson(doc, source);
+}
+
+std::vector<Episode> graphEpisodesFromVlnce(const VlnceEpisodeFile& file, const NavGraphSet& graphs,
+                                            const std::string& source) {
+  std::vector<Episode> out;
+  const auto nearest = [](const NavGraph& g, const Eigen::Vector3d& p_W) {
+    int best = -1;
+    double best_d = 0.0;
+    for (int i = 0; i < g.size(); ++i) {
+      if (!g.included(i)) continue;
+      const double d = (g.floorPoint(i) - p_W).squaredNorm();
+      if (best < 0 || d < best_d) {
+        best = i;
+        best_d = d;
+      }
+    }
+    return best;
+  };
+  for (std::size_t i = 0; i < file.episodes.size(); ++i) {
+    const VlnceEpisode& v = file.episodes[i];
+    const std::string field = "episodes[" + std::to_string(i) + "]";
+    const NavGraph* g = graphs.find(v.scan);
+    if (g == nullptr)
+      throw InputError(source, field + ".scene_id", "scan " + v.scan + " is not loaded");
+    const int start = nearest(*g, v.start_W);
+    const int goal = nearest(
+        *g, v.reference_path_W.empty() ? v.goals.front().position_W : v.reference_path_W.back());
+    if (start < 0) throw InputError(source, field, "scan " + v.scan + " has no included node");
+    const std::vector<int> path = g->shortestPath(start, goal);
+    if (path.empty())
+      throw InputError(source, field,
+                       "the goal's nearest node " + g->viewpointId(goal) +
+                           " is not reachable from the start's nearest node " +
+                           g->viewpointId(start) + " on the graph");
+    Episode e;
+    e.instr_id = v.instruction.instruction_id.value_or(std::to_string(v.episode_id));
+    e.path_id = std::to_string(v.trajectory_id);
+    e.scan = v.scan;
+    for (int n : path) e.path.push_back(g->viewpointId(n));
+    e.heading_rad = vlnceHeading(v.start_rotation);
+    e.instruction = v.instruction.text;
+    e.distance_m = v.geodesic_distance_m;
+    e.language = v.instruction.language.value_or("");
+    e.source = source;
+    e.field = field;
+    out.push_back(std::move(e));
   }
   return out;
 }

@@ -30,9 +30,12 @@
 
 #include <Eigen/Core>
 
+#include "bridge/graph/episodes.h"
 #include "sim/core/json_input.h"
 
 namespace navbridge::bridge {
+
+class NavGraphSet;
 
 /// The instruction of a VLN-CE episode: R2R-CE's {instruction_text, instruction_tokens} or
 /// RxR-CE's {instruction_id, language, instruction_text, ...}.
@@ -139,6 +142,22 @@ Json instructionVocab(const std::vector<std::string>& texts);
 /// PAD_INDEX to `count` tokens.
 std::vector<std::int64_t> instructionTokens(const std::string& text, const Json& vocab,
                                             std::size_t count = kVlnceTokenCount);
+
+/// The VLN-CE episodes in `text` when it is a VLN-CE episode file (one JSON object with an
+/// "episodes" member; then parsed as parseVlnceEpisodes does, with its errors), else nullopt
+/// (an R2R array, RxR JSON Lines, anything else: for the other readers).
+std::optional<VlnceEpisodeFile> vlnceEpisodesIn(const std::string& text, const std::string& source);
+
+/// Graph episodes of VLN-CE episodes, for agents on the navigation graph (`navbridge eval
+/// --episodes FILE.json.gz`): the start is the included node whose floor point is nearest (in
+/// 3-D) to start_position, the goal the one nearest to the reference path's end (goals[0] when
+/// the path is empty), the reference path the graph's shortest path between them; heading from
+/// start_rotation; instr_id the instruction_id when there is one, else the episode_id; path_id
+/// the trajectory_id; distance_m info.geodesic_distance; field "episodes[i]". Throws
+/// InputError(source, "episodes[i]...") for a scan that is not loaded or a goal node the start
+/// node cannot reach on the graph.
+std::vector<Episode> graphEpisodesFromVlnce(const VlnceEpisodeFile& file, const NavGraphSet& graphs,
+                                            const std::string& source);
 
 /// Whether `path` reads as a VLN-CE episode file (for output-file replacement checks).
 bool isVlnceEpisodeFile(const std::string& path);

@@ -8,8 +8,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 
+#include "bridge/graph/vlnce_episodes.h"
 #include "bridge/run/agent_factory.h"
 #include "bridge/world/world.h"
 #include "sim/core/error.h"
@@ -75,8 +77,8 @@ std::map<std::string, std::string> runInputs(const EvalSettings& o) {
 // Episodes of several files (a worldgen world's sets and `navbridge sample` both number paths
 // from 0) must not share an id: found here, before anything runs, naming both files.
 void addEpisodes(std::vector<Episode>& episodes, std::map<std::string, std::string>& origin,
-                 const std::string& file) {
-  for (auto& e : loadEpisodes(file)) {
+                 const std::string& file, std::vector<Episode> loaded) {
+  for (auto& e : loaded) {
     const auto [it, added] = origin.emplace(e.instr_id, file);
     if (!added) {
       throw InputError(
@@ -143,21 +145,46 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
   EvalSetup s;
   s.options = evalOptions(o, s.body);
   checkWorldSource(o);
-  std::map<std::string, std::string> origin;  // instruction id -> its episode file
-  for (const auto& f : o.episodes) addEpisodes(s.episodes, origin, f);
-  for (const auto& f : episodeSetFiles(o.worlds, o.episode_sets, "--episode-set"))
-    addEpisodes(s.episodes, origin, f);
-  if (s.episodes.empty())
-    throw InputError("--episodes", "", "no episodes given (or none in the sets)");
+  // Each file in order: graph episodes, or VLN-CE episodes, which become graph episodes once
+  // the graphs are loaded (graphEpisodesFromVlnce).
+  struct Loaded {
+    std::string file;
+    std::vector<Episode> episodes;
+    std::optional<VlnceEpisodeFile> vlnce;
+  };
+  std::vector<Loaded> loaded;
+  std::vector<std::string> files = o.episodes;
+  for (auto& f : episodeSetFiles(o.worlds, o.episode_sets, "--episode-set"))
+    files.push_back(std::move(f));
+  std::vector<std::string> scans;
+  for (const auto& f : files) {
+    Loaded l;
+    l.file = f;
+    const std::string text = readFileText(f);
+    const std::string source = fs::path(f).filename().string();
+    l.vlnce = vlnceEpisodesIn(text, source);
+    if (!l.vlnce) l.episodes = parseEpisodes(text, source);
+    for (const auto& e : l.episodes) scans.push_back(e.scan);
+    if (l.vlnce) {
+      for (const auto& e : l.vlnce->episodes) scans.push_back(e.scan);
+    }
+    loaded.push_back(std::move(l));
+  }
+  if (scans.empty()) throw InputError("--episodes", "", "no episodes given (or none in the sets)");
   const bool embodied = s.options.bridge.mode != BridgeMode::kTeleport;
   const bool physics = s.options.bridge.mode == BridgeMode::kPhysics;
   if (!o.worlds.empty()) {
     s.worlds = EvalWorlds::fromWorldDirs(o.worlds, s.body, embodied, physics);
   } else {
-    std::vector<std::string> scans;
-    for (const auto& e : s.episodes) scans.push_back(e.scan);
     s.worlds = EvalWorlds::fromConnectivity(o.connectivity, o.scenes, o.scene_up, scans, s.body,
                                             embodied, physics);
+  }
+  std::map<std::string, std::string> origin;  // instruction id -> its episode file
+  for (auto& l : loaded) {
+    if (l.vlnce)
+      l.episodes =
+          graphEpisodesFromVlnce(*l.vlnce, s.worlds.graphs(), fs::path(l.file).filename().string());
+    addEpisodes(s.episodes, origin, l.file, std::move(l.episodes));
   }
   // A reference hop that is not an edge would be scored as if it were: refused before running.
   validateEpisodes(s.episodes, s.worlds.graphs());

@@ -104,6 +104,33 @@ TEST_F(ConvertCli, AgreesWithValidatePerEpisodeOnTheBundledWorldsForThreeBodies)
   EXPECT_GT(dropped_per_robot["fetch"], 0);
 }
 
+TEST_F(ConvertCli, EvalRunsTheConvertedEpisodesForGraphAgentsAndTheBodyWalksThemAll) {
+  // fetch cannot climb house_0002's stairs: its own val_seen_r2r fails some episodes in
+  // physics; the episodes convert keeps for it all succeed.
+  const std::string world = " --world " + shellQuote(kWorlds + "/house_0002");
+  const std::string fetch = shellQuote(kRobots + "/fetch.yaml");
+  auto r = runCommand(nb() + " convert --quiet" + world + " --episode-set val_seen_r2r --robot " +
+                      fetch + " --out " + shellQuote(path("c")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string eval = nb() + " eval --quiet" + world +
+                           " --agent oracle --mode physics --robot " + fetch + " --out ";
+  r = runCommand(eval + shellQuote(path("converted")) + " --episodes " +
+                 shellQuote(path("c/val_seen_r2r/val_seen_r2r.json.gz")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runCommand(eval + shellQuote(path("original")) + " --episode-set val_seen_r2r");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto summary = [&](const std::string& run) {
+    return parseJson(readFileText(path(run + "/summary.json")), run);
+  };
+  const Json converted = summary("converted");
+  const Json original = summary("original");
+  const Json convert_summary = summary("c");
+  EXPECT_EQ(converted.at("episodes"), convert_summary.at("totals").at("kept").get<int>() +
+                                          convert_summary.at("totals").at("repaired").get<int>());
+  EXPECT_EQ(converted.at("continuous").at("success"), 1.0);
+  EXPECT_LT(original.at("continuous").at("success").get<double>(), 1.0);
+}
+
 TEST_F(ConvertCli, ReplacesItsOwnOutputOnlyAndNamesBadOptions) {
   const std::string base = nb() + " convert --quiet --world " +
                            shellQuote(kWorlds + "/house_0001") +

@@ -21,7 +21,9 @@ namespace fs = std::filesystem;
 
 void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
   addWorldSourceOptions(app, o);
-  app.add_option("--episodes", o.episodes, "Episode files (R2R / RxR JSON or JSON Lines)");
+  app.add_option("--episodes", o.episodes,
+                 "Episode files (R2R / RxR JSON or JSON Lines; VLN-CE .json.gz, started at the "
+                 "node nearest the start, to the node nearest the reference path's end)");
   app.add_option("--episode-set", o.episode_sets,
                  "Episode sets of the worlds by name (e.g. val_seen_r2r), from world.yaml");
   app.add_option("--agent", o.agent, bridge::AgentFactory::kHelp)->default_val("oracle");

@@ -13,7 +13,9 @@
 #include <fstream>
 #include <string>
 
+#include "bridge/graph/nav_graph.h"
 #include "sim/core/angles.h"
+#include "tests/common/graph_fixtures.h"
 #include "tests/common/input_error.h"
 #include "tests/common/temp_dir_test.h"
 
@@ -183,6 +185,67 @@ TEST(VlnceInstructions, VocabularyAndTokensAsR2rCeFilesHaveThem) {
             (std::vector<std::int64_t>{7, 5, 1, 1, 4, 0}));
   EXPECT_EQ(tokens.back(), 0);
   EXPECT_EQ(instructionTokens("walk walk walk", vocab, 2), (std::vector<std::int64_t>{7, 7}));
+}
+
+TEST(VlnceGraphEpisodes, StartAndGoalAreTheNearestNodesAndThePathTheShortestBetween) {
+  // A corridor 0 - 1 - 2 - 3 with a shortcut 0 - 3 missing, and node 4 excluded beside node 0.
+  NavGraphSet graphs;
+  graphs.add(navbridge::testing::makeGraph(
+      "X", {{0.0, 0.0, 1.5}, {2.0, 0.0, 1.5}, {4.0, 0.0, 1.5}, {6.0, 0.0, 1.5}, {0.1, 0.0, 1.5}},
+      {{0, 1}, {1, 2}, {2, 3}, {0, 4}}, {4}));
+  VlnceEpisodeFile f = parseVlnceEpisodes(kFile, "e.json.gz");
+  VlnceEpisode& a = f.episodes[1];               // scene mp3d/X/X.glb, RxR-CE instruction
+  a.start_W = Eigen::Vector3d(0.15, 0.3, 0.02);  // nearest included floor point: node 0
+  a.start_rotation = vlnceRotation(0.5 * kPi);
+  a.reference_path_W = {a.start_W, Eigen::Vector3d(5.2, -0.4, 0.0)};  // ends nearest node 3
+  const std::vector<Episode> episodes =
+      graphEpisodesFromVlnce(VlnceEpisodeFile{{a}, Json()}, graphs, "e.json.gz");
+  ASSERT_EQ(episodes.size(), 1u);
+  const Episode& e = episodes[0];
+  using navbridge::testing::vpId;
+  EXPECT_EQ(e.path, (std::vector<std::string>{vpId(0), vpId(1), vpId(2), vpId(3)}));
+  EXPECT_EQ(e.instr_id, "12");  // the RxR-CE instruction_id
+  EXPECT_EQ(e.path_id, "2");
+  EXPECT_EQ(e.scan, "X");
+  EXPECT_NEAR(e.heading_rad, 0.5 * kPi, 1e-12);
+  EXPECT_EQ(e.instruction, "Go ahead.");
+  EXPECT_EQ(e.language, "en-IN");
+  EXPECT_EQ(e.distance_m, std::optional<double>(1.5));
+  EXPECT_EQ(e.source, "e.json.gz");
+  EXPECT_EQ(e.field, "episodes[0]");
+  // Without an instruction_id the episode_id names it; an empty reference path ends at the goal.
+  VlnceEpisode b = a;
+  b.instruction.instruction_id.reset();
+  b.reference_path_W.clear();
+  b.goals[0].position_W = Eigen::Vector3d(2.1, 0.0, 0.0);
+  const Episode e2 = graphEpisodesFromVlnce(VlnceEpisodeFile{{b}, Json()}, graphs, "f")[0];
+  EXPECT_EQ(e2.instr_id, "7");
+  EXPECT_EQ(e2.path, (std::vector<std::string>{vpId(0), vpId(1)}));
+  // A scan that is not loaded is named with the episode.
+  EXPECT_EQ(
+      navbridge::testing::inputErrorOf([&] { graphEpisodesFromVlnce(f, graphs, "e.json.gz"); }),
+      "e.json.gz: episodes[0].scene_id: scan 7y3sRwLe3Va is not loaded");
+}
+
+TEST(VlnceGraphEpisodes, AnUnreachableGoalIsAnInputError) {
+  NavGraphSet graphs;
+  graphs.add(navbridge::testing::makeGraph("X", {{0.0, 0.0, 1.5}, {9.0, 0.0, 1.5}}, {}));
+  VlnceEpisodeFile f = parseVlnceEpisodes(kFile, "e.json.gz");
+  f.episodes.erase(f.episodes.begin());
+  f.episodes[0].reference_path_W.back() = Eigen::Vector3d(9.0, 0.0, 0.0);
+  EXPECT_THAT(navbridge::testing::inputErrorOf([&] { graphEpisodesFromVlnce(f, graphs, "g"); }),
+              HasSubstr("g: episodes[0]: the goal's nearest node"));
+}
+
+TEST(VlnceGraphEpisodes, OnlyVlnceFilesAreRecognised) {
+  EXPECT_TRUE(vlnceEpisodesIn(kFile, "a").has_value());
+  EXPECT_FALSE(vlnceEpisodesIn("[{\"path_id\": 1}]", "b").has_value());
+  EXPECT_FALSE(vlnceEpisodesIn("{\"instruction_id\": 1}\n{\"instruction_id\": 2}\n", "c"));
+  EXPECT_FALSE(vlnceEpisodesIn("{\"instruction_id\": 1}", "d").has_value());
+  // A VLN-CE file with a bad episode is an error, not another format.
+  EXPECT_THAT(navbridge::testing::inputErrorOf(
+                  [&] { vlnceEpisodesIn(R"({"episodes": [{"episode_id": 1}]})", "e"); }),
+              HasSubstr("e: episodes[0].trajectory_id: missing field"));
 }
 
 // kFile with one edit to its first episode.

@@ -10,6 +10,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bridge/graph/vlnce_episodes.h"
+#include "bridge/world/world.h"
+#include "sim/core/angles.h"
 #include "sim/core/error.h"
 #include "tests/common/input_error.h"
 #include "tests/common/temp_dir_test.h"
@@ -249,6 +252,56 @@ TEST_F(EvalSetupFiles, TheRunsInputsNameItsFilesAndWhatTheyHeld) {
   std::ofstream(path("planner.yaml")) << "max_iterations: 600\n";
   const EvalOptions b = evalOptions(s, body);
   EXPECT_NE(a.inputs.at("planner"), b.inputs.at("planner")) << "an edited file looks the same";
+}
+
+}  // namespace
+}  // namespace navbridge::bridge
+
+namespace navbridge::bridge {
+namespace {
+
+TEST_F(EvalSetupFiles, VlnceEpisodesStartAtTheNearestNodeAndEndAtTheReferencePathsEnd) {
+  // The world's own R2R episodes as VLN-CE episodes, their starts and ends moved 0.2 m off the
+  // nodes: graph agents get the same paths back.
+  const std::vector<Episode> graph_episodes = loadEpisodes(kWorld + "/episodes/val_seen_r2r.json");
+  const NavGraphSet graphs = loadWorldGraphs({kWorld});
+  const NavGraph& g = graphs.scan("house_0001");
+  VlnceEpisodeFile file;
+  for (std::size_t i = 0; i < 5; ++i) {
+    const Episode& e = graph_episodes[i];
+    VlnceEpisode v;
+    v.episode_id = static_cast<std::int64_t>(i) + 1;
+    v.trajectory_id = std::stoll(e.path_id);
+    v.scene_id = "mp3d/house_0001/house_0001.glb";
+    v.scan = "house_0001";
+    v.start_W = g.floorPoint(*g.find(e.path.front())) + Eigen::Vector3d(0.2, 0.0, 0.0);
+    v.start_rotation = vlnceRotation(e.heading_rad);
+    for (const auto& vp : e.path) v.reference_path_W.push_back(g.floorPoint(*g.find(vp)));
+    v.reference_path_W.back() += Eigen::Vector3d(0.0, -0.2, 0.0);
+    v.goals.push_back({v.reference_path_W.back(), 3.0});
+    v.instruction.text = e.instruction;
+    file.episodes.push_back(v);
+  }
+  writeVlnceEpisodes(file, path("val_seen.json.gz"));
+  EvalSettings s = teleportOnTheWorld();
+  s.episode_sets = {};
+  s.episodes = {path("val_seen.json.gz")};
+  const EvalSetup setup = loadEvalSetup(s);
+  ASSERT_EQ(setup.episodes.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) {
+    const Episode& e = setup.episodes[i];
+    EXPECT_EQ(e.instr_id, std::to_string(i + 1));
+    EXPECT_EQ(e.path.front(), graph_episodes[i].path.front());
+    EXPECT_EQ(e.path.back(), graph_episodes[i].path.back());
+    // The reference path is the graph's shortest path between them, as long as the original.
+    std::vector<std::string> shortest;
+    for (int n : g.shortestPath(*g.find(e.path.front()), *g.find(e.path.back())))
+      shortest.push_back(g.viewpointId(n));
+    EXPECT_EQ(e.path, shortest);
+    EXPECT_EQ(e.path.size(), graph_episodes[i].path.size());
+    EXPECT_NEAR(wrapPi(e.heading_rad - graph_episodes[i].heading_rad), 0.0, 1e-12);
+    EXPECT_EQ(e.source, "val_seen.json.gz");
+  }
 }
 
 }  // namespace
