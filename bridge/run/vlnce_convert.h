@@ -23,7 +23,9 @@
 // of each hop as validate made it: an upper bound of the geodesic distance).
 //
 // Units and frames: metres, W. Determinism: plans are seeded by the edge as validate seeds them,
-// so the same inputs give the same files on any number of threads.
+// so the same inputs give the same files on any number of threads. Thread safety: the functions
+// only read their arguments and files; convertEpisodes validates edges on request.threads
+// threads and decides the episodes on the calling one.
 
 #include <limits>
 #include <map>

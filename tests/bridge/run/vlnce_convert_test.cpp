@@ -249,6 +249,21 @@ TEST_F(VlnceConvert, EpisodeIdsAreTheSameForEveryBody) {
   }
 }
 
+TEST_F(VlnceConvert, OneThreadGivesTheSameFilesAsTwo) {
+  const ConvertResult& two = converted("fetch");
+  ConvertRequest request = houseRequest("fetch");
+  request.threads = 1;
+  const ConvertResult one = convertEpisodes(request);
+  ASSERT_EQ(one.files.size(), two.files.size());
+  for (const auto& [split, file] : two.files)
+    EXPECT_EQ(vlnceEpisodesJson(one.files.at(split)), vlnceEpisodesJson(file)) << split;
+  ASSERT_EQ(one.episodes.size(), two.episodes.size());
+  for (std::size_t i = 0; i < one.episodes.size(); ++i)
+    EXPECT_EQ(convertedEpisodeJson(one, one.episodes[i]),
+              convertedEpisodeJson(two, two.episodes[i]));
+  EXPECT_EQ(convertSummaryJson(one), convertSummaryJson(two));
+}
+
 TEST_F(VlnceConvert, BadOptionsAreNamed) {
   ConvertRequest r = houseRequest("vlnce");
   r.repair_radius_m = -1.0;
