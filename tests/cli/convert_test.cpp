@@ -131,6 +131,31 @@ TEST_F(ConvertCli, EvalRunsTheConvertedEpisodesForGraphAgentsAndTheBodyWalksThem
   EXPECT_LT(original.at("continuous").at("success").get<double>(), 1.0);
 }
 
+TEST_F(ConvertCli, MatterportLayoutGivesTheSameFilesAsTheWorldFolder) {
+  // worlds/house_0002 laid out as Matterport3D data: a connectivity folder and a scenes folder.
+  namespace fs = std::filesystem;
+  fs::create_directories(path("conn"));
+  fs::create_directories(path("scenes/house_0002"));
+  std::ofstream(path("conn/scans.txt")) << "house_0002\n";
+  fs::copy_file(kWorlds + "/house_0002/connectivity.json",
+                path("conn/house_0002_connectivity.json"));
+  fs::copy_file(kWorlds + "/house_0002/house.glb", path("scenes/house_0002/house_0002.glb"));
+  const std::string rest = " --quiet --robot " + shellQuote(kRobots + "/fetch.yaml") +
+                           " --episodes " +
+                           shellQuote(kWorlds + "/house_0002/episodes/val_seen_r2r.json");
+  auto r = runCommand(nb() + " convert --connectivity " + shellQuote(path("conn")) + " --scenes " +
+                      shellQuote(path("scenes")) + " --scene-up z" + rest + " --out " +
+                      shellQuote(path("mp")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runCommand(nb() + " convert --world " + shellQuote(kWorlds + "/house_0002") + rest +
+                 " --out " + shellQuote(path("world")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string file = "/val_seen_r2r/val_seen_r2r.json.gz";
+  EXPECT_EQ(readFileText(path("mp") + file), readFileText(path("world") + file));
+  const Json summary = parseJson(readFileText(path("mp/summary.json")), "summary.json");
+  EXPECT_GT(summary.at("totals").at("repaired").get<int>(), 0);
+}
+
 TEST_F(ConvertCli, ReplacesItsOwnOutputOnlyAndNamesBadOptions) {
   const std::string base = nb() + " convert --quiet --world " +
                            shellQuote(kWorlds + "/house_0001") +
