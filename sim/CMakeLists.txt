@@ -15,7 +15,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 navbridge_library(navbridge_core
-  SOURCES core/error.cpp core/json_input.cpp core/library.cpp core/progress.cpp core/rng.cpp
+  SOURCES core/base64.cpp core/error.cpp core/json_input.cpp core/library.cpp core/progress.cpp core/rng.cpp
           core/yaml_config.cpp
   PUBLIC nlohmann_json::nlohmann_json yaml-cpp
   PRIVATE fmt::fmt ZLIB::ZLIB ${CMAKE_DL_LIBS})
