@@ -73,8 +73,15 @@ struct Observation {
   double heading_rad = 0.0;            ///< true heading, [0, 2*pi).
   double elevation_rad = 0.0;
   std::vector<Candidate> candidates;  ///< adjacent viewpoints (the current node is not listed).
-  /// The 36 views, views[view_index]; empty when rendering is off.
+  /// The 36 views, views[view_index]; empty when the run has no observations (--observations
+  /// none).
   std::vector<View> views;
+  /// Where views[].feature and candidates[].feature come from: "rendered" (at the true camera
+  /// pose), "lookup" (a feature file, by the localised node) or empty (none).
+  std::string features_source = {};
+  /// The body is localised farther than the off-graph distance from `viewpoint_id` (after the
+  /// last action; false at step 0): lookup features are the node's, not what the body sees.
+  bool off_graph = false;
 };
 
 /// The agent's answer: move to candidates[candidate], or stop.

@@ -56,7 +56,8 @@ navbridge_library(navbridge_run
           run/submission.cpp run/summary.cpp run/validate_run.cpp run/validation.cpp
           run/validation_output.cpp run/vlnce_convert.cpp
   PUBLIC navbridge_episode navbridge_world
-  PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE navbridge_features fmt::fmt Threads::Threads opencv_core opencv_imgproc
+          opencv_imgcodecs)
 
 # Maps and HTML reports of runs.
 navbridge_library(navbridge_report

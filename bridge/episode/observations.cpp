@@ -281,4 +281,88 @@ std::unique_ptr<ViewObserver> ObservationRendering::makeObserver(const std::stri
   return std::make_unique<ViewObserver>(*it->second, config_);
 }
 
+const char* observationSourceName(ObservationSource source) {
+  switch (source) {
+    case ObservationSource::kNone:
+      return "none";
+    case ObservationSource::kRendered:
+      return "rendered";
+    case ObservationSource::kLookup:
+      return "lookup";
+  }
+  return "none";
+}
+
+ObservationSource parseObservationSource(const std::string& text, const std::string& option) {
+  if (text == "none") return ObservationSource::kNone;
+  if (text == "rendered") return ObservationSource::kRendered;
+  if (text == "lookup") return ObservationSource::kLookup;
+  throw InputError(option, "", "expected none, rendered or lookup, got '" + text + "'");
+}
+
+namespace {
+std::string lookupKey(const std::string& scan, const std::string& viewpoint) {
+  return scan + '\t' + viewpoint;
+}
+}  // namespace
+
+FeatureLookup::FeatureLookup(std::string path, int size) : path_(std::move(path)), size_(size) {
+  NAVBRIDGE_CHECK(size_ > 0, "a feature lookup needs a positive feature size");
+}
+
+void FeatureLookup::add(const std::string& scan, const std::string& viewpoint,
+                        std::vector<float> values) {
+  const std::size_t want =
+      static_cast<std::size_t>(sim::kPanoramaViews) * static_cast<std::size_t>(size_);
+  if (values.size() != want) {
+    throw InputError(
+        path_, scan + "_" + viewpoint,
+        fmt::format("has {} floats, expected 36 x {} = {}", values.size(), size_, want));
+  }
+  if (!nodes_.emplace(lookupKey(scan, viewpoint), std::move(values)).second) {
+    throw InputError(path_, scan + "_" + viewpoint, "node given twice");
+  }
+}
+
+const float* FeatureLookup::find(const std::string& scan, const std::string& viewpoint) const {
+  const auto it = nodes_.find(lookupKey(scan, viewpoint));
+  return it == nodes_.end() ? nullptr : it->second.data();
+}
+
+void FeatureLookup::requireNodes(const std::string& scan,
+                                 const std::vector<std::string>& viewpoints,
+                                 const std::string& option) const {
+  std::size_t missing = 0;
+  const std::string* first = nullptr;
+  for (const auto& v : viewpoints) {
+    if (find(scan, v)) continue;
+    if (!first) first = &v;
+    ++missing;
+  }
+  if (first) {
+    throw InputError(option + " " + path_, scan + "_" + *first,
+                     fmt::format("no features for this node ({} of the {} nodes of scan {} are "
+                                 "missing): --observations lookup needs every node an agent can "
+                                 "be localised on",
+                                 missing, viewpoints.size(), scan));
+  }
+}
+
+void FeatureLookup::observe(const std::string& scan, agent::Observation& obs) const {
+  const float* rows = find(scan, obs.viewpoint_id);
+  NAVBRIDGE_CHECK(rows != nullptr, "feature lookup: node not in the file (requireNodes first)");
+  const auto d = static_cast<std::size_t>(size_);
+  obs.views.resize(sim::kPanoramaViews);
+  for (int k = 0; k < sim::kPanoramaViews; ++k) {
+    agent::View& v = obs.views[static_cast<std::size_t>(k)];
+    setViewDirection(k, obs.heading_rad, obs.elevation_rad, v);
+    const float* row = rows + static_cast<std::size_t>(k) * d;
+    v.feature.assign(row, row + d);
+  }
+  for (agent::Candidate& c : obs.candidates) {
+    const float* row = rows + static_cast<std::size_t>(c.direction_bin) * d;
+    c.feature.assign(row, row + d);
+  }
+}
+
 }  // namespace navbridge::bridge

@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -118,6 +119,53 @@ class ObservationRendering {
   ObservationConfig config_;
   int feature_size_ = 0;
   std::map<std::string, std::shared_ptr<const sim::Scene>> scenes_;
+};
+
+/// Where a run's observations come from (`--observations`, docs/eval.md "Observations"):
+///   none      no views, no features (candidates and feedback only);
+///   rendered  the 36 views and the candidates' views rendered at the body's TRUE camera pose
+///             and encoded by the feature extractor (ObservationRendering);
+///   lookup    pre-computed features read from a feature file (FeatureLookup), by the node the
+///             body is LOCALISED on, as graph agents are fed in continuous worlds.
+enum class ObservationSource { kNone, kRendered, kLookup };
+
+/// "none", "rendered" or "lookup".
+const char* observationSourceName(ObservationSource source);
+/// Parses the names above; InputError naming `option` otherwise.
+ObservationSource parseObservationSource(const std::string& text, const std::string& option);
+
+/// The 36-view features of every node of a feature file (bridge/features/feature_file.h reads
+/// it: loadFeatureLookup), for --observations lookup. Shared read-only by every thread.
+///
+/// observe() fills obs.views with the localised node's 36 rows (view v = row v, world-fixed
+/// directions as rendered views: setViewDirection) and each candidate's feature with the row of
+/// its direction bin (agent/directions.h: the view of the panorama closest to the candidate's
+/// absolute heading and elevation, as Matterport3D's feature-file agents take it).
+class FeatureLookup {
+ public:
+  /// `path` names the file in messages; `size` is D, floats per view.
+  FeatureLookup(std::string path, int size);
+  /// Adds a node's 36 * size floats (row-major, row = view index). InputError naming the file
+  /// and the node for another count or a node given twice.
+  void add(const std::string& scan, const std::string& viewpoint, std::vector<float> values);
+  /// The node's 36 * size floats, or null when the file has none for it.
+  const float* find(const std::string& scan, const std::string& viewpoint) const;
+  /// InputError naming the file (and `option`) for the first of `viewpoints` of `scan` it lacks.
+  void requireNodes(const std::string& scan, const std::vector<std::string>& viewpoints,
+                    const std::string& option = "--feature-file") const;
+  /// Fills obs.views and the candidates' features for the node obs.viewpoint_id of `scan`
+  /// (whose nodes requireNodes has checked); the directions relative to obs.heading_rad and
+  /// obs.elevation_rad. Reuses the storage of `obs`.
+  void observe(const std::string& scan, agent::Observation& obs) const;
+
+  const std::string& path() const { return path_; }
+  int featureSize() const { return size_; }
+  std::size_t nodeCount() const { return nodes_.size(); }
+
+ private:
+  std::string path_;
+  int size_ = 0;
+  std::unordered_map<std::string, std::vector<float>> nodes_;  // "<scan>\t<viewpoint>"
 };
 
 }  // namespace navbridge::bridge

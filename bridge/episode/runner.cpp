@@ -37,7 +37,15 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
     physics_ = std::make_unique<sim::PhysicsWorld>(*world_.physics, world_.body,
                                                    config_.controller.physics);
   }
+  NAVBRIDGE_CHECK(!(config_.rendering && config_.lookup), "rendered and lookup observations");
   if (config_.rendering) view_observer_ = config_.rendering->makeObserver(world_.name);
+  if (config_.lookup) {
+    std::vector<std::string> nodes;
+    for (int i = 0; i < world_.graph->size(); ++i) {
+      if (world_.graph->included(i)) nodes.push_back(world_.graph->viewpointId(i));
+    }
+    config_.lookup->requireNodes(world_.name, nodes);
+  }
   localiser_ =
       std::make_unique<Localiser>(*world_.graph, world_.collision, config_.localise_radius_m);
 }
@@ -145,6 +153,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   step_ = 0;
   done_ = false;
   obs_.last.reset();
+  obs_.off_graph = false;
   if (config_.max_actions <= 0) {
     finish(EpisodeEnd::kMaxActions);
   } else {
@@ -164,6 +173,11 @@ void EpisodeRunner::observe(int step) {
   // believed heading, like the candidates'.
   if (view_observer_) {
     view_observer_->observe(s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m), obs_);
+    obs_.features_source = "rendered";
+  } else if (config_.lookup) {
+    // The localised node's features, whatever the body really sees (docs/eval.md).
+    config_.lookup->observe(world_.name, obs_);
+    obs_.features_source = "lookup";
   }
 }
 
@@ -240,6 +254,7 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     last.z_m = s.p_W.z();
     last.heading_rad = s.heading_rad;
     obs_.last = std::move(last);
+    obs_.off_graph = done.off_graph;
     if (s.fell) {
       finish(EpisodeEnd::kFell);
     } else if (step_ >= config_.max_actions) {

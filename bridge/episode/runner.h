@@ -38,6 +38,7 @@
 namespace navbridge::bridge {
 
 class ObservationRendering;  // bridge/episode/observations.h
+class FeatureLookup;         // bridge/episode/observations.h
 class Localiser;             // bridge/motion/localiser.h
 class ViewObserver;
 
@@ -69,6 +70,10 @@ struct BridgeConfig {
   NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/motion/noise.h).
   /// Rendered views in the observations (bridge/episode/observations.h); null: rendering off.
   std::shared_ptr<const ObservationRendering> rendering;
+  /// Features looked up by the localised node instead (--observations lookup); null: off. At
+  /// most one of rendering and lookup is set. The runner's constructor throws InputError when
+  /// the file lacks an included node of the world's graph.
+  std::shared_ptr<const FeatureLookup> lookup;
 };
 
 /// The read-only world an episode runs in. `collision` and `physics` may be null in teleport

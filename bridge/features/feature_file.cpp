@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "sim/core/base64.h"
 #include "sim/core/error.h"
 #include "sim/render/render.h"
 
@@ -22,17 +23,6 @@ namespace navbridge::bridge {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-int base64Value(char c) {
-  if (c >= 'A' && c <= 'Z') return c - 'A';
-  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-  if (c >= '0' && c <= '9') return c - '0' + 52;
-  if (c == '+') return 62;
-  if (c == '/') return 63;
-  return -1;
-}
 
 // MatterSim's readers parse vfov with int(): an integral field of view is written without a
 // decimal point ("60"), any other in the shortest form that reads back exactly.
@@ -442,70 +432,23 @@ bool isFeatureFile(FeatureFormat format, const std::string& path) {
   }
 }
 
-std::string base64Encode(const std::uint8_t* data, std::size_t size) {
-  std::string out;
-  out.reserve((size + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 3 <= size; i += 3) {
-    const std::uint32_t v =
-        (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8) | data[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
+std::shared_ptr<const FeatureLookup> loadFeatureLookup(const std::string& path,
+                                                       const std::string& option,
+                                                       FeatureFileInfo* info_out) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw InputError(option + " " + path, "",
+                     "no such file (a feature file of navbridge features)");
   }
-  if (i < size) {
-    std::uint32_t v = std::uint32_t{data[i]} << 16;
-    if (i + 1 < size) v |= std::uint32_t{data[i + 1]} << 8;
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < size ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
+  const bool hdf5 = isFeatureFile(FeatureFormat::kHdf5, path);
+  FeatureFile file = hdf5 ? readFeaturesHdf5(path) : readFeaturesTsv(path);
+  if (file.nodes.empty() || file.info.size <= 0) {
+    throw InputError(option + " " + path, "", "holds no node's features");
   }
-  return out;
-}
-
-std::optional<std::vector<std::uint8_t>> base64Decode(std::string_view text) {
-  if (text.size() % 4 != 0) return std::nullopt;
-  std::vector<std::uint8_t> out;
-  out.reserve(text.size() / 4 * 3);
-  for (std::size_t i = 0; i < text.size(); i += 4) {
-    const bool last = i + 4 == text.size();
-    const int pad = last ? (text[i + 3] == '=') + (text[i + 2] == '=') : 0;
-    if (pad == 1 && text[i + 2] == '=') return std::nullopt;  // "x=y=" is not padding
-    std::uint32_t v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const int d = k >= 4 - pad ? 0 : base64Value(text[i + static_cast<std::size_t>(k)]);
-      if (d < 0) return std::nullopt;
-      v = (v << 6) | static_cast<std::uint32_t>(d);
-    }
-    out.push_back(static_cast<std::uint8_t>(v >> 16));
-    if (pad < 2) out.push_back(static_cast<std::uint8_t>(v >> 8));
-    if (pad < 1) out.push_back(static_cast<std::uint8_t>(v));
-  }
-  return out;
-}
-
-std::vector<std::uint8_t> float32LittleEndian(const std::vector<float>& values) {
-  static_assert(sizeof(float) == 4, "float32");
-  std::vector<std::uint8_t> out(values.size() * 4);
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    std::uint32_t u = 0;
-    std::memcpy(&u, &values[i], 4);
-    for (int b = 0; b < 4; ++b) out[4 * i + b] = static_cast<std::uint8_t>(u >> (8 * b));
-  }
-  return out;
-}
-
-std::optional<std::vector<float>> floatsFromLittleEndian(const std::vector<std::uint8_t>& bytes) {
-  if (bytes.size() % 4 != 0) return std::nullopt;
-  std::vector<float> out(bytes.size() / 4);
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    std::uint32_t u = 0;
-    for (int b = 0; b < 4; ++b) u |= std::uint32_t{bytes[4 * i + b]} << (8 * b);
-    std::memcpy(&out[i], &u, 4);
-  }
-  return out;
+  auto lookup = std::make_shared<FeatureLookup>(path, file.info.size);
+  for (auto& n : file.nodes) lookup->add(n.scan, n.viewpoint, std::move(n.values));
+  if (info_out) *info_out = file.info;
+  return lookup;
 }
 
 }  // namespace navbridge::bridge

@@ -23,7 +23,9 @@
 #include <string_view>
 #include <vector>
 
+#include "bridge/episode/observations.h"
 #include "bridge/features/feature_export.h"
+#include "sim/core/base64.h"
 
 namespace navbridge::bridge {
 
@@ -70,16 +72,20 @@ struct FeatureFile {
 FeatureFile readFeaturesTsv(const std::string& path);
 FeatureFile readFeaturesHdf5(const std::string& path);
 
+/// A feature file (HDF5 when it reads as one, else TSV) as the FeatureLookup of
+/// `--observations lookup` (bridge/episode/observations.h); InputError naming `option` and the
+/// file when it cannot be read, holds no node, or is HDF5 in a build without HDF5.
+std::shared_ptr<const FeatureLookup> loadFeatureLookup(const std::string& path,
+                                                       const std::string& option = "--feature-file",
+                                                       FeatureFileInfo* info = nullptr);
+
 /// Whether `path` reads as a feature file of `format` (what `navbridge features` may replace).
 bool isFeatureFile(FeatureFormat format, const std::string& path);
 
-/// Standard base64 (RFC 4648, '+' '/', '=' padding).
-std::string base64Encode(const std::uint8_t* data, std::size_t size);
-/// The bytes of `text`, or nullopt when it is not padded standard base64.
-std::optional<std::vector<std::uint8_t>> base64Decode(std::string_view text);
-
-/// `values` as little-endian float32 bytes, and back (nullopt unless a multiple of 4 bytes).
-std::vector<std::uint8_t> float32LittleEndian(const std::vector<float>& values);
-std::optional<std::vector<float>> floatsFromLittleEndian(const std::vector<std::uint8_t>& bytes);
+// Base64 and float32 bytes live in sim/core/base64.h (the agent protocol uses them too).
+using navbridge::base64Decode;
+using navbridge::base64Encode;
+using navbridge::float32LittleEndian;
+using navbridge::floatsFromLittleEndian;
 
 }  // namespace navbridge::bridge

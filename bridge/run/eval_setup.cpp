@@ -11,6 +11,7 @@
 #include <optional>
 #include <set>
 
+#include "bridge/features/feature_file.h"
 #include "bridge/graph/vlnce_episodes.h"
 #include "bridge/run/agent_factory.h"
 #include "bridge/world/world.h"
@@ -71,6 +72,10 @@ std::map<std::string, std::string> runInputs(const EvalSettings& o) {
   in["render"] = o.render ? "on" : "";
   in["render_config"] = o.render_config.empty() ? "" : fileSetting(o.render_config);
   in["features"] = o.features;
+  // Only when given, so that run.json of runs made before these options reads the same.
+  if (!o.observations.empty()) in["observations"] = o.observations;
+  if (!o.feature_file.empty()) in["feature_file"] = fileSetting(o.feature_file);
+  if (!o.candidates.empty()) in["candidates"] = o.candidates;
   return in;
 }
 
@@ -103,6 +108,17 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   // A MARVAL checkpoint sees its candidates as it was trained to (docs/eval.md, "Candidates").
   if (const auto trained = AgentFactory::viewsNeeded(o.agent)) {
     eo.bridge.candidates = parseCandidateOrigin(trained->candidates, o.agent);
+    if (!o.candidates.empty() && o.candidates != trained->candidates) {
+      throw InputError("--candidates", "",
+                       o.agent + " was trained with candidates from the " + trained->candidates +
+                           ", not the " + o.candidates + ": leave --candidates out");
+    }
+  } else if (!o.candidates.empty()) {
+    if (o.candidates != "graph-camera" && o.candidates != "body-camera") {
+      throw InputError("--candidates", "",
+                       "expected graph-camera or body-camera, got '" + o.candidates + "'");
+    }
+    eo.bridge.candidates = parseCandidateOrigin(o.candidates, "--candidates");
   }
   eo.agent = o.agent;
   eo.seed = o.seed;
@@ -227,15 +243,78 @@ std::shared_ptr<const ObservationRendering> makeRendering(const WorldSource& src
   return rendering;
 }
 
+ObservationSource observationSource(const EvalSettings& o) {
+  ObservationSource source = ObservationSource::kNone;
+  const bool needs_views = AgentFactory::viewsNeeded(o.agent).has_value();
+  if (!o.observations.empty()) {
+    source = parseObservationSource(o.observations, "--observations");
+    if (o.render && source != ObservationSource::kRendered) {
+      throw InputError(
+          "--render", "",
+          "is --observations rendered; it contradicts --observations " + o.observations);
+    }
+  } else if (o.render || needs_views) {
+    source = ObservationSource::kRendered;
+  }
+  if (source == ObservationSource::kNone && needs_views) {
+    throw InputError("--observations", "",
+                     o.agent +
+                         " needs views: --observations rendered (the default for it) or "
+                         "lookup --feature-file PATH");
+  }
+  if (source != ObservationSource::kRendered) {
+    const std::string why = source == ObservationSource::kLookup
+                                ? "lookup features come from --feature-file"
+                                : "needs --render (or --observations rendered)";
+    if (!o.render_config.empty()) throw InputError("--render-config", "", why);
+    if (!o.features.empty()) throw InputError("--features", "", why);
+  }
+  if (source == ObservationSource::kLookup && o.feature_file.empty()) {
+    throw InputError("--observations", "", "lookup needs --feature-file PATH");
+  }
+  if (source != ObservationSource::kLookup && !o.feature_file.empty()) {
+    throw InputError("--feature-file", "", "needs --observations lookup");
+  }
+  return source;
+}
+
+std::shared_ptr<const FeatureLookup> observationLookup(const EvalSettings& o,
+                                                       const std::vector<Episode>& episodes,
+                                                       const NavGraphSet& graphs) {
+  if (observationSource(o) != ObservationSource::kLookup) return nullptr;
+  FeatureFileInfo info;
+  auto lookup = loadFeatureLookup(o.feature_file, "--feature-file", &info);
+  std::set<std::string> scans;
+  for (const auto& e : episodes) scans.insert(e.scan);
+  for (const auto& scan : scans) {
+    const NavGraph& g = graphs.scan(scan);
+    std::vector<std::string> nodes;
+    for (int i = 0; i < g.size(); ++i) {
+      if (g.included(i)) nodes.push_back(g.viewpointId(i));
+    }
+    lookup->requireNodes(scan, nodes);
+  }
+  if (const auto trained = AgentFactory::viewsNeeded(o.agent)) {
+    const int size = makeFeatureExtractor(trained->extractor, o.agent)->size();
+    if (lookup->featureSize() != size) {
+      throw InputError("--feature-file " + o.feature_file, "",
+                       fmt::format("has {} floats a view; {} was trained on {} ('{}' features)",
+                                   lookup->featureSize(), o.agent, size, trained->extractor));
+    }
+    if (!info.extractor.empty() && info.extractor != trained->extractor) {
+      throw InputError("--feature-file " + o.feature_file, "extractor",
+                       "is '" + info.extractor + "'; " + o.agent + " was trained on '" +
+                           trained->extractor + "' features");
+    }
+  }
+  return lookup;
+}
+
 std::shared_ptr<const ObservationRendering> observationRendering(
     const EvalSettings& o, const std::vector<Episode>& episodes, const sim::BodySpec& body) {
-  if (!o.render && !o.render_config.empty()) {
-    throw InputError("--render-config", "", "needs --render");
-  }
-  if (!o.render && !o.features.empty()) throw InputError("--features", "", "needs --render");
+  if (observationSource(o) != ObservationSource::kRendered) return nullptr;
   const auto features = AgentFactory::viewsNeeded(o.agent);
   if (!features) {
-    if (!o.render) return nullptr;
     ObservationConfig config;
     if (!o.render_config.empty()) config.render = sim::loadRenderConfig(o.render_config);
     config.features = o.features.empty() ? "builtin" : o.features;

@@ -34,9 +34,18 @@ struct EvalSettings : WorldSource {
   std::string shard;                      ///< "i/K", or empty (--shard).
   bool mpi = false;                       ///< one rank of an MPI job chooses the shards (--mpi).
   bool quiet = false;                     ///< no progress bar (--quiet).
-  bool render = false;                    ///< rendered views in the observations (--render).
-  std::string render_config;              ///< renderer settings YAML with render.
-  std::string features;  ///< view features with render: builtin (empty: the default), onnx:PATH.
+  bool render = false;  ///< rendered views: --render, the same as observations "rendered".
+  /// none, rendered or lookup (--observations); empty: the default, rendered for an agent that
+  /// needs views (marval:) or with `render`, else none. docs/eval.md, "Observations".
+  std::string observations;
+  std::string render_config;  ///< renderer settings YAML with rendered observations.
+  /// View features with rendered observations: builtin (empty: the default), semantic,
+  /// onnx:PATH.
+  std::string features;
+  std::string feature_file;  ///< the feature file of lookup observations (--feature-file).
+  /// Where candidates are measured from: graph-camera or body-camera (--candidates); empty: the
+  /// agent's (a marval: checkpoint's trained origin), else graph-camera. docs/eval.md.
+  std::string candidates;
   /// Exit 0 even when episodes errored (--allow-errors; eval only): they are still failures in
   /// the summary. Without it `navbridge eval` exits 1 after writing everything.
   bool allow_errors = false;
@@ -67,11 +76,25 @@ std::shared_ptr<const ObservationRendering> makeRendering(const WorldSource& sou
                                                           const std::vector<Episode>& episodes,
                                                           const ObservationConfig& config);
 
-/// The rendered observations a run needs: with `render`, as render_config and features say;
-/// for an agent that needs views (marval:CHECKPOINT), as it was trained, with or without
-/// `render` (with a note on stderr when the body's camera height differs from the training
-/// one's): `features` or a render_config that differ from its training views are an InputError
-/// naming the checkpoint, never silently used; otherwise null.
+/// Where the run's observations come from, from `observations`, `render` and the agent, with
+/// the checks of every combination: InputError naming the option for a conflict (--render with
+/// another --observations; --features or --render-config without rendered observations;
+/// --feature-file without lookup, lookup without it; none for an agent that needs views).
+ObservationSource observationSource(const EvalSettings& settings);
+
+/// The feature file of lookup observations, loaded and checked against the run: every included
+/// node of every scan of `episodes` (on `graphs`) must be in it, and an agent that needs views
+/// (marval:) needs its trained feature size (and extractor, where the file names one).
+/// InputError naming --feature-file and the node or size; null unless the source is lookup.
+std::shared_ptr<const FeatureLookup> observationLookup(const EvalSettings& settings,
+                                                       const std::vector<Episode>& episodes,
+                                                       const NavGraphSet& graphs);
+
+/// The rendered observations a run needs (null unless observationSource is rendered): with
+/// `render`, as render_config and features say; for an agent that needs views (marval:CHECKPOINT),
+/// as it was trained, with or without `render` (with a note on stderr when the body's camera height
+/// differs from the training one's): `features` or a render_config that differ from its training
+/// views are an InputError naming the checkpoint, never silently used; otherwise null.
 std::shared_ptr<const ObservationRendering> observationRendering(
     const EvalSettings& settings, const std::vector<Episode>& episodes, const sim::BodySpec& body);
 

@@ -125,6 +125,7 @@ std::vector<RobustnessRow> runRobustness(const RobustnessPlan& plan,
       eo.noise.clear();
       EvalSetup setup = loadEvalSetup(eo);
       setup.options.bridge.rendering = observationRendering(eo, setup.episodes, setup.body);
+      setup.options.bridge.lookup = observationLookup(eo, setup.episodes, setup.worlds.graphs());
       const std::string curve = mode + "/" + setup.body.name;
       auto dirOf = [&](const RobustnessRun& r) {
         return robustnessRunDir(s.out, mode, setup.body.name, r);

@@ -47,15 +47,25 @@ Command addEval(CLI::App& app) {
   app.add_flag("--resume", o->resume,
                "Continue the run in --out, skipping finished episodes (with the settings it was "
                "started with: run.json)");
-  app.add_flag("--render", o->render,
-               "Render the 36 views and the candidates' views at the true pose into each "
-               "observation (off by default; docs/rendering.md)");
+  app.add_option("--observations", o->observations,
+                 "What agents see besides the candidates: none (the default), rendered (the 36 "
+                 "views and the candidates' views rendered at the TRUE camera pose, encoded by "
+                 "--features) or lookup (the LOCALISED node's features from --feature-file). A "
+                 "marval: agent defaults to rendered. docs/eval.md, \"Observations\"");
+  app.add_flag("--render", o->render, "The same as --observations rendered (docs/rendering.md)");
   app.add_option("--render-config", o->render_config,
-                 "Renderer settings with --render (configs/render/*.yaml)");
+                 "Renderer settings with rendered observations (configs/render/*.yaml)");
   app.add_option("--features", o->features,
-                 "View features with --render: builtin (the default) or onnx:PATH (an ONNX image "
-                 "encoder). A marval: agent renders the views it was trained on; a different "
-                 "--features or --render-config is an error");
+                 "View features with rendered observations: builtin (the default), semantic or "
+                 "onnx:PATH (an ONNX image encoder). A marval: agent renders the views it was "
+                 "trained on; a different --features or --render-config is an error");
+  app.add_option("--candidates", o->candidates,
+                 "Where candidates' directions are measured from: graph-camera (the default) or "
+                 "body-camera (a marval: agent uses its checkpoint's; docs/eval.md, "
+                 "\"Candidates\")");
+  app.add_option("--feature-file", o->feature_file,
+                 "With --observations lookup: a feature file of `navbridge features` (TSV or "
+                 "HDF5, 36 x D floats per node) holding every node of the episodes' scans");
   app.footer(
       "Modes: teleport jumps to the chosen node (Matterport3D); kinematic follows the planned,\n"
       "collision-checked path exactly; physics drives the Bullet body along it. Discrete metrics\n"
@@ -66,6 +76,8 @@ Command addEval(CLI::App& app) {
     bridge::EvalSetup setup = bridge::loadEvalSetup(*o);
     setup.options.resume = o->resume;
     setup.options.bridge.rendering = bridge::observationRendering(*o, setup.episodes, setup.body);
+    setup.options.bridge.lookup =
+        bridge::observationLookup(*o, setup.episodes, setup.worlds.graphs());
     std::unique_ptr<MpiSession> mpi;
     if (o->mpi) mpi = std::make_unique<MpiSession>();
     const auto summary = runEvalDistributed(setup, setup.options, o->out, mpi.get());

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bridge/episode/runner.h"
+#include "bridge/features/feature_file.h"
 #include "bridge/graph/vlnce_episodes.h"
 #include "bridge/world/world.h"
 #include "sim/core/angles.h"
@@ -163,7 +165,7 @@ TEST(EvalSetup, OnlyRenderingRunsAndViewAgentsGetRendering) {
   EXPECT_EQ(observationRendering(s, setup.episodes, setup.body), nullptr);
   s.render_config = kConfigs + "/render/default.yaml";
   EXPECT_EQ(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
-            "--render-config: needs --render");
+            "--render-config: needs --render (or --observations rendered)");
   s.render = true;
   const auto r = observationRendering(s, setup.episodes, setup.body);
   ASSERT_NE(r, nullptr);
@@ -218,7 +220,7 @@ TEST(EvalSetup, FeaturesWithoutRenderAreRefusedForOtherAgents) {
   const EvalSetup setup = loadEvalSetup(s);
   s.features = "builtin";
   EXPECT_EQ(fx::inputErrorOf([&] { observationRendering(s, setup.episodes, setup.body); }),
-            "--features: needs --render");
+            "--features: needs --render (or --observations rendered)");
 }
 
 class EvalSetupFiles : public fx::TempDirTest {};
@@ -252,6 +254,115 @@ TEST_F(EvalSetupFiles, TheRunsInputsNameItsFilesAndWhatTheyHeld) {
   std::ofstream(path("planner.yaml")) << "max_iterations: 600\n";
   const EvalOptions b = evalOptions(s, body);
   EXPECT_NE(a.inputs.at("planner"), b.inputs.at("planner")) << "an edited file looks the same";
+}
+
+TEST(EvalSetup, TheObservationSourceFromItsOptionsWithEveryConflictNamed) {
+  EvalSettings s = teleportOnTheWorld();
+  EXPECT_EQ(observationSource(s), ObservationSource::kNone);
+  s.render = true;
+  EXPECT_EQ(observationSource(s), ObservationSource::kRendered);
+  s.observations = "rendered";
+  EXPECT_EQ(observationSource(s), ObservationSource::kRendered);
+  s.observations = "none";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationSource(s); }),
+            "--render: is --observations rendered; it contradicts --observations none");
+  s.render = false;
+  EXPECT_EQ(observationSource(s), ObservationSource::kNone);
+  s.observations = "pixels";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationSource(s); }),
+            "--observations: expected none, rendered or lookup, got 'pixels'");
+  s.observations = "lookup";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationSource(s); }),
+            "--observations: lookup needs --feature-file PATH");
+  s.feature_file = "/some/features.tsv";
+  EXPECT_EQ(observationSource(s), ObservationSource::kLookup);
+  s.features = "builtin";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationSource(s); }),
+            "--features: lookup features come from --feature-file");
+  s.features.clear();
+  s.observations = "rendered";
+  EXPECT_EQ(fx::inputErrorOf([&] { observationSource(s); }),
+            "--feature-file: needs --observations lookup");
+}
+
+class EvalSetupLookup : public fx::TempDirTest {
+ protected:
+  // A TSV feature file of house_0001's nodes with `size` floats a view, every node but `skip`.
+  std::string writeFile(const std::string& name, int size, const std::string& skip = "") {
+    const EvalSetup setup = loadEvalSetup(teleportOnTheWorld());
+    const NavGraph& g = setup.worlds.graphs().scan("house_0001");
+    FeatureFileInfo info;
+    info.image_w = info.image_h = 64;
+    info.vfov_deg = 60.0;
+    info.size = size;
+    const std::string file = path(name);
+    auto w = makeFeatureWriter(FeatureFormat::kTsv, file, info);
+    for (int i = 0; i < g.size(); ++i) {
+      if (g.viewpointId(i) == skip) continue;
+      NodeFeatures n{
+          "house_0001", g.viewpointId(i),
+          std::vector<float>(static_cast<std::size_t>(36 * size), static_cast<float>(i))};
+      w->add(n);
+    }
+    w->close();
+    return file;
+  }
+};
+
+TEST_F(EvalSetupLookup, AFileOfEveryNodeIsLoadedAndOneMissingANodeIsRefusedNamingIt) {
+  EvalSettings s = teleportOnTheWorld();
+  const EvalSetup setup = loadEvalSetup(s);
+  EXPECT_EQ(observationLookup(s, setup.episodes, setup.worlds.graphs()), nullptr);
+  s.observations = "lookup";
+  s.feature_file = writeFile("all.tsv", 8);
+  const auto lookup = observationLookup(s, setup.episodes, setup.worlds.graphs());
+  ASSERT_NE(lookup, nullptr);
+  EXPECT_EQ(lookup->featureSize(), 8);
+  const NavGraph& g = setup.worlds.graphs().scan("house_0001");
+  EXPECT_EQ(lookup->nodeCount(), static_cast<std::size_t>(g.size()));
+  const float* row = lookup->find("house_0001", g.viewpointId(3));
+  ASSERT_NE(row, nullptr);
+  EXPECT_EQ(row[36 * 8 - 1], 3.0f);
+  EXPECT_EQ(observationRendering(s, setup.episodes, setup.body), nullptr);
+  // What the lookup gives an observation: the node's rows, the candidates' by direction bin.
+  agent::Observation obs;
+  observeCandidates(g, 3, g.position(3), 0.3, 0, obs);
+  lookup->observe("house_0001", obs);
+  ASSERT_EQ(obs.views.size(), 36u);
+  EXPECT_EQ(obs.views[35].feature, std::vector<float>(8, 3.0f));
+  EXPECT_EQ(obs.views[12].view_index, 12);
+  for (const auto& c : obs.candidates) EXPECT_EQ(c.feature, std::vector<float>(8, 3.0f));
+
+  const std::string missing = g.viewpointId(5);
+  s.feature_file = writeFile("missing.tsv", 8, missing);
+  EXPECT_THAT(
+      fx::inputErrorOf([&] { observationLookup(s, setup.episodes, setup.worlds.graphs()); }),
+      HasSubstr("--feature-file " + s.feature_file + ": house_0001_" + missing +
+                ": no features for this node (1 of the"));
+  s.feature_file = path("absent.tsv");
+  EXPECT_THAT(
+      fx::inputErrorOf([&] { observationLookup(s, setup.episodes, setup.worlds.graphs()); }),
+      HasSubstr("absent.tsv: no such file"));
+}
+
+TEST_F(EvalSetupLookup, AMarvalCheckpointRefusesAFileOfAnotherFeatureSize) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "SentencePiece is not loadable in sanitizer builds";
+#endif
+  EvalSettings s = teleportOnTheWorld();
+  s.agent = "marval:" + fx::sourceDir() + "/agent/models/marval_tiny.pt";
+  const EvalSetup setup = loadEvalSetup(s);
+  s.observations = "none";
+  EXPECT_THAT(fx::inputErrorOf([&] { observationSource(s); }),
+              HasSubstr("--observations: " + s.agent + " needs views"));
+  s.observations = "lookup";
+  s.feature_file = writeFile("small.tsv", 8);
+  EXPECT_THAT(
+      fx::inputErrorOf([&] { observationLookup(s, setup.episodes, setup.worlds.graphs()); }),
+      HasSubstr("has 8 floats a view; " + s.agent + " was trained on 128"));
+  s.feature_file = writeFile("right.tsv", 128);
+  EXPECT_NE(observationLookup(s, setup.episodes, setup.worlds.graphs()), nullptr);
+  EXPECT_EQ(observationRendering(s, setup.episodes, setup.body), nullptr);
 }
 
 }  // namespace
