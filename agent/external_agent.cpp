@@ -13,6 +13,8 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "sim/core/base64.h"
+#include "sim/core/error.h"
 #include "sim/core/json_input.h"
 
 namespace navbridge::agent {
@@ -140,6 +142,12 @@ void AgentProcess::handshake() {
   if (j.contains("name") && j["name"].is_string()) name_ = j["name"].get<std::string>();
   if (j.contains("reference") && j["reference"].is_boolean()) {
     wants_reference_ = j["reference"].get<bool>();
+  }
+  if (version >= 3 && j.contains("features")) {
+    if (!j["features"].is_boolean()) {
+      fail("answered the hello with \"features\" that is not true or false: " + brief(reply));
+    }
+    requests_.features = j["features"].get<bool>();
   }
 }
 
@@ -326,29 +334,69 @@ void ExternalAgent::reset(const EpisodeStart& start) {
   }
 }
 
-Action ExternalAgent::act(const Observation& obs) {
-  if (!process_) fail("external agent: act before reset");
+std::string stepMessage(const Observation& obs, const std::string& episode,
+                        const std::vector<std::string>& history, int protocol,
+                        const AgentRequests& requests) {
+  const bool features = protocol >= 3 && requests.features;
+  NAVBRIDGE_CHECK(!features || obs.views.size() == 36, "features asked for without views");
+  std::size_t size = 0;
+  if (features) {
+    size = obs.views.front().feature.size();
+    for (const View& v : obs.views) {
+      NAVBRIDGE_CHECK(v.feature.size() == size, "views of different feature sizes");
+    }
+  }
   Json cands = Json::array();
   for (const auto& c : obs.candidates) {
-    cands.push_back({{"viewpoint", c.viewpoint_id},
-                     {"heading", c.rel_heading_rad},
-                     {"elevation", c.rel_elevation_rad},
-                     {"distance", c.distance_m}});
+    Json cj = {{"viewpoint", c.viewpoint_id},
+               {"heading", c.rel_heading_rad},
+               {"elevation", c.rel_elevation_rad},
+               {"distance", c.distance_m}};
+    if (features) {
+      NAVBRIDGE_CHECK(c.feature.size() == size, "a candidate feature of another size");
+      cj["feature"] = float32Base64(c.feature.data(), c.feature.size());
+    }
+    cands.push_back(std::move(cj));
   }
   Json j = {{"type", "step"},
-            {"episode", episode_},
+            {"episode", episode},
             {"step", obs.step},
             {"viewpoint", obs.viewpoint_id},
             {"heading", obs.heading_rad},
             {"elevation", obs.elevation_rad},
-            {"candidates", cands},
-            {"history", history_}};
-  if (process_->protocol() >= 2 && obs.last) {
+            {"candidates", std::move(cands)},
+            {"history", history}};
+  if (protocol >= 2 && obs.last) {
     const ActionFeedback& f = *obs.last;
     j["last"] = {{"target", f.target},     {"outcome", f.outcome},
                  {"reason", f.reason},     {"off_graph", f.off_graph},
                  {"contacts", f.contacts}, {"pose", {f.x_m, f.y_m, f.z_m, f.heading_rad}}};
   }
+  if (protocol >= 3) j["off_graph"] = obs.off_graph;
+  if (features) {
+    // One base64 string of the 36 rows back to back: one allocation, one decode on the other
+    // side (numpy.frombuffer(..., "<f4").reshape(36, size)).
+    std::vector<float> rows(36 * size);
+    for (std::size_t v = 0; v < 36; ++v) {
+      std::copy(obs.views[v].feature.begin(), obs.views[v].feature.end(),
+                rows.begin() + static_cast<std::ptrdiff_t>(v * size));
+    }
+    j["features"] = {{"source", obs.features_source},
+                     {"size", size},
+                     {"views", float32Base64(rows.data(), rows.size())}};
+  }
+  return j.dump();
+}
+
+Action ExternalAgent::act(const Observation& obs) {
+  if (!process_) fail("external agent: act before reset");
+  if (process_->protocol() >= 3 && process_->requests().features && obs.views.empty()) {
+    fail("external agent " + program() +
+         " asked for features in its hello, but this run has none (--observations none): run "
+         "it with --observations rendered or --observations lookup --feature-file PATH");
+  }
+  const std::string message =
+      stepMessage(obs, episode_, history_, process_->protocol(), process_->requests());
   std::string reply;
   const std::string extra = process_->unaskedOutput();
   if (!extra.empty()) {
@@ -356,7 +404,7 @@ Action ExternalAgent::act(const Observation& obs) {
          std::to_string(obs.step) + " (protocol out of sync): " + brief(extra));
   }
   try {
-    process_->send(j.dump());
+    process_->send(message);
     reply = process_->receive(pool_->options().step_timeout_s);
   } catch (const ExternalAgentError& e) {
     fail(std::string(e.what()) + " at step " + std::to_string(obs.step));

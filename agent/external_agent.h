@@ -3,7 +3,7 @@
 // External agents: a program started directly (fork/exec, never a shell) that plays the agent
 // over JSON lines on its stdin/stdout, in the versioned protocol of docs/agent-protocol.md.
 //
-//   navbridge -> agent   {"type":"hello","protocol":1,...}      agent -> {"type":"hello",...}
+//   navbridge -> agent   {"type":"hello","protocol":3,...}      agent -> {"type":"hello",...}
 //   navbridge -> agent   {"type":"reset",...}                    (no reply)
 //   navbridge -> agent   {"type":"step",...}                     agent -> {"action":"stop"|K}
 //
@@ -35,7 +35,7 @@
 namespace navbridge::agent {
 
 /// The protocol version navbridge speaks (docs/agent-protocol.md).
-constexpr int kAgentProtocolVersion = 2;
+constexpr int kAgentProtocolVersion = 3;
 /// The oldest protocol still spoken (docs/agent-protocol.md, "Versions").
 constexpr int kOldestAgentProtocolVersion = 1;
 
@@ -50,6 +50,21 @@ struct ExternalAgentOptions {
   double step_timeout_s = 30.0;   ///< the longest wait for one reply.
   double start_timeout_s = 30.0;  ///< the longest wait for the hello reply of a fresh process.
 };
+
+/// What an agent asked for in its hello reply (version 3).
+struct AgentRequests {
+  bool features = false;  ///< per-view and per-candidate features in every step.
+};
+
+/// The `step` message (one JSON line, no newline) for an agent of `protocol` (1 to 3): version 1
+/// and 2 messages are exactly what those versions always were; version 3 adds "off_graph" and,
+/// when `requests.features` and the observation has views, "features" (the 36 x D views as
+/// base64 of little-endian float32, row = view index) and each candidate's "feature".
+/// docs/agent-protocol.md has the layout. A features request without views is a programmer
+/// error here (ExternalAgent refuses it first).
+std::string stepMessage(const Observation& obs, const std::string& episode,
+                        const std::vector<std::string>& history, int protocol,
+                        const AgentRequests& requests);
 
 /// Splits a command line on spaces (runs of spaces count as one). There is no quoting: an
 /// argument cannot contain a space.
@@ -76,8 +91,10 @@ class AgentProcess {
   /// From the hello reply.
   const std::string& agentName() const { return name_; }
   bool wantsReference() const { return wants_reference_; }
-  /// The protocol the agent answered the hello with (1 or 2).
+  /// The protocol the agent answered the hello with (1 to 3).
   int protocol() const { return protocol_; }
+  /// What it asked for in the hello (version 3; nothing for older versions).
+  const AgentRequests& requests() const { return requests_; }
   int pid() const { return pid_; }
 
  private:
@@ -98,6 +115,7 @@ class AgentProcess {
   std::string name_;
   bool wants_reference_ = false;
   int protocol_ = kAgentProtocolVersion;
+  AgentRequests requests_;
 };
 
 /// Idle processes of one command, shared by every ExternalAgent made from it.

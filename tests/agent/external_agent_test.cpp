@@ -13,13 +13,17 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 #include <thread>
 
+#include "agent/directions.h"
+#include "bridge/episode/observations.h"
 #include "bridge/episode/runner.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/run/nav_graph_view.h"
 #include "bridge/world/world.h"
+#include "sim/core/base64.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 #include "tests/common/temp_dir_test.h"
@@ -263,6 +267,154 @@ TEST_F(ExternalAgentTest, AProgramThatCannotStartFailsEveryEpisode) {
     EXPECT_EQ(r.at("end"), "error");
     EXPECT_THAT(r.at("error").get<std::string>(),
                 HasSubstr("cannot start /nonexistent/agent: No such file or directory"));
+  }
+}
+
+Observation observationWithViews(int size) {
+  Observation obs;
+  obs.step = 1;
+  obs.viewpoint_id = "here";
+  obs.heading_rad = 0.5;
+  obs.features_source = "rendered";
+  obs.off_graph = true;
+  obs.views.resize(36);
+  for (int v = 0; v < 36; ++v) {
+    obs.views[static_cast<std::size_t>(v)].view_index = v;
+    for (int d = 0; d < size; ++d)
+      obs.views[static_cast<std::size_t>(v)].feature.push_back(static_cast<float>(v) +
+                                                               0.25f * static_cast<float>(d));
+  }
+  Candidate c;
+  c.viewpoint_id = "there";
+  c.rel_heading_rad = -0.25;
+  c.distance_m = 2.0;
+  c.feature.assign(static_cast<std::size_t>(size), -1.5f);
+  obs.candidates = {c};
+  ActionFeedback last;
+  last.target = "here";
+  last.outcome = "reached";
+  obs.last = last;
+  return obs;
+}
+
+TEST(StepMessage, Version3CarriesTheViewsAndCandidateFeaturesAsLittleEndianFloat32) {
+  const Observation obs = observationWithViews(5);
+  const Json m = parseJson(stepMessage(obs, "ep_0", {"start"}, 3, AgentRequests{true}), "step");
+  EXPECT_EQ(m.at("off_graph"), true);
+  const Json& f = m.at("features");
+  EXPECT_EQ(f.at("source"), "rendered");
+  EXPECT_EQ(f.at("size"), 5);
+  const auto views = float32FromBase64(f.at("views").get<std::string>());
+  ASSERT_TRUE(views.has_value());
+  ASSERT_EQ(views->size(), 36u * 5u);
+  // Row v is view v: row-major (36, size).
+  for (std::size_t v = 0; v < 36; ++v)
+    for (std::size_t d = 0; d < 5; ++d)
+      EXPECT_EQ((*views)[v * 5 + d], obs.views[v].feature[d]) << v << "," << d;
+  const auto cand = float32FromBase64(m.at("candidates")[0].at("feature").get<std::string>());
+  ASSERT_TRUE(cand.has_value());
+  EXPECT_EQ(*cand, obs.candidates[0].feature);
+}
+
+TEST(StepMessage, OlderVersionsAndAgentsThatDidNotAskGetNoFeatures) {
+  const Observation obs = observationWithViews(3);
+  const Json v3 = parseJson(stepMessage(obs, "ep_0", {}, 3, AgentRequests{false}), "v3");
+  EXPECT_FALSE(v3.contains("features"));
+  EXPECT_FALSE(v3.at("candidates")[0].contains("feature"));
+  EXPECT_EQ(v3.at("off_graph"), true);
+  for (int version : {1, 2}) {
+    // Even when asked (only a version-3 hello can ask): exactly the old message.
+    const Json m = parseJson(stepMessage(obs, "ep_0", {}, version, AgentRequests{true}), "old");
+    EXPECT_FALSE(m.contains("features")) << version;
+    EXPECT_FALSE(m.contains("off_graph")) << version;
+    EXPECT_FALSE(m.at("candidates")[0].contains("feature")) << version;
+    EXPECT_EQ(m.contains("last"), version >= 2);
+    std::set<std::string> keys;
+    for (const auto& [k, v] : m.items()) keys.insert(k);
+    std::set<std::string> expected = {"type",    "episode",   "step",       "viewpoint",
+                                      "heading", "elevation", "candidates", "history"};
+    if (version >= 2) expected.insert("last");
+    EXPECT_EQ(keys, expected) << version;
+  }
+}
+
+class ExternalAgentFeatures : public ExternalAgentTest {
+ protected:
+  // Node i's view v, float d: i * 1000 + v + d / 8 (exact in float32).
+  std::shared_ptr<bridge::FeatureLookup> syntheticLookup(int size) {
+    auto lookup = std::make_shared<bridge::FeatureLookup>("synthetic.tsv", size);
+    const bridge::NavGraph& g = worlds_.graphs().scan("house_0001");
+    for (int i = 0; i < g.size(); ++i) {
+      std::vector<float> values;
+      for (int v = 0; v < 36; ++v)
+        for (int d = 0; d < size; ++d)
+          values.push_back(static_cast<float>(i * 1000 + v) + static_cast<float>(d) / 8.0f);
+      lookup->add("house_0001", g.viewpointId(i), std::move(values));
+    }
+    return lookup;
+  }
+  bridge::EvalSummary runWith(const std::string& agent, const std::string& name,
+                              std::shared_ptr<const bridge::FeatureLookup> lookup) {
+    bridge::EvalOptions o;
+    o.bridge.mode = bridge::BridgeMode::kTeleport;
+    o.bridge.lookup = std::move(lookup);
+    o.agent = agent;
+    o.max_episodes = 3;
+    o.threads = 1;
+    return bridge::runEvaluation(worlds_, episodes_, o, path(name));
+  }
+};
+
+TEST_F(ExternalAgentFeatures, AVersion3AgentGetsTheLocalisedNodesRowsFromTheFeatureFile) {
+  const int size = 6;
+  const auto lookup = syntheticLookup(size);
+  const std::string log = path("v3.jsonl");
+  const auto s =
+      runWith("cmd:python3 " + kMisbehaving + " log " + log + " 3 features", "run", lookup);
+  EXPECT_EQ(s.episodes, 3);
+  EXPECT_EQ(s.outcomes.count("episode-error"), 0u);
+  const auto messages = parseJsonLines(readFileText(log), log);
+  ASSERT_GT(messages.size(), 3u);
+  for (const Json& m : messages) {
+    const Json& f = m.at("features");
+    EXPECT_EQ(f.at("source"), "lookup");
+    EXPECT_EQ(f.at("size"), size);
+    EXPECT_EQ(m.at("off_graph"), false);
+    const float* rows = lookup->find("house_0001", m.at("viewpoint").get<std::string>());
+    ASSERT_NE(rows, nullptr);
+    const auto views = float32FromBase64(f.at("views").get<std::string>());
+    ASSERT_TRUE(views.has_value());
+    EXPECT_EQ(*views, std::vector<float>(rows, rows + 36 * size)) << m.dump();
+    // A candidate's feature is the row of the view closest to its direction.
+    const double heading = m.at("heading").get<double>();
+    for (const Json& c : m.at("candidates")) {
+      const int bin =
+          directionBin(heading + c.at("heading").get<double>(), c.at("elevation").get<double>());
+      const auto feature = float32FromBase64(c.at("feature").get<std::string>());
+      ASSERT_TRUE(feature.has_value());
+      EXPECT_EQ(*feature, std::vector<float>(rows + bin * size, rows + (bin + 1) * size));
+    }
+  }
+}
+
+TEST_F(ExternalAgentFeatures, AVersion2AgentGetsExactlyWhatItGotWithoutFeatures) {
+  const std::string with = path("with.jsonl");
+  const std::string without = path("without.jsonl");
+  runWith("cmd:python3 " + kMisbehaving + " log " + with + " 2", "with", syntheticLookup(4));
+  runWith("cmd:python3 " + kMisbehaving + " log " + without + " 2", "without", nullptr);
+  EXPECT_EQ(readFileText(with), readFileText(without));
+  EXPECT_THAT(readFileText(with), ::testing::Not(HasSubstr("features")));
+}
+
+TEST_F(ExternalAgentFeatures, AnAgentAskingForFeaturesInARunWithoutThemFailsItsEpisodes) {
+  const auto s = runWith("cmd:python3 " + kMisbehaving + " log " + path("x.jsonl") + " 3 features",
+                         "run", nullptr);
+  EXPECT_EQ(s.episodes, 3);
+  EXPECT_EQ(s.outcomes.at("episode-error"), 3);
+  for (const auto& [id, r] : records(path("run"))) {
+    EXPECT_THAT(r.at("error").get<std::string>(),
+                HasSubstr("asked for features in its hello, but this run has none "
+                          "(--observations none)"));
   }
 }
 

@@ -7,8 +7,10 @@ misbehaves at its first step as MODE says:
         MODE: crash | hang | garbage | badindex | badutf8 | longutf8 | extra | wrongstep | ok
     misbehaving_agent.py fork PIDFILE    plays the oracle, after forking a helper that sleeps
                                          for an hour; appends the helper's pid to PIDFILE
-    misbehaving_agent.py log FILE [V]    plays the oracle speaking protocol V (default 2) and
-                                         appends every step message to FILE, one JSON per line
+    misbehaving_agent.py log FILE [V] [features]
+                                         plays the oracle speaking protocol V (default 2) and
+                                         appends every step message to FILE, one JSON per line;
+                                         with `features` (V >= 3) its hello asks for features
 """
 import json
 import os
@@ -23,6 +25,7 @@ protocol = 1
 if mode == "log":
     log = open(sys.argv[2], "a")
     protocol = int(sys.argv[3]) if len(sys.argv) > 3 else 2
+    wants_features = len(sys.argv) > 4 and sys.argv[4] == "features"
     bad = set()
 if mode == "fork":
     helper = subprocess.Popen(["sleep", "3600"], stdin=subprocess.DEVNULL,
@@ -35,6 +38,8 @@ for line in sys.stdin:
     msg = json.loads(line)
     if msg["type"] == "hello":
         out = {"type": "hello", "protocol": protocol, "name": "misbehaving", "reference": True}
+        if log and wants_features:
+            out["features"] = True
     elif msg["type"] == "reset":
         reference = msg.get("reference", [])
         episode = msg["episode"]
