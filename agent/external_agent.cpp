@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/types.h>
+#include <sys/uio.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -205,11 +206,18 @@ void AgentProcess::fail(const std::string& what) {
 }
 
 void AgentProcess::send(const std::string& line) {
-  std::string data = line;
-  data += '\n';
+  // The line, then its newline, without copying the line (a step with features is large).
+  const std::size_t total = line.size() + 1;
   std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::write(in_fd_, data.data() + done, data.size() - done);
+  while (done < total) {
+    iovec parts[2];
+    int count = 0;
+    if (done < line.size()) {
+      parts[count++] = {const_cast<char*>(line.data() + done), line.size() - done};
+    }
+    static char newline = '\n';
+    parts[count++] = {&newline, 1};
+    const ssize_t n = ::writev(in_fd_, parts, count);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) fail(exitDescription() + " (writing to it failed: " + std::strerror(errno) + ")");
     done += static_cast<std::size_t>(n);
@@ -334,29 +342,18 @@ void ExternalAgent::reset(const EpisodeStart& start) {
   }
 }
 
-std::string stepMessage(const Observation& obs, const std::string& episode,
-                        const std::vector<std::string>& history, int protocol,
-                        const AgentRequests& requests) {
-  const bool features = protocol >= 3 && requests.features;
-  NAVBRIDGE_CHECK(!features || obs.views.size() == 36, "features asked for without views");
-  std::size_t size = 0;
-  if (features) {
-    size = obs.views.front().feature.size();
-    for (const View& v : obs.views) {
-      NAVBRIDGE_CHECK(v.feature.size() == size, "views of different feature sizes");
-    }
-  }
+namespace {
+
+// The step message's fields but the features, as one JSON object: byte for byte the message of
+// versions 1 and 2.
+Json stepFields(const Observation& obs, const std::string& episode,
+                const std::vector<std::string>& history, int protocol) {
   Json cands = Json::array();
   for (const auto& c : obs.candidates) {
-    Json cj = {{"viewpoint", c.viewpoint_id},
-               {"heading", c.rel_heading_rad},
-               {"elevation", c.rel_elevation_rad},
-               {"distance", c.distance_m}};
-    if (features) {
-      NAVBRIDGE_CHECK(c.feature.size() == size, "a candidate feature of another size");
-      cj["feature"] = float32Base64(c.feature.data(), c.feature.size());
-    }
-    cands.push_back(std::move(cj));
+    cands.push_back({{"viewpoint", c.viewpoint_id},
+                     {"heading", c.rel_heading_rad},
+                     {"elevation", c.rel_elevation_rad},
+                     {"distance", c.distance_m}});
   }
   Json j = {{"type", "step"},
             {"episode", episode},
@@ -373,19 +370,65 @@ std::string stepMessage(const Observation& obs, const std::string& episode,
                  {"contacts", f.contacts}, {"pose", {f.x_m, f.y_m, f.z_m, f.heading_rad}}};
   }
   if (protocol >= 3) j["off_graph"] = obs.off_graph;
-  if (features) {
-    // One base64 string of the 36 rows back to back: one allocation, one decode on the other
-    // side (numpy.frombuffer(..., "<f4").reshape(36, size)).
-    std::vector<float> rows(36 * size);
-    for (std::size_t v = 0; v < 36; ++v) {
-      std::copy(obs.views[v].feature.begin(), obs.views[v].feature.end(),
-                rows.begin() + static_cast<std::ptrdiff_t>(v * size));
-    }
-    j["features"] = {{"source", obs.features_source},
-                     {"size", size},
-                     {"views", float32Base64(rows.data(), rows.size())}};
+  return j;
+}
+
+}  // namespace
+
+void stepMessage(const Observation& obs, const std::string& episode,
+                 const std::vector<std::string>& history, int protocol,
+                 const AgentRequests& requests, std::string& out) {
+  const bool features = protocol >= 3 && requests.features;
+  Json j = stepFields(obs, episode, history, protocol);
+  out.clear();
+  if (!features) {
+    out = j.dump();
+    return;
   }
-  return j.dump();
+  NAVBRIDGE_CHECK(obs.views.size() == 36, "features asked for without views");
+  const std::size_t size = obs.views.front().feature.size();
+  for (const View& v : obs.views) {
+    NAVBRIDGE_CHECK(v.feature.size() == size, "views of different feature sizes");
+  }
+  // The base64 texts are written straight into `out` rather than handed to the JSON library,
+  // whose dump validates and escapes every byte (several ms a step for 36 x 2048 floats;
+  // docs/benchmarks.md): base64 needs no escaping. The candidates are dumped one by one, each
+  // with its "feature" added before its closing brace.
+  Json cands = std::move(j["candidates"]);
+  j.erase("candidates");
+  out += "{\"candidates\":[";
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    const Candidate& c = obs.candidates[k];
+    NAVBRIDGE_CHECK(c.feature.size() == size, "a candidate feature of another size");
+    std::string cj = cands[k].dump();
+    cj.pop_back();  // its '}'
+    if (k > 0) out += ',';
+    out += cj;
+    out += ",\"feature\":\"";
+    Float32Base64Writer w(out);
+    w.add(c.feature.data(), c.feature.size());
+    w.finish();
+    out += "\"}";
+  }
+  out += "],";
+  // The 36 rows back to back as one base64 text: one decode on the other side
+  // (numpy.frombuffer(..., "<f4").reshape(36, size)).
+  out += "\"features\":{\"size\":" + std::to_string(size) +
+         ",\"source\":" + Json(obs.features_source).dump() + ",\"views\":\"";
+  Float32Base64Writer w(out);
+  for (const View& v : obs.views) w.add(v.feature.data(), v.feature.size());
+  w.finish();
+  out += "\"},";
+  const std::string rest = j.dump();  // "{...}": the other fields, never empty
+  out.append(rest, 1, std::string::npos);
+}
+
+std::string stepMessage(const Observation& obs, const std::string& episode,
+                        const std::vector<std::string>& history, int protocol,
+                        const AgentRequests& requests) {
+  std::string out;
+  stepMessage(obs, episode, history, protocol, requests, out);
+  return out;
 }
 
 Action ExternalAgent::act(const Observation& obs) {
@@ -395,8 +438,11 @@ Action ExternalAgent::act(const Observation& obs) {
          " asked for features in its hello, but this run has none (--observations none): run "
          "it with --observations rendered or --observations lookup --feature-file PATH");
   }
-  const std::string message =
-      stepMessage(obs, episode_, history_, process_->protocol(), process_->requests());
+  // One buffer a worker thread (an ExternalAgent is used by one), kept across steps: a message
+  // with features is tens to hundreds of kB, and a fresh one each step costs more in page
+  // faults than its encoding (bench/agent_protocol_bench.cpp).
+  static thread_local std::string message;
+  stepMessage(obs, episode_, history_, process_->protocol(), process_->requests(), message);
   std::string reply;
   const std::string extra = process_->unaskedOutput();
   if (!extra.empty()) {

@@ -65,6 +65,10 @@ struct AgentRequests {
 std::string stepMessage(const Observation& obs, const std::string& episode,
                         const std::vector<std::string>& history, int protocol,
                         const AgentRequests& requests);
+/// The same into `out` (replaced), reusing its storage.
+void stepMessage(const Observation& obs, const std::string& episode,
+                 const std::vector<std::string>& history, int protocol,
+                 const AgentRequests& requests, std::string& out);
 
 /// Splits a command line on spaces (runs of spaces count as one). There is no quoting: an
 /// argument cannot contain a space.

@@ -84,14 +84,16 @@ std::optional<std::vector<float>> floatsFromLittleEndian(const std::vector<std::
   return out;
 }
 
-std::string float32Base64(const float* values, std::size_t count) {
+void Float32Base64Writer::add(const float* values, std::size_t count) {
   static_assert(sizeof(float) == 4, "float32");
-  // Straight from the floats' little-endian bytes, three bytes at a time, without an
-  // intermediate byte buffer (the agent protocol sends 36 x D of these a step).
-  std::string out((count * 4 + 2) / 3 * 4, '=');
-  char* o = out.data();
-  std::uint32_t acc = 0;
-  int held = 0;
+  // Every three bytes held make four characters: room for all of them at once, then written
+  // through a pointer.
+  const std::size_t chars = (static_cast<std::size_t>(held_) + 4 * count) / 3 * 4;
+  const std::size_t at = out_.size();
+  out_.resize(at + chars);
+  char* o = out_.data() + at;
+  std::uint32_t acc = acc_;
+  int held = held_;
   for (std::size_t i = 0; i < count; ++i) {
     std::uint32_t u = 0;
     std::memcpy(&u, &values[i], 4);
@@ -107,12 +109,26 @@ std::string float32Base64(const float* values, std::size_t count) {
       }
     }
   }
-  if (held > 0) {  // 1 or 2 bytes left: "xx==" or "xxx=" (the string is '='-filled)
-    acc <<= 8 * (3 - held);
-    *o++ = kAlphabet[(acc >> 18) & 63];
-    *o++ = kAlphabet[(acc >> 12) & 63];
-    if (held == 2) *o++ = kAlphabet[(acc >> 6) & 63];
-  }
+  acc_ = acc;
+  held_ = held;
+}
+
+void Float32Base64Writer::finish() {
+  if (held_ == 0) return;
+  const std::uint32_t acc = acc_ << (8 * (3 - held_));  // 1 or 2 bytes: "xx==" or "xxx="
+  out_ += kAlphabet[(acc >> 18) & 63];
+  out_ += kAlphabet[(acc >> 12) & 63];
+  out_ += held_ == 2 ? kAlphabet[(acc >> 6) & 63] : '=';
+  out_ += '=';
+  acc_ = 0;
+  held_ = 0;
+}
+
+std::string float32Base64(const float* values, std::size_t count) {
+  std::string out;
+  Float32Base64Writer w(out);
+  w.add(values, count);
+  w.finish();
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -38,6 +39,21 @@ TEST(Float32Base64, IsTheBase64OfTheLittleEndianBytesForEveryLength) {
     ASSERT_TRUE(back.has_value()) << n;
     EXPECT_EQ(*back, values) << n;
     values.push_back(static_cast<float>(n) * -0.375f + 1e-7f * static_cast<float>(n * n));
+  }
+}
+
+TEST(Float32Base64Writer, PiecesGiveTheTextOfTheWholeArray) {
+  std::vector<float> all;
+  for (int i = 0; i < 11; ++i) all.push_back(0.5f * static_cast<float>(i) - 2.0f);
+  const std::string whole = float32Base64(all.data(), all.size());
+  // Every split into pieces of 1, 2, 3, 5 floats carries the held bytes across pieces.
+  for (std::size_t piece : {1u, 2u, 3u, 5u}) {
+    std::string out = "prefix:";
+    Float32Base64Writer w(out);
+    for (std::size_t i = 0; i < all.size(); i += piece)
+      w.add(all.data() + i, std::min(piece, all.size() - i));
+    w.finish();
+    EXPECT_EQ(out, "prefix:" + whole) << piece;
   }
 }
 
