@@ -12,6 +12,9 @@
 #include <vector>
 
 #include "agent/dagger_expert.h"
+#include "agent/directions.h"
+#include "agent/marval_loader.h"
+#include "bridge/episode/observations.h"
 #include "bridge/episode/session.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/metrics/metrics.h"
@@ -22,6 +25,8 @@
 #include "python/common.h"
 #include "python/world_dirs.h"
 #include "python/worlds.h"
+#include "sim/core/angles.h"
+#include "sim/core/base64.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 
@@ -74,12 +79,21 @@ struct Graph {
   }
 };
 
+// Floats as the bytes of little-endian float32 (numpy.frombuffer(b, "<f4") reads them).
+py::bytes float32Bytes(const float* values, std::size_t count) {
+  const std::vector<float> v(values, values + count);
+  const std::vector<std::uint8_t> bytes = float32LittleEndian(v);
+  return py::bytes(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+}
+
 py::dict observationDict(const agent::Observation& o) {
   py::dict d;
   d["step"] = o.step;
   d["viewpoint"] = o.viewpoint_id;
   d["heading"] = o.heading_rad;
   d["elevation"] = o.elevation_rad;
+  d["off_graph"] = o.off_graph;
+  const bool features = o.views.size() == 36;
   py::list cands;
   for (const auto& c : o.candidates) {
     py::dict cd;
@@ -87,9 +101,25 @@ py::dict observationDict(const agent::Observation& o) {
     cd["heading"] = c.rel_heading_rad;
     cd["elevation"] = c.rel_elevation_rad;
     cd["distance"] = c.distance_m;
+    if (features) cd["feature"] = float32Bytes(c.feature.data(), c.feature.size());
     cands.append(cd);
   }
   d["candidates"] = cands;
+  // The 36 views' features, row v = view index v, as the cmd: protocol's "features" (version 3)
+  // with bytes for its base64; None without observations.
+  if (features) {
+    const std::size_t size = o.views.front().feature.size();
+    std::vector<float> rows;
+    rows.reserve(36 * size);
+    for (const auto& v : o.views) rows.insert(rows.end(), v.feature.begin(), v.feature.end());
+    py::dict f;
+    f["source"] = o.features_source;
+    f["size"] = size;
+    f["views"] = float32Bytes(rows.data(), rows.size());
+    d["features"] = f;
+  } else {
+    d["features"] = py::none();
+  }
   // The last action's outcome (None at step 0), as the cmd: protocol's "last" (version 2).
   if (o.last) {
     py::dict last;
@@ -121,10 +151,30 @@ py::dict actionDict(const bridge::ActionRecord& r) {
   return d;
 }
 
+// A path argument that may be None (empty) or a str / os.PathLike.
+std::string optionalPath(const py::object& p) {
+  return p.is_none() ? std::string() : py::str(p).cast<std::string>();
+}
+
+// The settings of `navbridge eval` for worlds loaded in Python.
+bridge::EvalSettings worldSettings(const Worlds& w) {
+  bridge::EvalSettings settings;
+  settings.worlds = worldDirsOf(w.path);
+  if (settings.worlds.empty()) {
+    settings.connectivity = w.path;
+    settings.scenes = w.scenes;
+  }
+  settings.mode = bridge::bridgeModeName(w.mode);
+  settings.robot = w.robot;
+  return settings;
+}
+
 /// The bridge step by step on one scan.
 class Session {
  public:
-  Session(const Worlds& worlds, const std::string& scan, int max_actions, double localise_radius_m)
+  Session(const Worlds& worlds, const std::string& scan, int max_actions, double localise_radius_m,
+          const std::string& observations, const std::string& features,
+          const py::object& render_config, const py::object& feature_file, const std::string& agent)
       : worlds_(worlds.worlds) {
     if (max_actions < 1 || max_actions > 10000) {
       throw InputError(
@@ -140,6 +190,24 @@ class Session {
     cfg.mode = worlds.mode;
     cfg.max_actions = max_actions;
     cfg.localise_radius_m = localise_radius_m;
+    // Observations as eval gives them (bridge/run/eval_setup.h): the same options, checks and
+    // messages; `agent` (an --agent spec, optional) decides what eval would for it (a marval:
+    // checkpoint's trained views and candidate origin).
+    bridge::EvalSettings settings = worldSettings(worlds);
+    settings.agent = agent.empty() ? "oracle" : agent;
+    settings.observations = observations;
+    settings.features = features;
+    settings.render_config = optionalPath(render_config);
+    settings.feature_file = optionalPath(feature_file);
+    settings.max_actions = max_actions;
+    sim::BodySpec body;
+    const bridge::EvalOptions eo = bridge::evalOptions(settings, body);
+    cfg.candidates = eo.bridge.candidates;
+    bridge::Episode here;
+    here.scan = scan;
+    worlds_->graphs().scan(scan);  // InputError for an unknown scan, before anything renders
+    cfg.rendering = bridge::observationRendering(settings, {here}, body);
+    cfg.lookup = bridge::observationLookup(settings, {here}, worlds_->graphs());
     session_ = std::make_unique<bridge::EmbodiedSession>(worlds_->world(scan), cfg);
   }
   py::dict reset(const bridge::Episode& e, std::uint64_t seed) {
@@ -194,11 +262,6 @@ struct Expert {
   agent::DaggerExpert expert;
 };
 
-// A path argument that may be None (empty) or a str / os.PathLike.
-std::string optionalPath(const py::object& p) {
-  return p.is_none() ? std::string() : py::str(p).cast<std::string>();
-}
-
 // The settings of `navbridge eval` (bridge/run/eval_setup.h), so that run_eval takes every
 // option the command line does, with the same checks and messages.
 py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes,
@@ -206,16 +269,13 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                    int max_episodes, int max_actions, bool resume, const py::object& planner,
                    const py::object& controller, const py::object& noise, int threads,
                    const std::string& shard, bool render, const py::object& render_config,
-                   const std::string& features, bool allow_errors) {
-  bridge::EvalSettings settings;
-  settings.worlds = worldDirsOf(w.path);
-  if (settings.worlds.empty()) {
-    settings.connectivity = w.path;
-    settings.scenes = w.scenes;
-  }
+                   const std::string& features, bool allow_errors, const std::string& observations,
+                   const py::object& feature_file, const std::string& candidates) {
+  bridge::EvalSettings settings = worldSettings(w);
+  settings.candidates = candidates;
   settings.agent = agent;
-  settings.mode = bridge::bridgeModeName(w.mode);
-  settings.robot = w.robot;
+  settings.observations = observations;
+  settings.feature_file = optionalPath(feature_file);
   settings.planner = optionalPath(planner);
   settings.controller = optionalPath(controller);
   settings.noise = optionalPath(noise);
@@ -232,6 +292,7 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
   bridge::EvalOptions o = bridge::evalOptions(settings, body);
   o.resume = resume;
   o.bridge.rendering = bridge::observationRendering(settings, episodes, body);
+  o.bridge.lookup = bridge::observationLookup(settings, episodes, w.worlds->graphs());
   bridge::EvalSummary s;
   {
     py::gil_scoped_release release;
@@ -242,6 +303,128 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
     throw std::runtime_error(bridge::erroredText(s, allow_errors));
   return pyJson(bridge::evalSummaryJson(s, o));
 }
+
+// Floats from bytes (little-endian float32) or str (their base64, as the cmd: protocol sends
+// them); ValueError naming `field` otherwise.
+std::vector<float> floatsOf(const py::handle& value, const std::string& field) {
+  std::optional<std::vector<float>> out;
+  if (py::isinstance<py::bytes>(value)) {
+    const std::string raw = value.cast<std::string>();
+    out = floatsFromLittleEndian(std::vector<std::uint8_t>(raw.begin(), raw.end()));
+  } else if (py::isinstance<py::str>(value)) {
+    out = float32FromBase64(value.cast<std::string>());
+  } else {
+    throw InputError("MarvalPolicy.act", field,
+                     "expected bytes of little-endian float32 or their base64 (str)");
+  }
+  if (!out) throw InputError("MarvalPolicy.act", field, "not whole float32 values (or not base64)");
+  return *out;
+}
+
+template <typename T>
+T itemOf(const py::dict& d, const char* key, const std::string& where) {
+  if (!d.contains(key)) throw InputError("MarvalPolicy", where + "." + key, "missing");
+  try {
+    return d[key].cast<T>();
+  } catch (const py::cast_error&) {
+    throw InputError("MarvalPolicy", where + "." + key, "has the wrong type");
+  }
+}
+
+/// The MARVAL policy of a checkpoint acting on observation dicts (Session's, or the cmd:
+/// protocol's step messages): the built-in marval: agent, fed only what an external agent is
+/// sent. libtorch is loaded on the first MarvalPolicy, not at import.
+class MarvalPolicy {
+ public:
+  explicit MarvalPolicy(const std::string& checkpoint) {
+    const auto& lib = agent::marval::marvalLibrary();
+    policy_ = lib.load_policy(checkpoint);
+    // As the marval: agent of eval: one thread each, which also makes its logits the same.
+    lib.set_compute_threads(1, 1);
+    agent_ = lib.make_agent(policy_);
+    spec_ = "marval:" + checkpoint;
+  }
+  void reset(const py::dict& start) {
+    agent::EpisodeStart e;
+    e.instr_id = start.contains("episode") ? py::str(start["episode"]).cast<std::string>() : "";
+    e.scan_id = start.contains("scan") ? py::str(start["scan"]).cast<std::string>() : "";
+    e.instruction = itemOf<std::string>(start, "instruction", "reset");
+    e.start_viewpoint_id =
+        start.contains("start") ? py::str(start["start"]).cast<std::string>() : "";
+    e.heading_rad = start.contains("heading") ? start["heading"].cast<double>() : 0.0;
+    e.seed = start.contains("seed") ? start["seed"].cast<std::uint64_t>() : 0;
+    agent_->reset(e);
+    started_ = true;
+  }
+  py::object act(const py::dict& d) {
+    if (!started_) throw InputError("MarvalPolicy.act", "", "call reset() first");
+    agent::Observation obs;
+    obs.step = itemOf<int>(d, "step", "observation");
+    obs.viewpoint_id = itemOf<std::string>(d, "viewpoint", "observation");
+    obs.heading_rad = itemOf<double>(d, "heading", "observation");
+    obs.elevation_rad = itemOf<double>(d, "elevation", "observation");
+    if (!d.contains("features") || d["features"].is_none()) {
+      throw InputError("MarvalPolicy.act", "features",
+                       "missing: the observation has no features (observations \"none\"; a "
+                       "cmd: agent asks with \"features\": true in its hello)");
+    }
+    const py::dict f = d["features"].cast<py::dict>();
+    const int size = itemOf<int>(f, "size", "features");
+    const std::vector<float> rows = floatsOf(f["views"], "features.views");
+    if (size <= 0 || rows.size() != static_cast<std::size_t>(36 * size)) {
+      throw InputError("MarvalPolicy.act", "features.views",
+                       fmt::format("has {} floats, expected 36 x {}", rows.size(), size));
+    }
+    obs.views.resize(36);
+    for (int k = 0; k < 36; ++k) {
+      agent::View& v = obs.views[static_cast<std::size_t>(k)];
+      bridge::setViewDirection(k, obs.heading_rad, obs.elevation_rad, v);
+      v.feature.assign(rows.begin() + k * size, rows.begin() + (k + 1) * size);
+    }
+    // The candidates' absolute directions and bins as the bridge computes them
+    // (bridge::observeCandidates), from what the message gives.
+    for (const auto& item : itemOf<py::list>(d, "candidates", "observation")) {
+      const py::dict cd = item.cast<py::dict>();
+      agent::Candidate c;
+      c.viewpoint_id = itemOf<std::string>(cd, "viewpoint", "candidate");
+      c.rel_heading_rad = itemOf<double>(cd, "heading", "candidate");
+      c.rel_elevation_rad = itemOf<double>(cd, "elevation", "candidate");
+      c.distance_m = itemOf<double>(cd, "distance", "candidate");
+      c.heading_rad = wrapTwoPi(obs.heading_rad + c.rel_heading_rad);
+      c.elevation_rad = c.rel_elevation_rad + obs.elevation_rad;
+      c.direction_bin = agent::directionBin(c.heading_rad, c.elevation_rad);
+      c.rel_direction_bin = agent::directionBin(c.rel_heading_rad, c.rel_elevation_rad);
+      if (!cd.contains("feature"))
+        throw InputError("MarvalPolicy.act", "candidate.feature", "missing");
+      c.feature = floatsOf(cd["feature"], "candidate.feature");
+      obs.candidates.push_back(std::move(c));
+    }
+    agent::Action a;
+    {
+      py::gil_scoped_release release;
+      a = agent_->act(obs);
+    }
+    return a.stop ? py::object(py::str("stop")) : py::object(py::int_(a.candidate));
+  }
+  const std::string& spec() const { return spec_; }
+  py::dict views() const {
+    const auto& fs = agent::marval::marvalLibrary().policy_features(*policy_);
+    py::dict d;
+    d["extractor"] = fs.extractor;
+    d["width"] = fs.width;
+    d["height"] = fs.height;
+    d["vfov_deg"] = fs.vfov_deg;
+    d["camera_height_m"] = fs.camera_height_m;
+    d["candidates"] = fs.candidates;
+    return d;
+  }
+
+ private:
+  std::shared_ptr<const agent::marval::Policy> policy_;
+  std::unique_ptr<agent::Agent> agent_;
+  std::string spec_;
+  bool started_ = false;
+};
 
 }  // namespace
 }  // namespace navbridge::python
@@ -375,8 +558,15 @@ PYBIND11_MODULE(navbridge, m) {
       });
 
   py::class_<Session>(m, "Session")
-      .def(py::init<const Worlds&, const std::string&, int, double>(), py::arg("worlds"),
-           py::arg("scan"), py::arg("max_actions") = 30, py::arg("localise_radius_m") = 1.0)
+      .def(py::init<const Worlds&, const std::string&, int, double, const std::string&,
+                    const std::string&, const py::object&, const py::object&, const std::string&>(),
+           py::arg("worlds"), py::arg("scan"), py::arg("max_actions") = 30,
+           py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
+           py::arg("features") = "", py::arg("render_config") = py::none(),
+           py::arg("feature_file") = py::none(), py::arg("agent") = "",
+           "The bridge step by step. observations: none, rendered or lookup (eval's\n"
+           "--observations; features, render_config, feature_file as eval's); agent: an --agent\n"
+           "spec whose needs decide the defaults as in eval (marval:CKPT: its trained views).")
       .def("reset", &Session::reset, py::arg("episode"), py::arg("seed") = 1,
            "Starts an episode; returns the first observation (a dict).")
       .def("step", &Session::step, py::arg("action"),
@@ -392,12 +582,26 @@ PYBIND11_MODULE(navbridge, m) {
         py::arg("max_actions") = 30, py::arg("resume") = false, py::arg("planner") = py::none(),
         py::arg("controller") = py::none(), py::arg("noise") = py::none(), py::arg("threads") = 0,
         py::arg("shard") = "", py::arg("render") = false, py::arg("render_config") = py::none(),
-        py::arg("features") = "", py::arg("allow_errors") = false,
+        py::arg("features") = "", py::arg("allow_errors") = false, py::arg("observations") = "",
+        py::arg("feature_file") = py::none(), py::arg("candidates") = "",
         "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
         "Raises RuntimeError (after writing both) when an episode errored, unless allow_errors.\n"
         "The worlds give the mode and robot; the other settings are eval's options of the same\n"
-        "names (planner, controller, noise: settings files; shard 'i/K'; render, render_config,\n"
-        "features: rendered observations). docs/python.md.");
+        "names (planner, controller, noise: settings files; shard 'i/K'; observations, render,\n"
+        "render_config, features, feature_file: what agents see; candidates: where they are\n"
+        "measured from). docs/python.md.");
+
+  py::class_<MarvalPolicy>(m, "MarvalPolicy")
+      .def(py::init<const std::string&>(), py::arg("checkpoint"),
+           "A MARVAL checkpoint (navbridge train) acting on observation dicts; loads libtorch.")
+      .def("reset", &MarvalPolicy::reset, py::arg("start"),
+           "Starts an episode: a dict with 'instruction' (the cmd: protocol's reset message).")
+      .def("act", &MarvalPolicy::act, py::arg("observation"),
+           "A Session observation dict or a cmd: step message with features; returns a\n"
+           "candidate index or 'stop'.")
+      .def_property_readonly("agent", &MarvalPolicy::spec, "The --agent spec of the checkpoint.")
+      .def_property_readonly("views", &MarvalPolicy::views,
+                             "How the checkpoint's training views were rendered.");
   m.def(
       "read_results",
       [](const std::string& run_dir) {
