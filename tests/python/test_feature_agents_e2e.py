@@ -4,7 +4,10 @@ three ways takes the same actions on the same episodes:
   1. built in: `--agent marval:CHECKPOINT` (eval renders the views it was trained on);
   2. a cmd: program (docs/examples/marval_agent.py, protocol version 3): its hello asks for
      features, and it acts on the base64 float32 of the step messages alone;
-  3. a Python loop on navbridge.Session, acting on the observation dicts' feature bytes.
+  3. a Python loop on navbridge.Session, acting on the observation dicts' feature bytes;
+
+and, with features looked up in a feature file (`--observations lookup`), built in and as the
+cmd: program.
 
 The cmd: run is given the checkpoint's observations explicitly (rendered, semantic features,
 configs/render/marval_tiny.yaml, body-camera candidates): a cmd: agent gets nothing implied.
@@ -13,6 +16,7 @@ configs/render/marval_tiny.yaml, body-camera candidates): a cmd: agent gets noth
 """
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 
@@ -70,6 +74,25 @@ def main():
                 session.step(policy.act(session.observation))
             r = session.record()
             assert (r["discrete_path"], r["end"]) == want[e.instr_id], (e.instr_id, r, want)
+
+        # Looked up by the localised node (Sim2Sim): a feature file of the checkpoint's
+        # extractor and views, the same paths built in and as a cmd: program.
+        feature_file = os.path.join(out, "features.tsv")
+        r = subprocess.run([os.path.join(L.BINARY, "bin", "navbridge"), "features", "--world",
+                            world, "--extractor", views["extractor"], "--render-config",
+                            os.path.join(L.SOURCE, "configs", "render", "marval_tiny.yaml"),
+                            "--format", "tsv", "--quiet", "--out", feature_file],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout + r.stderr
+        navbridge.run_eval(worlds, episodes, agent="marval:" + ckpt,
+                           out=os.path.join(out, "builtin-lookup"), threads=1,
+                           observations="lookup", feature_file=feature_file)
+        navbridge.run_eval(worlds, episodes, agent=agent, out=os.path.join(out, "cmd-lookup"),
+                           threads=1, observations="lookup", feature_file=feature_file,
+                           candidates=views["candidates"])
+        lookup_paths = paths(os.path.join(out, "builtin-lookup"))
+        assert paths(os.path.join(out, "cmd-lookup")) == lookup_paths, "lookup paths differ"
+        assert sum(len(p) - 1 for p, _ in lookup_paths.values()) > EPISODES, lookup_paths
 
         # What cannot be honoured is refused, naming the option.
         for bad, message in ((dict(observations="lookup"), "--feature-file"),
