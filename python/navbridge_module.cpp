@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -353,6 +354,7 @@ class MarvalPolicy {
         start.contains("start") ? py::str(start["start"]).cast<std::string>() : "";
     e.heading_rad = start.contains("heading") ? start["heading"].cast<double>() : 0.0;
     e.seed = start.contains("seed") ? start["seed"].cast<std::uint64_t>() : 0;
+    std::lock_guard<std::mutex> lock(mutex_);
     agent_->reset(e);
     started_ = true;
   }
@@ -401,7 +403,10 @@ class MarvalPolicy {
     }
     agent::Action a;
     {
+      // The model runs without the GIL; the agent's state (its history) is one episode's, so
+      // calls from several Python threads on one policy take turns.
       py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
       a = agent_->act(obs);
     }
     return a.stop ? py::object(py::str("stop")) : py::object(py::int_(a.candidate));
@@ -423,6 +428,7 @@ class MarvalPolicy {
   std::shared_ptr<const agent::marval::Policy> policy_;
   std::unique_ptr<agent::Agent> agent_;
   std::string spec_;
+  std::mutex mutex_;  // reset and act of one policy, one at a time
   bool started_ = false;
 };
 
