@@ -240,6 +240,14 @@ ViewObserver::ViewObserver(const sim::Scene& scene, const ObservationConfig& con
   extractor_->bindScene(scene);
 }
 
+ViewObserver::ViewObserver(std::shared_ptr<const sim::RenderScene> gl_scene,
+                           const sim::Scene& scene, const ObservationConfig& config)
+    : config_(config),
+      renderer_(std::make_unique<sim::Renderer>(std::move(gl_scene), config.render)),
+      extractor_(makeFeatureExtractor(config.features)) {
+  extractor_->bindScene(scene);
+}
+
 ViewObserver::~ViewObserver() = default;
 
 void ViewObserver::observe(const Eigen::Vector3d& p_WC, agent::Observation& obs) {
@@ -275,10 +283,19 @@ void ObservationRendering::addScene(const std::string& scan,
   scenes_[scan] = std::move(scene);
 }
 
-std::unique_ptr<ViewObserver> ObservationRendering::makeObserver(const std::string& scan) const {
+std::shared_ptr<const sim::RenderScene> ObservationRendering::renderScene(
+    const std::string& scan) const {
   auto it = scenes_.find(scan);
   if (it == scenes_.end()) throw InputError("--render", "", "no scene to render for scan " + scan);
-  return std::make_unique<ViewObserver>(*it->second, config_);
+  const std::lock_guard<std::mutex> lock(gl_mutex_);
+  std::shared_ptr<const sim::RenderScene>& gl = gl_scenes_[scan];
+  if (!gl) gl = std::make_shared<const sim::RenderScene>(*it->second, config_.render.textures);
+  return gl;
+}
+
+std::unique_ptr<ViewObserver> ObservationRendering::makeObserver(const std::string& scan) const {
+  std::shared_ptr<const sim::RenderScene> gl = renderScene(scan);
+  return std::make_unique<ViewObserver>(std::move(gl), *scenes_.at(scan), config_);
 }
 
 const char* observationSourceName(ObservationSource source) {

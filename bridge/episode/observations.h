@@ -5,13 +5,15 @@
 // agent::Observation::views and agent::Candidate::feature. docs/rendering.md has the feature
 // layout.
 //
-// Thread safety: an ObservationRendering (settings and scenes) is shared read-only by all
-// threads; each thread makes its own ViewObserver (an OSMesa context and an extractor), which is
-// not thread-safe.
+// Thread safety: an ObservationRendering (settings, scenes and their one OpenGL copy each,
+// sim::RenderScene) is shared by all threads and thread-safe; each thread makes its own
+// ViewObserver (an OSMesa context drawing the shared copy, and an extractor), which is not
+// thread-safe.
 
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -75,6 +77,11 @@ struct ObservationConfig {
 class ViewObserver {
  public:
   ViewObserver(const sim::Scene& scene, const ObservationConfig& config);
+  /// Draws `gl_scene` (the OpenGL copy of `scene`, shared with other threads' observers; made
+  /// with config.render.textures) instead of uploading a copy of its own. `scene` must outlive
+  /// the observer's constructor only.
+  ViewObserver(std::shared_ptr<const sim::RenderScene> gl_scene, const sim::Scene& scene,
+               const ObservationConfig& config);
   ~ViewObserver();
   ViewObserver(const ViewObserver&) = delete;
   ViewObserver& operator=(const ViewObserver&) = delete;
@@ -103,15 +110,19 @@ class ViewObserver {
 void setViewDirection(int view_index, double agent_heading_rad, double agent_elevation_rad,
                       agent::View& view);
 
-/// The settings and scenes views are rendered from, by scan. Shared read-only; makes one
-/// ViewObserver per thread and scan.
+/// The settings and scenes views are rendered from, by scan. Shared by all threads; makes one
+/// ViewObserver per thread and scan, all of a scan drawing one sim::RenderScene, uploaded by the
+/// first makeObserver for it and kept for the object's lifetime.
 class ObservationRendering {
  public:
   /// Checks the feature spec (loading an ONNX model once); InputError for bad settings.
   explicit ObservationRendering(ObservationConfig config);
   void addScene(const std::string& scan, std::shared_ptr<const sim::Scene> scene);
-  /// A new observer for `scan`; InputError when no scene was added for it.
+  /// A new observer for `scan`; InputError when no scene was added for it. Thread-safe.
   std::unique_ptr<ViewObserver> makeObserver(const std::string& scan) const;
+  /// The OpenGL copy of `scan`'s scene the observers share (uploaded on first use);
+  /// InputError when no scene was added for it. Thread-safe.
+  std::shared_ptr<const sim::RenderScene> renderScene(const std::string& scan) const;
   const ObservationConfig& config() const { return config_; }
   int featureSize() const { return feature_size_; }
 
@@ -119,6 +130,9 @@ class ObservationRendering {
   ObservationConfig config_;
   int feature_size_ = 0;
   std::map<std::string, std::shared_ptr<const sim::Scene>> scenes_;
+  // Uploaded copies by scan, made under gl_mutex_ (one upload per scan and process).
+  mutable std::mutex gl_mutex_;
+  mutable std::map<std::string, std::shared_ptr<const sim::RenderScene>> gl_scenes_;
 };
 
 /// Where a run's observations come from (`--observations`, docs/eval.md "Observations"):

@@ -226,6 +226,7 @@ void Renderer::Impl::cullChunks(const PassCamera& cam) {
   n_W[2] = cam.R_WC * Eigen::Vector3d(0.0, -1.0, cam.tan_half_y).normalized();
   n_W[3] = cam.R_WC * Eigen::Vector3d(0.0, 1.0, cam.tan_half_y).normalized();
   n_W[4] = cam.R_WC.col(2);
+  const std::vector<Eigen::AlignedBox3d>& chunk_bounds = scene->chunk_bounds;
   for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
     const Eigen::AlignedBox3d& b = chunk_bounds[c];
     bool visible = !b.isEmpty();
@@ -252,6 +253,7 @@ void Renderer::Impl::drawScene(const PassCamera& cam) {
     gl::Uniform3f(p.eye, static_cast<float>(cam.p_WC.x()), static_cast<float>(cam.p_WC.y()),
                   static_cast<float>(cam.p_WC.z()));
   }
+  const std::vector<RenderScene::Impl::Range>& ranges = scene->ranges;
   int current = -1;
   std::size_t i = 0;
   while (i < ranges.size()) {
@@ -259,7 +261,7 @@ void Renderer::Impl::drawScene(const PassCamera& cam) {
     draw_counts.clear();
     draw_offsets.clear();
     for (; i < ranges.size() && ranges[i].material == m; ++i) {
-      const Range& r = ranges[i];
+      const RenderScene::Impl::Range& r = ranges[i];
       if (!chunk_visible[static_cast<std::size_t>(r.chunk)]) continue;
       // Consecutive visible ranges are contiguous in the index buffer: merge them.
       const void* off = reinterpret_cast<const void*>(r.offset_bytes);
@@ -272,14 +274,14 @@ void Renderer::Impl::drawScene(const PassCamera& cam) {
       }
     }
     if (draw_counts.empty()) continue;
-    const int kind = material_kind[static_cast<std::size_t>(m)];
+    const int kind = scene->material_kind[static_cast<std::size_t>(m)];
     if (kind != current) {
       gl::UseProgram(programs[static_cast<std::size_t>(kind)].id);
       current = kind;
     }
-    const Eigen::Vector4f& c = material_color[static_cast<std::size_t>(m)];
+    const Eigen::Vector4f& c = scene->material_color[static_cast<std::size_t>(m)];
     gl::Uniform4f(programs[static_cast<std::size_t>(kind)].color, c[0], c[1], c[2], c[3]);
-    const GLuint tex = material_texture[static_cast<std::size_t>(m)];
+    const GLuint tex = scene->material_texture[static_cast<std::size_t>(m)];
     if (tex != 0) gl::BindTexture(GL_TEXTURE_2D, tex);
     gl::MultiDrawElements(GL_TRIANGLES, draw_counts.data(), GL_UNSIGNED_INT, draw_offsets.data(),
                           static_cast<GLsizei>(draw_counts.size()));
@@ -362,11 +364,12 @@ void Renderer::Impl::renderPinhole(const CameraPose& pose, unsigned channels, Vi
   if (channels & kObjectId) std::copy(object_buf.begin(), object_buf.end(), out.object_id.begin());
 }
 
-Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::string& source)
-    : impl_(std::make_unique<Impl>()) {
-  validateRenderConfig(config, source);
-  Impl& m = *impl_;
-  m.config = config;
+std::mutex& render_internal::contextMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+OSMesaContext render_internal::createContext(OSMesaContext share) {
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,
                          OSMESA_DEPTH_BITS,
@@ -379,11 +382,63 @@ Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::st
                          3,
                          0};
   gl::load();
-  m.context = OSMesaCreateContextAttribs(attribs, nullptr);
-  if (!m.context) throwGl("OSMesaCreateContextAttribs failed (OpenGL 3.3 core)");
+  const std::lock_guard<std::mutex> lock(contextMutex());
+  OSMesaContext context = OSMesaCreateContextAttribs(attribs, share);
+  if (!context) throwGl("OSMesaCreateContextAttribs failed (OpenGL 3.3 core)");
+  return context;
+}
+
+RenderScene::RenderScene(const Scene& scene, bool textures) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.textures = textures;
+  m.context = render_internal::createContext(nullptr);
+  m.dummy_buffer.assign(4, 0);
+  if (!OSMesaMakeCurrent(m.context, m.dummy_buffer.data(), GL_UNSIGNED_BYTE, 1, 1)) {
+    throwGl("OSMesaMakeCurrent failed");
+  }
+  m.stats.gl_renderer = reinterpret_cast<const char*>(gl::GetString(GL_RENDERER));
+  m.upload(scene);
+  if (gl::GetError() != GL_NO_ERROR) throwGl("scene upload failed");
+}
+
+RenderScene::~RenderScene() = default;
+
+// The share group's objects go with its last context; renderers hold the scene, so this is the
+// last one.
+RenderScene::Impl::~Impl() {
+  if (!context) return;
+  const std::lock_guard<std::mutex> lock(render_internal::contextMutex());
+  OSMesaDestroyContext(context);
+}
+
+bool RenderScene::textures() const { return impl_->textures; }
+const RenderStats& RenderScene::stats() const { return impl_->stats; }
+
+Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::string& source)
+    : impl_(std::make_unique<Impl>()) {
+  validateRenderConfig(config, source);
+  impl_->init(std::make_shared<const RenderScene>(scene, config.textures), config);
+}
+
+Renderer::Renderer(std::shared_ptr<const RenderScene> scene, const RenderConfig& config,
+                   const std::string& source)
+    : impl_(std::make_unique<Impl>()) {
+  validateRenderConfig(config, source);
+  NAVBRIDGE_CHECK(scene != nullptr, "Renderer: null RenderScene");
+  NAVBRIDGE_CHECK(scene->textures() == config.textures,
+                  "Renderer: config.textures differs from the RenderScene's");
+  impl_->init(std::move(scene), config);
+}
+
+void Renderer::Impl::init(std::shared_ptr<const RenderScene> owner, const RenderConfig& cfg) {
+  Impl& m = *this;
+  m.config = cfg;
+  m.scene_owner = std::move(owner);
+  m.scene = m.scene_owner->impl_.get();
+  m.stats = m.scene->stats;
+  m.context = render_internal::createContext(m.scene->context);
   m.dummy_buffer.assign(4, 0);
   m.makeCurrent();
-  m.stats.gl_renderer = reinterpret_cast<const char*>(gl::GetString(GL_RENDERER));
 
   for (int kind = 0; kind < 3; ++kind) {
     const std::string fs_source = std::string("#version 330\n#define TEXTURED ") +
@@ -410,15 +465,36 @@ Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::st
   }
   gl::ActiveTexture(GL_TEXTURE0);
 
-  m.upload(scene, source);
+  // The vertex array (a container object, one per context) over the shared buffers.
+  using render_internal::GpuVertex;
+  gl::GenVertexArrays(1, &m.vao);
+  gl::BindVertexArray(m.vao);
+  gl::BindBuffer(GL_ARRAY_BUFFER, m.scene->vbo);
+  gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.scene->ibo);
+  const GLsizei stride = sizeof(GpuVertex);
+  gl::EnableVertexAttribArray(0);
+  gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, p)));
+  gl::EnableVertexAttribArray(1);
+  gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, n)));
+  gl::EnableVertexAttribArray(2);
+  gl::VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(GpuVertex, uv)));
+  gl::EnableVertexAttribArray(3);
+  gl::VertexAttribIPointer(3, 1, GL_INT, stride,
+                           reinterpret_cast<const void*>(offsetof(GpuVertex, object)));
+  m.chunk_visible.resize(m.scene->chunk_bounds.size());
+  m.draw_counts.reserve(m.scene->ranges.size());
+  m.draw_offsets.reserve(m.scene->ranges.size());
 
-  m.face_px = config.cubeFacePx();
+  m.face_px = cfg.cubeFacePx();
   m.face_stride = m.face_px + 2;
-  m.createTarget(m.view_target, config.width, config.height);
+  m.createTarget(m.view_target, cfg.width, cfg.height);
   m.createTarget(m.cube_target, m.face_stride, 6 * m.face_stride);
   gl::Enable(GL_DEPTH_TEST);
   gl::DepthFunc(GL_LESS);
-  if (config.cull_back_faces) {
+  if (cfg.cull_back_faces) {
     gl::Enable(GL_CULL_FACE);
     gl::CullFace(GL_BACK);
     gl::FrontFace(GL_CW);  // the vertical flip of the projection reverses the winding
@@ -426,16 +502,41 @@ Renderer::Renderer(const Scene& scene, const RenderConfig& config, const std::st
   if (gl::GetError() != GL_NO_ERROR) throwGl("set-up failed");
 
   // z-depth / range for each pixel of a pinhole view.
-  const double f = focalLengthPx(config);
-  m.zfactor.resize(static_cast<std::size_t>(config.width) * config.height);
-  for (int v = 0; v < config.height; ++v) {
-    for (int u = 0; u < config.width; ++u) {
-      const double x = (u + 0.5 - 0.5 * config.width) / f;
-      const double y = (v + 0.5 - 0.5 * config.height) / f;
-      m.zfactor[static_cast<std::size_t>(v) * config.width + u] =
+  const double f = focalLengthPx(cfg);
+  m.zfactor.resize(static_cast<std::size_t>(cfg.width) * cfg.height);
+  for (int v = 0; v < cfg.height; ++v) {
+    for (int u = 0; u < cfg.width; ++u) {
+      const double x = (u + 0.5 - 0.5 * cfg.width) / f;
+      const double y = (v + 0.5 - 0.5 * cfg.height) / f;
+      m.zfactor[static_cast<std::size_t>(v) * cfg.width + u] =
           static_cast<float>(1.0 / std::sqrt(x * x + y * y + 1.0));
     }
   }
+}
+
+// The context's own objects (programs, framebuffers, vertex array) are deleted before it goes:
+// programs live in the share group, which outlives this renderer.
+Renderer::Impl::~Impl() {
+  if (!context) return;
+  if (OSMesaMakeCurrent(context, dummy_buffer.data(), GL_UNSIGNED_BYTE, 1, 1)) {
+    for (Program& p : programs) {
+      if (p.id) gl::DeleteProgram(p.id);
+    }
+    deleteTarget(view_target);
+    deleteTarget(cube_target);
+    if (vao) gl::DeleteVertexArrays(1, &vao);
+  }
+  const std::lock_guard<std::mutex> lock(render_internal::contextMutex());
+  OSMesaDestroyContext(context);
+}
+
+void Renderer::Impl::deleteTarget(Target& t) {
+  if (t.fbo) gl::DeleteFramebuffers(1, &t.fbo);
+  const GLuint rbs[4] = {t.color, t.range, t.object, t.depth};
+  for (const GLuint rb : rbs) {
+    if (rb) gl::DeleteRenderbuffers(1, &rb);
+  }
+  t = Target{};
 }
 
 Renderer::~Renderer() = default;

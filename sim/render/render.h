@@ -7,7 +7,10 @@
 // Camera frame C: x right, y down, z forward. Pixel (u, v): u right, v down, centres at
 // half-integers. Poses: position in W, heading as sim/core/angles.h, elevation positive up.
 //
-// Thread safety: a Renderer is not thread-safe; use one per thread. The free functions are pure.
+// Thread safety: a RenderScene (the scene's buffers and textures in OpenGL, one copy per process)
+// is immutable once built and may be shared by any number of threads, each drawing it through
+// its own Renderer; a Renderer (an OSMesa context, framebuffers, read-back buffers) is not
+// thread-safe: use one per thread. The free functions are pure.
 
 #include <cstdint>
 #include <memory>
@@ -127,6 +130,33 @@ struct RenderStats {
   std::size_t draw_chunks = 0;                ///< culling chunks the scene was split into.
 };
 
+/// The OpenGL copy of a scene: vertex and index buffers, textures (with mipmaps), culling chunks
+/// and materials, uploaded once into an OSMesa share group. Renderers made from it draw these
+/// objects from their own contexts, so a process holds one copy of each scene however many
+/// threads render it. Immutable after construction; safe to share between threads (hold it in
+/// a std::shared_ptr; it must outlive its renderers, which keep it alive).
+class RenderScene {
+ public:
+  /// Uploads `scene` (copied: it need not outlive this object). With `textures` false the
+  /// materials' texture files are not read (RenderConfig::textures). std::runtime_error when
+  /// OSMesa cannot create a context. Textures that cannot be read are listed in stats().
+  explicit RenderScene(const Scene& scene, bool textures = true);
+  ~RenderScene();
+  RenderScene(const RenderScene&) = delete;
+  RenderScene& operator=(const RenderScene&) = delete;
+
+  /// Whether the base-colour textures were loaded.
+  bool textures() const;
+  /// GL renderer, textures loaded and missing, culling chunks.
+  const RenderStats& stats() const;
+
+  struct Impl;
+
+ private:
+  friend class Renderer;
+  std::unique_ptr<Impl> impl_;
+};
+
 class Renderer {
  public:
   /// Uploads `scene` (copied: the scene need not outlive the renderer) into a new OSMesa
@@ -134,6 +164,11 @@ class Renderer {
   /// OSMesa cannot create a context. Textures that cannot be read render in the material's base
   /// colour and are listed in stats().
   Renderer(const Scene& scene, const RenderConfig& config, const std::string& source = "render");
+  /// Draws a shared scene (see RenderScene) from a new OSMesa context of its share group: no
+  /// copy of the scene is made. `scene` must not be null and config.textures must equal
+  /// scene->textures(). Errors as above.
+  Renderer(std::shared_ptr<const RenderScene> scene, const RenderConfig& config,
+           const std::string& source = "render");
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

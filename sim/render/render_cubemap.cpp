@@ -8,9 +8,16 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <tuple>
+#include <vector>
 
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
@@ -24,7 +31,7 @@ using render_internal::CubeMaps;
 using render_internal::PassCamera;
 
 // The six cube faces, world-aligned: headings 0, 90, 180, 270 deg, then up and down.
-Eigen::Matrix3d cubeFaceRotation(int face) {
+Eigen::Matrix3d makeCubeFaceRotation(int face) {
   if (face < 4) return cameraRotation(face * kPi / 2.0, 0.0);
   Eigen::Matrix3d R;
   const Eigen::Vector3d right = Eigen::Vector3d::UnitX();
@@ -33,6 +40,15 @@ Eigen::Matrix3d cubeFaceRotation(int face) {
   R.col(1) = forward.cross(right);
   R.col(2) = forward;
   return R;
+}
+
+const Eigen::Matrix3d& cubeFaceRotation(int face) {
+  static const std::array<Eigen::Matrix3d, 6> rotations = [] {
+    std::array<Eigen::Matrix3d, 6> r;
+    for (int f = 0; f < 6; ++f) r[static_cast<std::size_t>(f)] = makeCubeFaceRotation(f);
+    return r;
+  }();
+  return rotations[static_cast<std::size_t>(face)];
 }
 
 // Which face a direction in W falls on (the largest component), as cubeFaceRotation numbers it.
@@ -70,8 +86,12 @@ void Renderer::Impl::renderCube(const Eigen::Vector3d& p_WC, unsigned channels) 
   atlas_channels = channels;
 }
 
-// Atlas coordinates (x, y in pixels, centres at integers as cv::remap wants) of direction d.
-void Renderer::Impl::atlasCoord(const Eigen::Vector3d& d, float& x, float& y) const {
+namespace {
+
+// Atlas coordinates (x, y in pixels, centres at integers as cv::remap wants) of direction d, for
+// faces of face_px pixels (plus the border).
+void atlasCoord(int face_px, const Eigen::Vector3d& d, float& x, float& y) {
+  const int face_stride = face_px + 2;
   const int f = cubeFaceOf(d);
   const Eigen::Vector3d c = cubeFaceRotation(f).transpose() * d;
   const double half = 0.5 * face_px;
@@ -83,16 +103,15 @@ void Renderer::Impl::atlasCoord(const Eigen::Vector3d& d, float& x, float& y) co
 
 // Builds maps for an image of w x h whose pixel (u, v) looks along ray(u, v).
 template <typename Ray>
-void Renderer::Impl::buildMaps(int w, int h, Ray&& ray, CubeMaps& maps) {
-  map_x.create(h, w, CV_32FC1);
-  map_y.create(h, w, CV_32FC1);
+void buildMaps(int face_px, int w, int h, Ray&& ray, CubeMaps& maps) {
+  cv::Mat map_x(h, w, CV_32FC1), map_y(h, w, CV_32FC1);
   maps.nearest.resize(static_cast<std::size_t>(w) * h);
-  const int atlas_w = face_stride, atlas_h = 6 * face_stride;
+  const int atlas_w = face_px + 2, atlas_h = 6 * (face_px + 2);
   for (int v = 0; v < h; ++v) {
     float* mx = map_x.ptr<float>(v);
     float* my = map_y.ptr<float>(v);
     for (int u = 0; u < w; ++u) {
-      atlasCoord(ray(u + 0.5, v + 0.5), mx[u], my[u]);
+      atlasCoord(face_px, ray(u + 0.5, v + 0.5), mx[u], my[u]);
       const int nx = std::clamp(static_cast<int>(std::lround(mx[u])), 0, atlas_w - 1);
       const int ny = std::clamp(static_cast<int>(std::lround(my[u])), 0, atlas_h - 1);
       maps.nearest[static_cast<std::size_t>(v) * w + u] = ny * atlas_w + nx;
@@ -101,16 +120,50 @@ void Renderer::Impl::buildMaps(int w, int h, Ray&& ray, CubeMaps& maps) {
   cv::convertMaps(map_x, map_y, maps.fixed_xy, maps.fixed_a, CV_16SC2);
 }
 
-void Renderer::Impl::buildViewMaps(double heading_rad, double elevation_rad, CubeMaps& maps) {
+void buildPinholeMaps(const RenderConfig& config, int face_px, double heading_rad,
+                      double elevation_rad, CubeMaps& maps) {
   const Eigen::Matrix3d R = cameraRotation(heading_rad, elevation_rad);
   const double f = focalLengthPx(config);
   const double cx = 0.5 * config.width, cy = 0.5 * config.height;
   buildMaps(
-      config.width, config.height,
+      face_px, config.width, config.height,
       [&](double u, double v) {
         return Eigen::Vector3d(R * Eigen::Vector3d((u - cx) / f, (v - cy) / f, 1.0));
       },
       maps);
+}
+
+}  // namespace
+
+std::shared_ptr<const std::vector<CubeMaps>> render_internal::panoramaMaps(
+    const RenderConfig& config, int face_px, double base_heading_rad) {
+  using Key = std::tuple<int, int, double, int, double>;
+  // A handful of configurations a process at most; the oldest go past kMaxEntries (renderers
+  // holding them keep theirs).
+  constexpr std::size_t kMaxEntries = 16;
+  static std::mutex mutex;
+  static std::map<Key, std::shared_ptr<const std::vector<CubeMaps>>> cache;
+  static std::deque<Key> order;
+  const Key key{config.width, config.height, config.vfov_deg, face_px, base_heading_rad};
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  auto maps = std::make_shared<std::vector<CubeMaps>>(kPanoramaViews);
+  for (int k = 0; k < kPanoramaViews; ++k) {
+    buildPinholeMaps(config, face_px, panoramaViewHeading(k, base_heading_rad),
+                     panoramaViewElevation(k), (*maps)[static_cast<std::size_t>(k)]);
+  }
+  if (order.size() >= kMaxEntries) {
+    cache.erase(order.front());
+    order.pop_front();
+  }
+  order.push_back(key);
+  cache.emplace(key, maps);
+  return maps;
+}
+
+void Renderer::Impl::buildViewMaps(double heading_rad, double elevation_rad, CubeMaps& maps) {
+  buildPinholeMaps(config, face_px, heading_rad, elevation_rad, maps);
 }
 
 void Renderer::Impl::resample(const CubeMaps& maps, int w, int h, unsigned channels,
@@ -155,17 +208,13 @@ void Renderer::renderPanorama(const Eigen::Vector3d& p_WC, double base_heading_r
     return;
   }
   m.renderCube(p_WC, channels);
-  if (m.view_maps.empty() || !(m.view_maps_base == base_heading_rad)) {
-    m.view_maps.resize(kPanoramaViews);
-    for (int k = 0; k < kPanoramaViews; ++k) {
-      m.buildViewMaps(panoramaViewHeading(k, base_heading_rad), panoramaViewElevation(k),
-                      m.view_maps[static_cast<std::size_t>(k)]);
-    }
+  if (!m.view_maps || !(m.view_maps_base == base_heading_rad)) {
+    m.view_maps = render_internal::panoramaMaps(m.config, m.face_px, base_heading_rad);
     m.view_maps_base = base_heading_rad;
   }
   for (int k = 0; k < kPanoramaViews; ++k) {
-    m.resample(m.view_maps[static_cast<std::size_t>(k)], m.config.width, m.config.height, channels,
-               m.zfactor.data(), out.views[static_cast<std::size_t>(k)]);
+    m.resample((*m.view_maps)[static_cast<std::size_t>(k)], m.config.width, m.config.height,
+               channels, m.zfactor.data(), out.views[static_cast<std::size_t>(k)]);
   }
 }
 
@@ -188,8 +237,8 @@ void Renderer::renderEquirect(const Eigen::Vector3d& p_WC, double base_heading_r
   m.renderCube(p_WC, channels);
   const int w = m.config.equirect_width, h = w / 2;
   if (m.equirect_maps.nearest.empty() || !(m.equirect_base == base_heading_rad)) {
-    m.buildMaps(
-        w, h,
+    buildMaps(
+        m.face_px, w, h,
         [&](double u, double v) {
           const double heading = base_heading_rad - kPi + u * kTwoPi / w;
           const double elevation = kPi / 2.0 - v * kPi / h;

@@ -16,6 +16,8 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -36,7 +38,8 @@ namespace gl {
   X(ActiveTexture) X(AttachShader) X(BindBuffer) X(BindFramebuffer) X(BindRenderbuffer) \
   X(BindTexture) X(BindVertexArray) X(BufferData) X(CheckFramebufferStatus) X(Clear) \
   X(ClearBufferfv) X(ClearBufferiv) X(CompileShader) X(CreateProgram) X(CreateShader) \
-  X(CullFace) X(DeleteShader) X(DepthFunc) X(Disable) X(DrawBuffers) X(Enable) \
+  X(CullFace) X(DeleteFramebuffers) X(DeleteProgram) X(DeleteRenderbuffers) X(DeleteShader) \
+  X(DeleteVertexArrays) X(DepthFunc) X(Disable) X(DrawBuffers) X(Enable) \
   X(EnableVertexAttribArray) X(FramebufferRenderbuffer) X(FrontFace) X(GenBuffers) \
   X(GenFramebuffers) X(GenRenderbuffers) X(GenTextures) X(GenVertexArrays) \
   X(GenerateMipmap) X(GetError) X(GetProgramiv) X(GetShaderInfoLog) X(GetShaderiv) \
@@ -71,27 +74,36 @@ struct CubeMaps {
   std::vector<std::int32_t> nearest;  // atlas pixel index per output pixel
 };
 
+// The maps of the 36 panorama views of `config` whose step 0 faces `base_heading_rad`, built once
+// per process for each (view size, field of view, face size, base heading) and shared
+// read-only by every renderer (thread-safe).
+std::shared_ptr<const std::vector<CubeMaps>> panoramaMaps(const RenderConfig& config, int face_px,
+                                                          double base_heading_rad);
+
+// Serialises OSMesa context creation and destruction across threads.
+std::mutex& contextMutex();
+// A new OpenGL 3.3 core context sharing objects with `share` (may be null);
+// std::runtime_error when OSMesa cannot make one.
+OSMesaContext createContext(OSMesaContext share);
+
+// One vertex of the scene's vertex buffer.
+struct GpuVertex {
+  float p[3];
+  float n[3];
+  float uv[2];
+  std::int32_t object;
+};
+
 }  // namespace render_internal
 
-struct Renderer::Impl {
-  RenderConfig config;
+// The scene's objects in the share group: vertex and index buffers, textures, and the draw
+// ranges and chunk bounds every renderer reads. Immutable once built.
+struct RenderScene::Impl {
+  bool textures = true;
   RenderStats stats;
-  OSMesaContext context = nullptr;
-  std::vector<std::uint8_t> dummy_buffer;  // OSMesa's default framebuffer (unused, 1x1)
-  GLuint vao = 0, vbo = 0, ibo = 0;
-  // Shader programs by material kind: 0 flat colour, 1 textured, 2 textured with alpha mask.
-  struct Program {
-    GLuint id = 0;
-    GLint mvp = -1, eye = -1, color = -1, texture = -1;
-  };
-  std::array<Program, 3> programs;
-
-  // Framebuffers: one for pinhole views, one for the cube atlas.
-  struct Target {
-    GLuint fbo = 0, color = 0, range = 0, object = 0, depth = 0;
-    int width = 0, height = 0;
-  };
-  Target view_target, cube_target;
+  OSMesaContext context = nullptr;         // the share group's first context (upload only)
+  std::vector<std::uint8_t> dummy_buffer;  // its default framebuffer (unused, 1x1)
+  GLuint vbo = 0, ibo = 0;
 
   // Draw data: the index buffer is sorted by (material, chunk); each (material, chunk) range is
   // one entry. Chunks are spatial cells with tight bounds, culled per pass against the frustum.
@@ -105,9 +117,41 @@ struct Renderer::Impl {
   std::vector<Eigen::AlignedBox3d> chunk_bounds;
   std::vector<Eigen::Vector4f> material_color;  // sRGB-encoded base colour
   std::vector<GLuint> material_texture;         // 0: none
-  std::vector<int> material_kind;               // index into programs
-  std::map<GLuint, bool> texture_has_alpha;
-  std::vector<GLuint> textures;
+  std::vector<int> material_kind;               // 0 flat colour, 1 textured, 2 alpha mask
+
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  ~Impl();
+
+  // render_upload.cpp.
+  void upload(const Scene& scene);
+  GLuint loadTexture(const std::string& path, bool& has_alpha);
+};
+
+struct Renderer::Impl {
+  RenderConfig config;
+  RenderStats stats;
+  std::shared_ptr<const RenderScene> scene_owner;
+  const RenderScene::Impl* scene = nullptr;  // scene_owner's data
+  OSMesaContext context = nullptr;
+  std::vector<std::uint8_t> dummy_buffer;  // OSMesa's default framebuffer (unused, 1x1)
+  GLuint vao = 0;
+  // Shader programs by material kind: 0 flat colour, 1 textured, 2 textured with alpha mask.
+  // Per context: uniforms are program state, so programs are not shared between threads.
+  struct Program {
+    GLuint id = 0;
+    GLint mvp = -1, eye = -1, color = -1, texture = -1;
+  };
+  std::array<Program, 3> programs;
+
+  // Framebuffers: one for pinhole views, one for the cube atlas.
+  struct Target {
+    GLuint fbo = 0, color = 0, range = 0, object = 0, depth = 0;
+    int width = 0, height = 0;
+  };
+  Target view_target, cube_target;
+
   // Per-pass scratch (no allocation once sized).
   std::vector<char> chunk_visible;
   std::vector<GLsizei> draw_counts;
@@ -124,30 +168,25 @@ struct Renderer::Impl {
   std::vector<float> atlas_range;
   std::vector<std::int32_t> atlas_object;
   unsigned atlas_channels = 0;
-  // Maps of the 36 views for the base heading they were built for.
-  std::vector<render_internal::CubeMaps> view_maps;
+  // Maps of the 36 views for the base heading they were built for (shared per process).
+  std::shared_ptr<const std::vector<render_internal::CubeMaps>> view_maps;
   double view_maps_base = std::numeric_limits<double>::quiet_NaN();
   render_internal::CubeMaps scratch_maps;
   render_internal::CubeMaps equirect_maps;
   double equirect_base = std::numeric_limits<double>::quiet_NaN();
   std::vector<float> zfactor;  // z-depth / range, per pixel of a pinhole view
-  cv::Mat map_x, map_y;        // float scratch for building maps
 
   Impl() = default;
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
   // Also runs when the constructor throws after creating the context.
-  ~Impl() {
-    if (context) OSMesaDestroyContext(context);
-  }
+  ~Impl();
 
   // render.cpp: the context, targets and the draw pass.
+  void init(std::shared_ptr<const RenderScene> owner, const RenderConfig& cfg);
   void makeCurrent();
   void createTarget(Target& t, int w, int h);
-  // render_upload.cpp: the scene's buffers, materials and textures.
-  void upload(const Scene& scene, const std::string& source);
-  GLuint loadTexture(const std::string& path);
-  // render.cpp.
+  void deleteTarget(Target& t);
   void cullChunks(const render_internal::PassCamera& cam);
   void drawScene(const render_internal::PassCamera& cam);
   void beginPass(const Target& t, unsigned channels);
@@ -156,9 +195,6 @@ struct Renderer::Impl {
   void renderPinhole(const CameraPose& pose, unsigned channels, ViewImage& out);
   // render_cubemap.cpp: the cube atlas and resampling from it.
   void renderCube(const Eigen::Vector3d& p_WC, unsigned channels);
-  void atlasCoord(const Eigen::Vector3d& d, float& x, float& y) const;
-  template <typename Ray>
-  void buildMaps(int w, int h, Ray&& ray, render_internal::CubeMaps& maps);
   void buildViewMaps(double heading_rad, double elevation_rad, render_internal::CubeMaps& maps);
   void resample(const render_internal::CubeMaps& maps, int w, int h, unsigned channels,
                 const float* zf, ViewImage& out);

@@ -22,15 +22,10 @@ namespace navbridge::sim {
 
 namespace gl = render_internal::gl;
 
-void Renderer::Impl::upload(const Scene& scene, const std::string& source) {
+void RenderScene::Impl::upload(const Scene& scene) {
   // Vertices are duplicated where triangles of different objects share them (the object id is
   // a flat per-vertex attribute).
-  struct GpuVertex {
-    float p[3];
-    float n[3];
-    float uv[2];
-    std::int32_t object;
-  };
+  using render_internal::GpuVertex;
   std::vector<GpuVertex> verts;
   verts.reserve(scene.vertices.size());
   std::vector<int> first_copy(scene.vertices.size(), -1);
@@ -126,12 +121,12 @@ void Renderer::Impl::upload(const Scene& scene, const std::string& source) {
     ranges.back().count += 3;
   }
   stats.draw_chunks = ranges.size();
-  chunk_visible.resize(chunk_bounds.size());
-  draw_counts.reserve(ranges.size());
-  draw_offsets.reserve(ranges.size());
 
-  gl::GenVertexArrays(1, &vao);
-  gl::BindVertexArray(vao);
+  // The element array binding is vertex-array state: a vertex array of this context holds it
+  // while the buffers are filled (each renderer makes its own over the same buffers).
+  GLuint upload_vao = 0;
+  gl::GenVertexArrays(1, &upload_vao);
+  gl::BindVertexArray(upload_vao);
   gl::GenBuffers(1, &vbo);
   gl::BindBuffer(GL_ARRAY_BUFFER, vbo);
   gl::BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)),
@@ -141,44 +136,41 @@ void Renderer::Impl::upload(const Scene& scene, const std::string& source) {
   gl::BufferData(GL_ELEMENT_ARRAY_BUFFER,
                  static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
                  GL_STATIC_DRAW);
-  const GLsizei stride = sizeof(GpuVertex);
-  gl::EnableVertexAttribArray(0);
-  gl::VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
-                          reinterpret_cast<const void*>(offsetof(GpuVertex, p)));
-  gl::EnableVertexAttribArray(1);
-  gl::VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
-                          reinterpret_cast<const void*>(offsetof(GpuVertex, n)));
-  gl::EnableVertexAttribArray(2);
-  gl::VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
-                          reinterpret_cast<const void*>(offsetof(GpuVertex, uv)));
-  gl::EnableVertexAttribArray(3);
-  gl::VertexAttribIPointer(3, 1, GL_INT, stride,
-                           reinterpret_cast<const void*>(offsetof(GpuVertex, object)));
-
   // Materials and textures (one GL texture per distinct file).
   material_color.assign(static_cast<std::size_t>(n_materials), Eigen::Vector4f::Ones());
   material_texture.assign(static_cast<std::size_t>(n_materials), 0);
   material_kind.assign(static_cast<std::size_t>(n_materials), 0);
-  std::map<std::string, GLuint> by_path;
+  struct Loaded {
+    GLuint id;
+    bool has_alpha;
+  };
+  std::map<std::string, Loaded> by_path;
   for (int m = 0; m < static_cast<int>(scene.materials.size()); ++m) {
     const Material& mat = scene.materials[static_cast<std::size_t>(m)];
     Eigen::Vector4f c = mat.base_color;
     for (int k = 0; k < 3; ++k) c[k] = std::pow(std::clamp(c[k], 0.0f, 1.0f), 1.0f / 2.2f);
     material_color[static_cast<std::size_t>(m)] = c;
-    if (!config.textures || mat.base_color_texture.empty()) continue;
+    if (!textures || mat.base_color_texture.empty()) continue;
     auto it = by_path.find(mat.base_color_texture);
     if (it == by_path.end()) {
-      it = by_path.emplace(mat.base_color_texture, loadTexture(mat.base_color_texture)).first;
+      Loaded t{0, false};
+      t.id = loadTexture(mat.base_color_texture, t.has_alpha);
+      it = by_path.emplace(mat.base_color_texture, t).first;
     }
-    material_texture[static_cast<std::size_t>(m)] = it->second;
-    if (it->second != 0) {
-      material_kind[static_cast<std::size_t>(m)] = texture_has_alpha[it->second] ? 2 : 1;
+    material_texture[static_cast<std::size_t>(m)] = it->second.id;
+    if (it->second.id != 0) {
+      material_kind[static_cast<std::size_t>(m)] = it->second.has_alpha ? 2 : 1;
     }
   }
-  (void)source;
+  // Unbound, so that no context of the share group finds them bound here.
+  gl::BindBuffer(GL_ARRAY_BUFFER, 0);
+  gl::BindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  gl::BindVertexArray(0);
+  gl::DeleteVertexArrays(1, &upload_vao);
+  gl::BindTexture(GL_TEXTURE_2D, 0);
 }
 
-GLuint Renderer::Impl::loadTexture(const std::string& path) {
+GLuint RenderScene::Impl::loadTexture(const std::string& path, bool& has_alpha) {
   cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (img.empty()) {
     stats.textures_missing.push_back(path);
@@ -200,7 +192,7 @@ GLuint Renderer::Impl::loadTexture(const std::string& path) {
   // Texture coordinate v = 0 is the image's bottom row (Scene::uvs); GL's t = 0 is the first
   // row uploaded.
   cv::flip(texels, texels, 0);
-  bool has_alpha = false;
+  has_alpha = false;
   if (img.channels() == 4) {
     double lo = 255.0;
     cv::Mat alpha;
@@ -219,8 +211,6 @@ GLuint Renderer::Impl::loadTexture(const std::string& path) {
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
-  textures.push_back(tex);
-  texture_has_alpha[tex] = has_alpha;
   ++stats.textures_loaded;
   return tex;
 }
