@@ -207,7 +207,7 @@ GLuint RenderScene::Impl::loadTexture(const std::string& path, bool& has_alpha) 
   gl::TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, texels.cols, texels.rows, 0, GL_RGBA, GL_UNSIGNED_BYTE,
                  texels.data);
   gl::GenerateMipmap(GL_TEXTURE_2D);
-  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
   gl::TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
