@@ -39,12 +39,15 @@ std::vector<NodeFeatures> exportWorldFeatures(const World& world, const FeatureE
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)));
   // One worker per thread, each with its own OSMesa context and extractor (ViewObserver is not
-  // thread-safe), taking the next node; a node's values depend only on its camera.
+  // thread-safe) drawing the one OpenGL copy of the scene, taking the next node; a node's values
+  // depend only on its camera.
+  const auto gl_scene =
+      std::make_shared<const sim::RenderScene>(*world.scene, config.observation.render.textures);
   std::atomic<std::size_t> next{0};
   std::mutex done_mutex;
   std::size_t finished = 0;
   parallelFor(threads, threads, [&](std::size_t) {
-    ViewObserver observer(*world.scene, config.observation);
+    ViewObserver observer(gl_scene, *world.scene, config.observation);
     agent::Observation obs;
     for (std::size_t i = next++; i < n; i = next++) {
       const int ix = static_cast<int>(i);
