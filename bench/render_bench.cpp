@@ -4,7 +4,8 @@
 //   BM_Panorama/<method>_<channels>/face:<F>  the 36 discretised views at one pose, by the cube
 //                                             map (F = cube face size, 0 = automatic) or per
 //                                             view; channels rgb or all (rgb, depth, ids).
-//   BM_CubeMapOnly/face:<F>                   rendering the six faces and reading them back.
+//   BM_CubeMapOnly/face:<F>                   rendering the six faces and reading them back
+//                                             (F = 32: nearly no pixels, the geometry's share).
 //   BM_View                                   one 224 x 224 view.
 //   BM_Observe/<features>                     one step's observation: the 36 views and four
 //                                             candidate views, encoded (builtin descriptor).
@@ -166,7 +167,13 @@ BENCHMARK_CAPTURE(BM_Panorama, per_view_all, PanoramaMethod::kPerView, kAllChann
     ->ArgNames({"face", "cull"})
     ->Args({0, 1})
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_CubeMapOnly)->ArgName("face")->Arg(0)->Arg(256)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CubeMapOnly)
+    ->ArgName("face")
+    ->Arg(0)
+    ->Arg(256)
+    ->Arg(128)
+    ->Arg(32)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_View)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Observe)->Name("BM_Observe/builtin")->Unit(benchmark::kMillisecond);
 
