@@ -1,18 +1,27 @@
 // Benchmarks of whole evaluation runs (docs/benchmarks.md, docs/scale.md): physics-mode oracle
 // runs over every bundled world's episodes with 1 and 2 worker threads (episodes/s), and an
-// R2R val-unseen-sized run (2,349 episodes, physics, no rendering) on all cores.
+// R2R val-unseen-sized run (2,349 episodes, physics, no rendering) on all cores; and the same run
+// rendered (36 views at 224 x 224 and the candidates' views, builtin features, in every
+// observation), whole or its first N episodes (the rendered-run budget, issue 24).
 //
 //   build/bin/bench_eval --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+//   LP_NUM_THREADS=0 build/bin/bench_eval --benchmark_filter=Rendered/episodes:300
+//
+// The rendered runs report the CPU time of the whole process (all worker threads), so on a
+// shared machine CPU / cores is what the run takes on idle cores.
 //
 // Each iteration is a fresh run (a new plan cache: edge plans are planned again), written to a
 // temporary folder. The ratio threads:2 / threads:1 is the parallel speed-up.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "bridge/episode/observations.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/world/world.h"
@@ -52,7 +61,8 @@ const sim::BodySpec& body() {
   return b;
 }
 
-void runOnce(benchmark::State& state, const std::vector<Episode>& episodes, int threads) {
+void runOnce(benchmark::State& state, const std::vector<Episode>& episodes, int threads,
+             bool render = false) {
   const std::string out = (fs::temp_directory_path() / "navbridge_bench_eval").string();
   std::size_t n = 0;
   for (auto _ : state) {
@@ -64,6 +74,15 @@ void runOnce(benchmark::State& state, const std::vector<Episode>& episodes, int 
     o.bridge.mode = BridgeMode::kPhysics;
     o.agent = "oracle";
     o.threads = threads;
+    if (render) {
+      // The scenes the views are drawn from, as eval --render --features builtin loads them.
+      auto rendering = std::make_shared<ObservationRendering>(ObservationConfig{});
+      for (const auto& dir : worldDirs()) {
+        World w = loadWorld(dir);
+        rendering->addScene(w.name(), std::make_shared<const sim::Scene>(std::move(*w.scene)));
+      }
+      o.bridge.rendering = rendering;
+    }
     state.ResumeTiming();
     const EvalSummary s = runEvaluation(worlds, episodes, o, out);
     n += static_cast<std::size_t>(s.episodes);
@@ -85,7 +104,7 @@ BENCHMARK(BM_EvalPhysicsOracle)
     ->UseRealTime();
 
 // 2,349 episodes (R2R val unseen's size): the bundled episodes repeated under new ids.
-void BM_EvalR2RValUnseenSized(benchmark::State& state) {
+const std::vector<Episode>& r2rValUnseenSized() {
   static const std::vector<Episode> episodes = [] {
     const std::vector<Episode> base = allEpisodes();
     std::vector<Episode> out;
@@ -96,9 +115,29 @@ void BM_EvalR2RValUnseenSized(benchmark::State& state) {
     }
     return out;
   }();
-  runOnce(state, episodes, 0);
+  return episodes;
 }
+
+void BM_EvalR2RValUnseenSized(benchmark::State& state) { runOnce(state, r2rValUnseenSized(), 0); }
 BENCHMARK(BM_EvalR2RValUnseenSized)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// The same run rendered: range(0) of its episodes (2349: all of it), evenly spaced through the
+// list (episode i * 2349 / N), so that a subset keeps the whole run's mix of worlds and sets.
+void BM_EvalR2RValUnseenSizedRendered(benchmark::State& state) {
+  const std::vector<Episode>& all = r2rValUnseenSized();
+  const std::size_t n = std::min(all.size(), static_cast<std::size_t>(state.range(0)));
+  std::vector<Episode> episodes;
+  for (std::size_t i = 0; i < n; ++i) episodes.push_back(all[i * all.size() / n]);
+  runOnce(state, episodes, 0, true);
+}
+BENCHMARK(BM_EvalR2RValUnseenSizedRendered)
+    ->ArgName("episodes")
+    ->Arg(2349)
+    ->Arg(300)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 
