@@ -399,6 +399,8 @@ RenderScene::RenderScene(const Scene& scene, bool textures) : impl_(std::make_un
   m.stats.gl_renderer = reinterpret_cast<const char*>(gl::GetString(GL_RENDERER));
   m.upload(scene);
   if (gl::GetError() != GL_NO_ERROR) throwGl("scene upload failed");
+  // Nothing draws with this context again: it is not left current in the uploading thread.
+  OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
 }
 
 RenderScene::~RenderScene() = default;
