@@ -18,6 +18,37 @@
 
 namespace navbridge::agent {
 
+class GeodesicView;  // agent/geodesic_view.h
+
+/// What an agent answers with (docs/eval.md, "Action spaces"). The bridge executes every space
+/// with the same body, in the run's mode.
+///
+///   graph     "go to candidate k" or STOP (Matterport3D; the default);
+///   lowlevel  FORWARD, TURN_LEFT, TURN_RIGHT or STOP (VLN-CE), by the body's forward step and
+///             turn angle (sim::BodySpec::forward_step_m, turn_angle_rad);
+///   waypoint  a goal at a relative heading and distance (capped by the bridge), or STOP;
+///   command   turn by an angle, then move forward (or backward, negative) by a distance, any
+///             amounts (mid-level commands of VLM agents: "move forward 75 cm"), or STOP.
+enum class ActionSpace { kGraph, kLowLevel, kWaypoint, kCommand };
+
+/// "graph", "lowlevel", "waypoint", "command".
+inline const char* actionSpaceName(ActionSpace space) {
+  switch (space) {
+    case ActionSpace::kGraph:
+      return "graph";
+    case ActionSpace::kLowLevel:
+      return "lowlevel";
+    case ActionSpace::kWaypoint:
+      return "waypoint";
+    case ActionSpace::kCommand:
+      return "command";
+  }
+  return "graph";
+}
+
+/// The moves of the lowlevel space (kStop is Action::stop).
+enum class LowLevelMove { kForward, kTurnLeft, kTurnRight };
+
 /// One action candidate: an adjacent viewpoint, relative to the agent's current pose.
 struct Candidate {
   std::string viewpoint_id;
@@ -52,6 +83,11 @@ struct EpisodeStart {
   std::string start_viewpoint_id;
   double heading_rad = 0.0;
   std::uint64_t seed = 0;  ///< derived from (run seed, episode id); agents that draw use it.
+  /// The parameters of the agent's action space (ActionSpace), from the body and the run.
+  double forward_step_m = 0.25;                ///< lowlevel FORWARD.
+  double turn_angle_rad = 0.2617993877991494;  ///< lowlevel TURN_LEFT / TURN_RIGHT (15 degrees).
+  double waypoint_max_m = 3.0;                 ///< waypoint distances are capped at this.
+  double success_distance_m = 3.0;             ///< the run's success radius around the goal.
 };
 
 /// What the agent sees at each step.
@@ -82,17 +118,52 @@ struct Observation {
   /// The body is localised farther than the off-graph distance from `viewpoint_id` (after the
   /// last action; false at step 0): lookup features are the node's, not what the body sees.
   bool off_graph = false;
+  /// The body's floor point as the bridge believes it (m, Matterport3D frame; the true one
+  /// without localisation noise), for agents that act off the graph.
+  double x_m = 0.0, y_m = 0.0, z_m = 0.0;
+  /// Privileged: shortest walkable paths for the body to the episode's goal. Set by the bridge
+  /// for every episode with a scene (else null); for oracles and experts only, never for agents
+  /// that are evaluated. Valid until the next observation.
+  const GeodesicView* geodesic = nullptr;
 };
 
-/// The agent's answer: move to candidates[candidate], or stop.
+/// The agent's answer: move to candidates[candidate], or stop (graph space); or a move of the
+/// agent's other space (Agent::actionSpace): the fields below `reason`.
 struct Action {
   bool stop = true;
   int candidate = -1;
   std::string reason = {};  ///< why an agent stops early (recorded as stop_reason); optional.
+  /// lowlevel: which move.
+  LowLevelMove move = LowLevelMove::kForward;
+  /// waypoint: the goal's heading relative to the body's, (-pi, pi], right positive.
+  /// command: the turn before moving, radians, right (clockwise) positive.
+  double heading_rad = 0.0;
+  /// waypoint: the goal's distance (>= 0; the bridge caps it). command: the distance moved
+  /// after the turn, forward positive, backward negative.
+  double distance_m = 0.0;
 
   static Action Stop() { return {}; }
   static Action Stop(std::string why) { return {true, -1, std::move(why)}; }
   static Action MoveTo(int k) { return {false, k}; }
+  static Action Forward() { return Low(LowLevelMove::kForward); }
+  static Action TurnLeft() { return Low(LowLevelMove::kTurnLeft); }
+  static Action TurnRight() { return Low(LowLevelMove::kTurnRight); }
+  static Action Waypoint(double rel_heading_rad, double distance_m) {
+    Action a{false};
+    a.heading_rad = rel_heading_rad;
+    a.distance_m = distance_m;
+    return a;
+  }
+  static Action Command(double turn_rad, double distance_m) {
+    return Waypoint(turn_rad, distance_m);
+  }
+
+ private:
+  static Action Low(LowLevelMove m) {
+    Action a{false};
+    a.move = m;
+    return a;
+  }
 };
 
 /// An agent. Not required to be thread-safe: the runner uses one instance per worker.
@@ -105,6 +176,8 @@ class Agent {
   virtual void reset(const EpisodeStart& start) = 0;
   /// Chooses the next action.
   virtual Action act(const Observation& obs) = 0;
+  /// The space its actions are in; fixed for the agent's life.
+  virtual ActionSpace actionSpace() const { return ActionSpace::kGraph; }
 };
 
 }  // namespace navbridge::agent

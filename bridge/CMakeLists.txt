@@ -30,7 +30,7 @@ target_include_directories(navbridge_motion SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 
 # One episode: the runner, the observations it gives agents, the step-wise session.
 navbridge_library(navbridge_episode
-  SOURCES episode/observations.cpp episode/record.cpp episode/runner.cpp episode/runner_moves.cpp
+  SOURCES episode/observations.cpp episode/record.cpp episode/runner.cpp episode/runner_moves.cpp episode/runner_moves_space.cpp
           episode/session.cpp
   PUBLIC navbridge_motion navbridge_render navbridge_agent
   PRIVATE fmt::fmt Threads::Threads opencv_core opencv_imgproc opencv_dnn)

@@ -39,10 +39,20 @@ const std::array<NumberKey, 10>& numberKeys() {
   return keys;
 }
 
+// The discrete moves of low-level agents (VLN-CE): optional, VLN-CE's defaults otherwise.
+const std::array<NumberKey, 2>& optionalNumberKeys() {
+  static const std::array<NumberKey, 2> keys = {{
+      {"forward_step_m", &BodySpec::forward_step_m, 1.0},
+      {"turn_angle_deg", &BodySpec::turn_angle_rad, degToRad(1.0)},
+  }};
+  return keys;
+}
+
 std::string acceptedKeys() {
   std::string out = "name";
   for (const NumberKey& k : numberKeys()) out += std::string(", ") + k.key;
   out += ", drive";
+  for (const NumberKey& k : optionalNumberKeys()) out += std::string(", ") + k.key;
   return out;
 }
 
@@ -141,6 +151,12 @@ void validateBodySpec(const BodySpec& s, const std::string& source) {
                ("metres in (0, height_m = " + numberText(s.height_m) + "]").c_str(),
                s.camera_height_m);
   }
+  if (!finite_positive(s.forward_step_m) || s.forward_step_m > 5.0) {
+    outOfRange(source, "forward_step_m", "metres in (0, 5]", s.forward_step_m);
+  }
+  if (!finite_positive(s.turn_angle_rad) || s.turn_angle_rad > kPi + 1e-12) {
+    outOfRange(source, "turn_angle_deg", "degrees in (0, 180]", s.turn_angle_rad * to_deg);
+  }
 }
 
 BodySpec parseBodySpec(const std::string& yaml_text, const std::string& source) {
@@ -166,7 +182,14 @@ BodySpec parseBodySpec(const std::string& yaml_text, const std::string& source) 
       continue;
     }
     bool known = false;
+    for (const NumberKey& k : optionalNumberKeys()) {
+      if (key == k.key) {
+        spec.*(k.member) = yaml::number(entry.value, source, key) * k.to_si;
+        known = true;
+      }
+    }
     for (const NumberKey& k : numberKeys()) {
+      if (known) break;
       if (key == k.key) {
         spec.*(k.member) = yaml::number(entry.value, source, key) * k.to_si;
         known = true;

@@ -20,6 +20,8 @@
 //   max_angular_acceleration_deg_per_s2: 180
 //   drive: differential        # or holonomic
 //   camera_height_m: 1.25
+//   forward_step_m: 0.25       # optional: low-level agents' FORWARD (VLN-CE default 0.25)
+//   turn_angle_deg: 15         # optional: their TURN_LEFT / TURN_RIGHT (VLN-CE default 15)
 
 #include <string>
 
@@ -51,6 +53,10 @@ struct BodySpec {
   DriveType drive = DriveType::kDifferential;
   /// Height of the camera's optical centre above the floor, in (0, height_m].
   double camera_height_m = 1.25;
+  /// The FORWARD move of low-level agents (agent::ActionSpace::kLowLevel), in (0, 5] m.
+  double forward_step_m = 0.25;
+  /// Their TURN_LEFT / TURN_RIGHT, in (0, pi].
+  double turn_angle_rad = degToRad(15.0);
 };
 
 /// Throws InputError(source, key, ...) naming the first field of `spec` that is out of range

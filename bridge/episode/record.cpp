@@ -48,6 +48,8 @@ void scoreAsFailure(EpisodeRecord& r) {
   d.success = d.oracle_success = d.spl = d.spl_ref_length = d.ndtw = d.sdtw = d.cls = 0.0;
   ContinuousMetrics& c = r.continuous;
   c.success = c.spl = c.ndtw = 0.0;
+  if (c.oracle_success) c.oracle_success = 0.0;
+  if (c.sdtw) c.sdtw = 0.0;
 }
 
 std::string recordToJson(const EpisodeRecord& r) {
@@ -61,6 +63,12 @@ std::string recordToJson(const EpisodeRecord& r) {
   o["end"] = episodeEndName(r.end);
   if (!r.error.empty()) o["error"] = r.error;
   if (!r.stop_reason.empty()) o["stop_reason"] = r.stop_reason;
+  if (r.action_space != "graph") o["action_space"] = r.action_space;
+  if (r.fell) o["fell"] = true;
+  if (r.stuck) {
+    o["stuck"] = true;
+    o["stuck_action"] = r.stuck_action;
+  }
   o["reference_path"] = r.reference_path;
   o["discrete_path"] = r.discrete_path;
   Json traj = Json::array();
@@ -82,6 +90,11 @@ std::string recordToJson(const EpisodeRecord& r) {
               {"sim_time_s", a.sim_time_s},
               {"localise_distance_m", a.localise_distance_m}};
     if (!a.reason.empty()) j["reason"] = a.reason;
+    if (!a.move.empty()) {
+      j["move"] = a.move;
+      j["move_heading_rad"] = a.move_heading_rad;
+      j["move_distance_m"] = a.move_distance_m;
+    }
     if (a.blocking_object >= 0) j["blocking_object"] = a.blocking_object;
     if (!a.blocking_cause.empty()) j["blocking_cause"] = a.blocking_cause;
     if (r.noisy) {
@@ -132,6 +145,8 @@ std::string recordToJson(const EpisodeRecord& r) {
                      {"spl", c.spl},
                      {"ndtw", c.ndtw},
                      {"collisions", c.collisions}};
+  if (c.oracle_success) o["continuous"]["oracle_success"] = *c.oracle_success;
+  if (c.sdtw) o["continuous"]["sdtw"] = *c.sdtw;
   return o.dump();
 }
 
@@ -200,6 +215,19 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
   }
   if (c.has("error")) r.error = c["error"].asString();
   if (c.has("stop_reason")) r.stop_reason = c["stop_reason"].asString();
+  if (c.has("action_space")) {
+    const JsonCursor space = c["action_space"];
+    r.action_space = space.asString();
+    if (r.action_space != "lowlevel" && r.action_space != "waypoint" &&
+        r.action_space != "command") {
+      space.fail("expected lowlevel, waypoint or command, got " + r.action_space);
+    }
+  }
+  if (c.has("fell")) r.fell = c["fell"].asBool();
+  if (c.has("stuck")) {
+    r.stuck = c["stuck"].asBool();
+    r.stuck_action = static_cast<int>(c["stuck_action"].asInt());
+  }
   // Written by every version since the field was added; older runs have none.
   if (c.has("reference_path")) r.reference_path = strings(c["reference_path"]);
   r.discrete_path = strings(c["discrete_path"]);
@@ -232,6 +260,11 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
     rec.sim_time_s = a["sim_time_s"].asDouble();
     rec.localise_distance_m = a["localise_distance_m"].asDouble();
     if (a.has("reason")) rec.reason = a["reason"].asString();
+    if (a.has("move")) {
+      rec.move = a["move"].asString();
+      rec.move_heading_rad = a["move_heading_rad"].asDouble();
+      rec.move_distance_m = a["move_distance_m"].asDouble();
+    }
     if (a.has("blocking_object"))
       rec.blocking_object = static_cast<int>(a["blocking_object"].asInt());
     if (a.has("blocking_cause")) rec.blocking_cause = a["blocking_cause"].asString();
@@ -287,6 +320,8 @@ EpisodeRecord recordFromJson(std::string_view line, const std::string& source) {
   r.continuous.spl = k["spl"].asDouble();
   r.continuous.ndtw = k["ndtw"].asDouble();
   r.continuous.collisions = static_cast<int>(k["collisions"].asInt());
+  if (k.has("oracle_success")) r.continuous.oracle_success = k["oracle_success"].asDouble();
+  if (k.has("sdtw")) r.continuous.sdtw = k["sdtw"].asDouble();
   return r;
 }
 
@@ -314,12 +349,16 @@ std::vector<std::pair<std::string, double>> metricValues(const EpisodeMetrics& d
 }
 
 std::vector<std::pair<std::string, double>> metricValues(const ContinuousMetrics& c) {
-  return {{"trajectory_length", c.trajectory_length},
-          {"navigation_error", c.navigation_error},
-          {"success", c.success},
-          {"spl", c.spl},
-          {"ndtw", c.ndtw},
-          {"collisions", static_cast<double>(c.collisions)}};
+  std::vector<std::pair<std::string, double>> out = {
+      {"trajectory_length", c.trajectory_length},
+      {"navigation_error", c.navigation_error},
+      {"success", c.success},
+      {"spl", c.spl},
+      {"ndtw", c.ndtw},
+      {"collisions", static_cast<double>(c.collisions)}};
+  if (c.oracle_success) out.emplace_back("oracle_success", *c.oracle_success);
+  if (c.sdtw) out.emplace_back("sdtw", *c.sdtw);
+  return out;
 }
 
 }  // namespace navbridge::bridge

@@ -75,9 +75,14 @@ struct ContactRecord {
 /// What happened to one agent action.
 struct ActionRecord {
   int step = 0;
-  std::string target;     ///< viewpoint id the agent chose.
-  std::string plan;       ///< planStatusName(), or "teleport".
-  bool straight = false;  ///< the straight segment was free.
+  std::string target;  ///< viewpoint id the agent chose (graph space; else empty).
+  /// The move of an agent off the graph: forward, turn-left, turn-right (lowlevel), waypoint
+  /// or command; empty in the graph space (and then not written).
+  std::string move;
+  double move_heading_rad = 0.0;  ///< its turn (lowlevel, command) or relative heading.
+  double move_distance_m = 0.0;   ///< its distance (after the waypoint cap).
+  std::string plan;               ///< planStatusName(), or "teleport".
+  bool straight = false;          ///< the straight segment was free.
   ActionOutcome outcome = ActionOutcome::kReached;
   std::string reason;          ///< details of a failure.
   int blocking_object = -1;    ///< object that blocked the plan's straight segment or the body.
@@ -105,6 +110,10 @@ struct ContinuousMetrics {
   double ndtw = 0.0;
   double trajectory_length = 0.0;  ///< length of the true trajectory.
   int collisions = 0;
+  /// Whether the true trajectory came within the success distance of the goal (by straight
+  /// line, as VLN-CE), and SDTW (success times nDTW); unset in records of older runs.
+  std::optional<double> oracle_success;
+  std::optional<double> sdtw;
 };
 
 struct EpisodeRecord {
@@ -132,6 +141,16 @@ struct EpisodeRecord {
   /// action that ended off the graph, "error" for an episode that failed; empty when none.
   std::string first_failure;
   bool noisy = false;  ///< noise was on: actions carry their noise draws.
+  /// The agent's action space (agent::actionSpaceName); "graph" is not written.
+  std::string action_space = "graph";
+  /// The body fell (docs/eval.md, "Fall and stuck"): an action ended with outcome fell (the
+  /// body dropped more than the controller's fall_drop_m below where it was, ungrounded, or
+  /// out of the world). Written only when true.
+  bool fell = false;
+  /// The body was stuck (BridgeConfig::stuck) over the window ending at action stuck_action
+  /// (the first such window). Written only when true.
+  bool stuck = false;
+  int stuck_action = -1;
 };
 
 /// Scores `record` as a failed episode (one that ended with EpisodeEnd::kError;

@@ -30,6 +30,10 @@ EpisodeRunner::EpisodeRunner(const EmbodiedWorld& world, BridgeConfig config)
   NAVBRIDGE_CHECK(world_.graph != nullptr, "EmbodiedWorld without a graph");
   if (config_.mode != BridgeMode::kTeleport) {
     NAVBRIDGE_CHECK(world_.collision != nullptr, "kinematic and physics modes need a scene");
+  }
+  // Teleport mode plans too when it has a scene: for agents off the graph (their moves, the
+  // oracles' geodesics and the body's metrics).
+  if (world_.collision) {
     planner_ = std::make_unique<Planner>(*world_.collision, world_.body, config_.planner);
   }
   if (config_.mode == BridgeMode::kPhysics) {
@@ -91,8 +95,109 @@ void observeCandidates(const NavGraph& g, int node, const Eigen::Vector3d& p_W_c
 
 EpisodeRunner::~EpisodeRunner() = default;
 
+int EpisodeRunner::maxActions() const {
+  return space_ == agent::ActionSpace::kGraph ? config_.max_actions : config_.max_moves;
+}
+
+// The privileged geodesics of an episode (agent/geodesic_view.h), over the runner's planner: the
+// direct plan to the goal; when the planner finds none within its budget (long paths across a
+// house), the path by the graph: a leg to a nearby node, the edges' plans (cached, seeded by
+// the edge as the runner's own moves) along the graph's shortest path to the goal node, and a
+// leg from there to a goal that is not the node's floor point.
+class EpisodeRunner::Geodesic : public agent::GeodesicView {
+ public:
+  Geodesic(const Planner& planner, const NavGraph& graph, PlanCache& cache, int goal_node,
+           const Eigen::Vector3d& goal_W)
+      : planner_(planner), graph_(graph), cache_(cache), goal_node_(goal_node), goal_W_(goal_W) {}
+  Point goal() const override { return {goal_W_.x(), goal_W_.y(), goal_W_.z()}; }
+  std::vector<Point> pathToGoal(const Point& from) const override {
+    const Eigen::Vector3d p(from[0], from[1], from[2]);
+    std::vector<Point> out;
+    // Seeded by the pose (poseSeed), so the same pose gives the same path in every episode.
+    PlanResult plan = planner_.plan(p, goal_W_, poseSeed(p, -2));
+    if (!reaches(plan)) plan = byGraph(p);
+    if (plan.status != PlanStatus::kPlanned) return out;
+    for (const auto& q : plan.path_W) out.push_back({q.x(), q.y(), q.z()});
+    return out;
+  }
+
+ private:
+  // A plan between floors can end on the wrong one (the walking surface is the highest under
+  // the higher floor): it must end at the goal's height.
+  bool reaches(const PlanResult& plan) const {
+    return plan.status == PlanStatus::kPlanned &&
+           std::abs(plan.path_W.back().z() - goal_W_.z()) <= planner_.body().max_step_height_m;
+  }
+
+  PlanResult edge(int a, int b) const {
+    if (auto cached = cache_.find(a, b)) return *cached;
+    const std::uint64_t seed =
+        (static_cast<std::uint64_t>(a) << 32) ^ static_cast<std::uint64_t>(b);
+    PlanResult plan = planner_.plan(graph_.floorPoint(a), graph_.floorPoint(b), seed);
+    cache_.store(a, b, plan);
+    return plan;
+  }
+
+  PlanResult byGraph(const Eigen::Vector3d& p) const {
+    // The nearest few nodes on the body's floor, by straight-line distance.
+    std::vector<std::pair<double, int>> nodes;
+    for (int i = 0; i < static_cast<int>(graph_.size()); ++i) {
+      const Eigen::Vector3d d = graph_.floorPoint(i) - p;
+      if (std::abs(d.z()) < 1.0) nodes.emplace_back(d.head<2>().norm(), i);
+    }
+    std::sort(nodes.begin(), nodes.end());
+    PlanResult failed;
+    for (std::size_t k = 0; k < std::min<std::size_t>(3, nodes.size()); ++k) {
+      const int n = nodes[k].second;
+      const std::vector<int> hops = graph_.shortestPath(n, goal_node_);
+      if (hops.empty()) continue;
+      PlanResult path = planner_.plan(p, graph_.floorPoint(n), poseSeed(p, n));
+      if (path.status != PlanStatus::kPlanned) continue;
+      bool ok = true;
+      const auto append = [&](const PlanResult& leg) {
+        path.path_W.insert(path.path_W.end(), leg.path_W.begin() + 1, leg.path_W.end());
+        path.length_m += leg.length_m;
+      };
+      for (std::size_t h = 1; h < hops.size() && ok; ++h) {
+        const PlanResult leg = edge(hops[h - 1], hops[h]);
+        ok = leg.status == PlanStatus::kPlanned;
+        if (ok) append(leg);
+      }
+      const Eigen::Vector3d end = graph_.floorPoint(goal_node_);
+      if (ok && (goal_W_ - end).norm() > 1e-9) {
+        const PlanResult leg = planner_.plan(end, goal_W_, poseSeed(end, -2));
+        ok = reaches(leg);
+        if (ok) append(leg);
+      }
+      if (!ok) continue;
+      path.straight = false;
+      return path;
+    }
+    return failed;
+  }
+
+  const Planner& planner_;
+  const NavGraph& graph_;
+  PlanCache& cache_;
+  int goal_node_;
+  Eigen::Vector3d goal_W_;
+};
+
+bool EpisodeRunner::onSurface() const {
+  return planner_ &&
+         (config_.mode != BridgeMode::kTeleport || space_ != agent::ActionSpace::kGraph);
+}
+
+Eigen::Vector3d EpisodeRunner::goalPoint() const {
+  if (episode_.goal_position) {
+    const auto& g = *episode_.goal_position;
+    return {g[0], g[1], g[2]};
+  }
+  return world_.graph->floorPoint(reference_.back());
+}
+
 EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, std::uint64_t seed) {
-  reset(episode, seed, agent.name());
+  reset(episode, seed, agent.name(), agent.actionSpace());
   agent.reset(start_);
   while (!done_) step(agent.act(obs_));
   return std::move(out_);
@@ -100,7 +205,20 @@ EpisodeRecord EpisodeRunner::run(const Episode& episode, agent::Agent& agent, st
 
 const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint64_t seed,
                                                const std::string& agent_name) {
+  return reset(episode, seed, agent_name, agent::ActionSpace::kGraph);
+}
+
+const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint64_t seed,
+                                               const std::string& agent_name,
+                                               agent::ActionSpace space) {
   const NavGraph& g = *world_.graph;
+  if (space != agent::ActionSpace::kGraph && !planner_) {
+    throw InputError(agent_name, "action space",
+                     std::string(agent::actionSpaceName(space)) +
+                         " actions need the world's scene (a robot and meshes; not teleport "
+                         "mode without a scene)");
+  }
+  space_ = space;
   episode_ = episode;
   out_ = EpisodeRecord{};
   out_.instr_id = episode.instr_id;
@@ -109,6 +227,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   out_.agent = agent_name;
   out_.noisy = noisy();
   out_.reference_path = episode.path;
+  out_.action_space = agent::actionSpaceName(space);
   reference_.clear();
   for (const auto& id : episode.path) {
     const auto ix = g.find(id);
@@ -121,7 +240,7 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
   s.node = reference_.front();
   s.heading_rad = wrapTwoPi(episode.heading_rad);
   s.p_W = g.floorPoint(s.node);
-  if (planner_) {
+  if (onSurface()) {
     const double top = planner_->surfaceTop(s.p_W.z(), s.p_W.z());
     if (const auto p = planner_->surfacePoint(s.p_W.x(), s.p_W.y(), top)) s.p_W = *p;
   }
@@ -148,13 +267,21 @@ const agent::Observation& EpisodeRunner::reset(const Episode& episode, std::uint
 
   start_ = agent::EpisodeStart{episode.instr_id,     episode.scan,  episode.instruction,
                                episode.path.front(), s.heading_rad, seed};
+  start_.forward_step_m = world_.body.forward_step_m;
+  start_.turn_angle_rad = world_.body.turn_angle_rad;
+  start_.waypoint_max_m = config_.waypoint_max_m;
+  start_.success_distance_m = config_.success_distance_m;
+  geodesic_ = planner_ ? std::make_unique<Geodesic>(*planner_, g, *world_.plan_cache,
+                                                    reference_.back(), goalPoint())
+                       : nullptr;
+  s.action_poses.assign(1, {s.t_s, s.p_W, s.heading_rad});
   discrete_.assign(1, s.node);
   out_.actions.reserve(static_cast<std::size_t>(std::min(config_.max_actions, 64)));
   step_ = 0;
   done_ = false;
   obs_.last.reset();
   obs_.off_graph = false;
-  if (config_.max_actions <= 0) {
+  if (maxActions() <= 0) {
     finish(EpisodeEnd::kMaxActions);
   } else {
     observe(0);
@@ -169,6 +296,10 @@ void EpisodeRunner::observe(int step) {
   const Eigen::Vector3d origin = candidateOrigin(*world_.graph, s.node, s.p_W_believed,
                                                  world_.body.camera_height_m, config_.candidates);
   observeCandidates(*world_.graph, s.node, origin, s.heading_believed_rad, step, obs_);
+  obs_.x_m = s.p_W_believed.x();
+  obs_.y_m = s.p_W_believed.y();
+  obs_.z_m = s.p_W_believed.z();
+  obs_.geodesic = geodesic_.get();
   // Views are rendered where the camera really is; their angles are relative to the
   // believed heading, like the candidates'.
   if (view_observer_) {
@@ -198,31 +329,46 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
   if (action.stop) {
     out_.stop_reason = action.reason;
     finish(EpisodeEnd::kStop);
-  } else if (action.candidate < 0 || action.candidate >= static_cast<int>(obs_.candidates.size())) {
+  } else if (space_ == agent::ActionSpace::kGraph &&
+             (action.candidate < 0 ||
+              action.candidate >= static_cast<int>(obs_.candidates.size()))) {
     out_.error =
         fmt::format("agent chose candidate {} of {}", action.candidate, obs_.candidates.size());
     finish(EpisodeEnd::kError);
   } else {
-    const int target = g.neighbours(s.node)[static_cast<std::size_t>(action.candidate)];
+    const bool graph = space_ == agent::ActionSpace::kGraph;
+    const int target =
+        graph ? g.neighbours(s.node)[static_cast<std::size_t>(action.candidate)] : -1;
     ActionRecord rec;
     rec.step = step_;
-    rec.target = g.viewpointId(target);
+    if (graph) rec.target = g.viewpointId(target);
     const double t0 = s.t_s;
     const int contacts0 = s.contacts;
-    switch (config_.mode) {
-      case BridgeMode::kTeleport:
-        executeTeleport(s, target, rec);
-        break;
-      case BridgeMode::kKinematic:
-        executeKinematic(s, target, rec);
-        break;
-      case BridgeMode::kPhysics:
-        executePhysics(s, target, rec);
-        break;
+    if (!graph) {
+      const std::string invalid = executeSpaceAction(s, action, rec);
+      if (!invalid.empty()) {
+        out_.error = invalid;
+        finish(EpisodeEnd::kError);
+        result.done = done_;
+        result.pose = pose();
+        return result;
+      }
+    } else {
+      switch (config_.mode) {
+        case BridgeMode::kTeleport:
+          executeTeleport(s, target, rec);
+          break;
+        case BridgeMode::kKinematic:
+          executeKinematic(s, target, rec);
+          break;
+        case BridgeMode::kPhysics:
+          executePhysics(s, target, rec);
+          break;
+      }
     }
     rec.sim_time_s = s.t_s - t0;
     rec.contacts = s.contacts - contacts0;
-    if (config_.mode == BridgeMode::kTeleport) {
+    if (graph && config_.mode == BridgeMode::kTeleport) {
       s.node = target;
       relocalise(s, nullptr);
     } else {
@@ -236,6 +382,7 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     }
     rec.localised = g.viewpointId(s.node);
     discrete_.push_back(s.node);
+    s.action_poses.push_back({s.t_s, s.p_W, s.heading_rad});
     if (out_.first_failure.empty() && rec.outcome != ActionOutcome::kReached)
       out_.first_failure = actionOutcomeName(rec.outcome);
     if (out_.first_failure.empty() && rec.off_graph) out_.first_failure = "off-graph";
@@ -257,7 +404,7 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     obs_.off_graph = done.off_graph;
     if (s.fell) {
       finish(EpisodeEnd::kFell);
-    } else if (step_ >= config_.max_actions) {
+    } else if (step_ >= maxActions()) {
       finish(EpisodeEnd::kMaxActions);
     } else {
       observe(step_);
@@ -323,6 +470,19 @@ void EpisodeRunner::finish(EpisodeEnd end) {
   out_.contacts = s.contacts;
   out_.contact_points = std::move(s.contact_points);
   out_.sim_time_s = s.t_s;
+  out_.fell = s.fell_outcome;
+  const StuckConfig& st = config_.stuck;
+  const int window = std::max(1, st.window_actions);
+  for (std::size_t k = static_cast<std::size_t>(window); k < s.action_poses.size(); ++k) {
+    const PoseSample& a = s.action_poses[k - static_cast<std::size_t>(window)];
+    const PoseSample& b = s.action_poses[k];
+    if ((b.p_W - a.p_W).norm() < st.distance_m &&
+        std::abs(wrapPi(b.heading_rad - a.heading_rad)) < st.angle_rad) {
+      out_.stuck = true;
+      out_.stuck_action = static_cast<int>(k) - 1;
+      break;
+    }
+  }
   out_.discrete_path.clear();  // abort() may finish an episode whose finish() threw
   for (int i : discrete_) out_.discrete_path.push_back(g.viewpointId(i));
   MetricOptions mo;
@@ -348,8 +508,8 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
   }
   c.trajectory_length = polyLength(traj);
   c.collisions = out.contacts;
-  const Eigen::Vector3d goal_floor = g.floorPoint(goal);
-  if (planner_) {
+  const Eigen::Vector3d goal_floor = goalPoint();
+  if (onSurface()) {
     const PlanResult to_goal = planner_->plan(s.p_W, goal_floor, poseSeed(s.p_W, goal));
     if (to_goal.status == PlanStatus::kPlanned) {
       c.navigation_error = to_goal.length_m;
@@ -377,6 +537,12 @@ void EpisodeRunner::computeContinuous(const Episode& episode, State& s, EpisodeR
   c.ndtw = euclideanNdtw(
       resample(traj.empty() ? std::vector<Eigen::Vector3d>{s.p_W} : traj, config_.ndtw_resample_m),
       resample(ref, config_.ndtw_resample_m), config_.success_distance_m);
+  // As VLN-CE's oracle success: some pose of the true trajectory within the success distance
+  // of the goal (straight line); SDTW as in Ilharco et al., success times nDTW.
+  double closest = (s.p_W - goal_floor).norm();
+  for (const auto& p : traj) closest = std::min(closest, (p - goal_floor).norm());
+  c.oracle_success = closest < config_.success_distance_m ? 1.0 : 0.0;
+  c.sdtw = c.success * c.ndtw;
 }
 
 }  // namespace navbridge::bridge

@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "agent/agent.h"
+#include "agent/geodesic_view.h"
 #include "bridge/episode/record.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/graph/nav_graph.h"
@@ -57,6 +58,15 @@ CandidateOrigin parseCandidateOrigin(const std::string& name, const std::string&
 Eigen::Vector3d candidateOrigin(const NavGraph& g, int node, const Eigen::Vector3d& p_W_floor,
                                 double camera_height_m, CandidateOrigin rule);
 
+/// When an episode counts as stuck (docs/eval.md, "Fall and stuck"; VLN-PE's rule): over some
+/// window of `window_actions` consecutive actions the body moved less than `distance_m` and
+/// turned less than `angle_rad` (between the poses at the window's ends).
+struct StuckConfig {
+  int window_actions = 10;  ///< >= 1.
+  double distance_m = 0.2;
+  double angle_rad = 0.2617993877991494;  ///< 15 degrees.
+};
+
 struct BridgeConfig {
   BridgeMode mode = BridgeMode::kPhysics;
   CandidateOrigin candidates = CandidateOrigin::kGraphCamera;
@@ -68,6 +78,14 @@ struct BridgeConfig {
   PlannerConfig planner;
   ControllerConfig controller;
   NoiseConfig noise;  ///< off by default; ignored in teleport mode (bridge/motion/noise.h).
+  /// Agents off the graph (agent::ActionSpace other than kGraph), docs/eval.md:
+  int max_moves = 500;  ///< their actions per episode before they are stopped (VLN-CE's 500).
+  /// Discrete moves in teleport and kinematic mode slide along what they hit (VLN-CE's
+  /// allow_sliding); off: a move that hits something does not happen. Physics mode slides as
+  /// its controller's physics.allow_sliding says.
+  bool sliding = true;
+  double waypoint_max_m = 3.0;  ///< waypoint distances are capped at this, > 0.
+  StuckConfig stuck;            ///< every action space.
   /// Rendered views in the observations (bridge/episode/observations.h); null: rendering off.
   std::shared_ptr<const ObservationRendering> rendering;
   /// Features looked up by the localised node instead (--observations lookup); null: off. At
@@ -86,6 +104,9 @@ struct EmbodiedWorld {
   sim::BodySpec body;
   std::shared_ptr<PlanCache> plan_cache = std::make_shared<PlanCache>();
 };
+
+/// The longest move of one command action (agent::ActionSpace::kCommand), metres.
+inline constexpr double kMaxCommandDistanceM = 100.0;
 
 /// What one step() did.
 struct StepResult {
@@ -117,8 +138,12 @@ class EpisodeRunner {
   /// (valid until the next step() or reset()); done() may already hold (max_actions 0).
   const agent::Observation& reset(const Episode& episode, std::uint64_t seed,
                                   const std::string& agent_name);
-  /// Executes `action` (a candidate of observation(), or STOP). An action after the end does
-  /// nothing and returns done.
+  /// The same for an agent acting in `space` (agent::Agent::actionSpace): its actions are
+  /// executed as that space's moves. Spaces other than graph need a scene (world collision).
+  const agent::Observation& reset(const Episode& episode, std::uint64_t seed,
+                                  const std::string& agent_name, agent::ActionSpace space);
+  /// Executes `action` (a candidate of observation(), or STOP; or a move of the episode's action
+  /// space). An action after the end does nothing and returns done.
   StepResult step(const agent::Action& action);
 
   /// Ends `episode` with EpisodeEnd::kError and `message`, for an exception that escaped the
@@ -141,9 +166,12 @@ class EpisodeRunner {
   const EpisodeRecord& record() const { return out_; }
 
   const BridgeConfig& config() const { return config_; }
+  /// The action space of the episode in progress (graph before the first reset()).
+  agent::ActionSpace actionSpace() const { return space_; }
 
  private:
   struct State;
+  class Geodesic;
   /// The observation of step `step` from the current pose, into obs_.
   void observe(int step);
   /// Ends the episode with `end`: the last pose sample, the paths and the metrics.
@@ -151,6 +179,29 @@ class EpisodeRunner {
   void executeTeleport(State& s, int target, ActionRecord& rec);
   void executeKinematic(State& s, int target, ActionRecord& rec);
   void executePhysics(State& s, int target, ActionRecord& rec);
+  // The body's part of kinematic and physics moves along a plan (path in the believed frame).
+  void followPlanKinematic(State& s, PlanResult plan, ActionRecord& rec);
+  void drivePlanPhysics(State& s, std::vector<Eigen::Vector3d> path, ActionRecord& rec);
+  // Actions off the graph (bridge/episode/runner_moves_space.cpp). executeSpaceAction returns
+  // an error message for an action that is not valid in the space (then nothing moved).
+  std::string executeSpaceAction(State& s, const agent::Action& action, ActionRecord& rec);
+  void executeTurn(State& s, double angle_rad, ActionRecord& rec);
+  void executeStraight(State& s, double distance_m, ActionRecord& rec);
+  void executeWaypoint(State& s, const Eigen::Vector3d& to, ActionRecord& rec);
+  // Where a discrete straight move of teleport and kinematic mode ends: walked on the surface,
+  // checked for collision, slid along what it hits when sliding is on (points of the motion,
+  // the start first). Sets rec's outcome and counts the collision.
+  std::vector<Eigen::Vector3d> discreteStraight(State& s, double distance_m, ActionRecord& rec);
+  // One physics turn (distance 0) or straight move (turn 0), its contacts and outcome in rec.
+  void physicsPrimitive(State& s, ActionRecord& rec, double turn_rad, double distance_m,
+                        const DriveSlip* slip);
+  // Whether the body's metrics and observations use the scene (embodied modes, and every mode
+  // for actions off the graph).
+  bool onSurface() const;
+  int maxActions() const;  // max_actions on the graph, else max_moves
+  Eigen::Vector3d goalPoint() const;
+  // The slip of one physics drive (noise on), recorded in rec.
+  void drawDriveSlip(State& s, ActionRecord& rec, DriveSlip& slip);
   PlanResult planTo(State& s, int target);
   // A failed plan from an arrival pose near s.node, again by the node: the leg there, then the
   // edge's plan; nullopt when either fails.
@@ -178,6 +229,7 @@ class EpisodeRunner {
   std::unique_ptr<sim::PhysicsWorld> physics_;
   std::unique_ptr<ViewObserver> view_observer_;  // null when config_.rendering is
   std::unique_ptr<Localiser> localiser_;
+  std::unique_ptr<Geodesic> geodesic_;  // the episode's goal; null without a scene
 
   // The episode in progress.
   std::unique_ptr<State> state_;
@@ -186,6 +238,7 @@ class EpisodeRunner {
   std::vector<int> discrete_;   // the nodes the body was localised on, start first
   int step_ = 0;
   bool done_ = true;
+  agent::ActionSpace space_ = agent::ActionSpace::kGraph;
   agent::EpisodeStart start_;
   agent::Observation obs_;
   EpisodeRecord out_;

@@ -218,7 +218,11 @@ std::optional<PlanResult> EpisodeRunner::planAction(State& s, int target, Action
 void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec) {
   const std::optional<PlanResult> planned = planAction(s, target, rec);
   if (!planned) return;
-  PlanResult plan = *planned;
+  followPlanKinematic(s, *planned, rec);
+  s.on_node = (s.p_W - world_.graph->floorPoint(target)).head<2>().norm() < 1e-9;
+}
+
+void EpisodeRunner::followPlanKinematic(State& s, PlanResult plan, ActionRecord& rec) {
   const bool noise = noisy();
   if (noise) {
     rec.motion_error = drawMotionError(s, plan.path_W);
@@ -274,7 +278,7 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec) {
   }
   s.p_W = plan.path_W.back();
   if (noise) s.heading_rad = wrapTwoPi(s.heading_rad + rec.motion_error.yaw_rad);
-  s.on_node = (s.p_W - world_.graph->floorPoint(target)).head<2>().norm() < 1e-9;
+  s.on_node = false;
   if (rec.outcome != ActionOutcome::kBlocked) rec.outcome = ActionOutcome::kReached;
   record(s, true);
 }
@@ -282,23 +286,30 @@ void EpisodeRunner::executeKinematic(State& s, int target, ActionRecord& rec) {
 void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec) {
   const std::optional<PlanResult> planned = planAction(s, target, rec);
   if (!planned) return;
-  std::vector<Eigen::Vector3d> path = planned->path_W;
-  DriveSlip slip;
+  drivePlanPhysics(s, planned->path_W, rec);
+}
+
+void EpisodeRunner::drawDriveSlip(State& s, ActionRecord& rec, DriveSlip& slip) {
   const NoiseConfig& n = config_.noise;
+  if (!noisy() || n.slip <= 0.0) return;
+  auto factor = [&](double sigma) {
+    return std::clamp(1.0 + truncatedGaussian(s.rng, 0.0, n.slip * sigma, n.truncate_sigma), 0.2,
+                      2.0);
+  };
+  slip.linear_scale = factor(n.slip_linear_sigma);
+  slip.angular_scale = factor(n.slip_angular_sigma);
+  rec.slip_linear = slip.linear_scale;
+  rec.slip_angular = slip.angular_scale;
+}
+
+void EpisodeRunner::drivePlanPhysics(State& s, std::vector<Eigen::Vector3d> path,
+                                     ActionRecord& rec) {
+  DriveSlip slip;
   const bool noise = noisy();
   if (noise) {
     rec.motion_error = drawMotionError(s, path);
     path = executedPath(s, path, rec.motion_error);
-    if (n.slip > 0.0) {
-      auto factor = [&](double sigma) {
-        return std::clamp(1.0 + truncatedGaussian(s.rng, 0.0, n.slip * sigma, n.truncate_sigma),
-                          0.2, 2.0);
-      };
-      slip.linear_scale = factor(n.slip_linear_sigma);
-      slip.angular_scale = factor(n.slip_angular_sigma);
-      rec.slip_linear = slip.linear_scale;
-      rec.slip_angular = slip.angular_scale;
-    }
+    drawDriveSlip(s, rec, slip);
   }
   const std::size_t events0 = physics_->contactEvents().size();
   auto on_step = [&](const sim::BodyState& b) {
@@ -335,6 +346,7 @@ void EpisodeRunner::executePhysics(State& s, int target, ActionRecord& rec) {
   if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
   if (drive.outcome == ActionOutcome::kFell || drive.outcome == ActionOutcome::kNumericalFailure)
     s.fell = true;
+  if (drive.outcome == ActionOutcome::kFell) s.fell_outcome = true;
   s.on_node = false;
   record(s, true);
 }

@@ -37,7 +37,9 @@ struct EpisodeRunner::State {
   bool on_node = true;  // the true pose is exactly the node's (snapped) floor point
   int contacts = 0;
   std::vector<ContactRecord> contact_points;
-  bool fell = false;
+  bool fell = false;                     // the episode ends: a fall or a numerical failure
+  bool fell_outcome = false;             // an action ended with outcome fell
+  std::vector<PoseSample> action_poses;  // the true pose at the start and after every action
   // The last plan that failed, and from where: retrying from the same pose gives the same
   // answer, so it is not planned again.
   int failed_target = -1;

@@ -7,6 +7,7 @@
 // and every R2R agent do). RxR guide files hold one instruction per record, with instr_id the
 // record's instruction_id.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -28,6 +29,9 @@ struct Episode {
   std::string split;                 ///< RxR `split`, else empty.
   std::string source;                ///< file the episode came from.
   std::string field;                 ///< its location there ("[12]" or "line 7").
+  /// The goal's floor point (m, W), when the episode gives one (VLN-CE episodes); else the
+  /// goal is the last path node's floor point. Agents off the graph are scored against it.
+  std::optional<std::array<double, 3>> goal_position;
 };
 
 /// Reads an episode file: an R2R JSON array, an RxR guide JSON array, or RxR guide JSON Lines

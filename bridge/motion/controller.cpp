@@ -245,4 +245,134 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
   }
 }
 
+namespace {
+
+// One move of driveStraight / turnInPlace: a non-zero `distance_m` drives that far along the
+// start heading (backward when negative), else the body turns by `turn_rad`.
+DriveResult driveMove(sim::PhysicsWorld& world, double distance_m, double turn_rad,
+                      const ControllerConfig& config,
+                      const std::function<void(const sim::BodyState&)>& on_step,
+                      const DriveSlip* slip) {
+  const sim::BodySpec& body = world.body();
+  const sim::BodyState& s0 = world.state();
+  const double t_start = s0.time_s;
+  const double z_start = s0.pose.z_m;
+  const double h_start = s0.pose.heading_rad;
+  const Eigen::Vector2d fwd(std::sin(h_start), std::cos(h_start));
+  const double lin = slip ? slip->linear_scale : 1.0;
+  const double ang = slip ? slip->angular_scale : 1.0;
+  const bool turning = distance_m == 0.0;
+  // The nominal budget of the move, as actionBudgetS reckons it for its straight path.
+  const double budget_s =
+      std::max(config.action_timeout_s,
+               kActionBudgetFactor * (std::abs(distance_m) / body.max_linear_velocity_mps +
+                                      std::abs(turn_rad) / body.max_angular_velocity_radps + 1.0));
+  // Odometry: what the wheels count (the true motion divided by the slip factors).
+  double odo_s = 0.0;     // travelled along the start heading
+  double odo_turn = 0.0;  // turned
+  double best_rem = std::abs(turning ? turn_rad : distance_m);
+  double last_progress_t = t_start;
+  std::size_t contact_events = world.contactEvents().size();
+  int last_object = -1;
+  bool arrived = false;
+  DriveResult result;
+  while (true) {
+    const sim::BodyState& s = world.state();
+    sim::VelocityCommand cmd;
+    const double rem = turning ? turn_rad - odo_turn : distance_m - odo_s;
+    if (!arrived && std::abs(rem) <= (turning ? kTurnToleranceRad : kStraightToleranceM))
+      arrived = true;
+    if (arrived) {
+      if (s.v_W_mps.head<2>().norm() < 0.02 && std::abs(s.heading_rate_radps) < 0.05) {
+        result.outcome = ActionOutcome::kReached;
+        return result;
+      }
+    } else if (turning) {
+      cmd.heading_rate_radps =
+          std::clamp(config.heading_gain_per_s * rem, -body.max_angular_velocity_radps,
+                     body.max_angular_velocity_radps);
+      // Brake in time: w <= sqrt(2 alpha |rem|).
+      const double stop_w = std::sqrt(2.0 * body.max_angular_acceleration_radps2 * std::abs(rem));
+      cmd.heading_rate_radps = std::clamp(cmd.heading_rate_radps, -stop_w, stop_w);
+    } else {
+      const double stop_v = std::sqrt(2.0 * body.max_linear_acceleration_mps2 * std::abs(rem));
+      cmd.forward_mps = std::copysign(std::min(body.max_linear_velocity_mps, stop_v), rem);
+      // Hold the start heading.
+      const double herr = wrapPi(h_start + odo_turn - s.pose.heading_rad);
+      cmd.heading_rate_radps =
+          std::clamp(config.heading_gain_per_s * herr, -body.max_angular_velocity_radps,
+                     body.max_angular_velocity_radps);
+    }
+    if (!s.grounded && s.pose.z_m < z_start - config.fall_drop_m) {
+      result.outcome = ActionOutcome::kFell;
+      result.reason = fmt::format("dropped to z {:.2f} m, {:.2f} m below where the move began",
+                                  s.pose.z_m, z_start - s.pose.z_m);
+      return result;
+    }
+    if (turning) last_progress_t = s.time_s;  // turning on the spot makes no progress to test
+    const Eigen::Vector2d before_p = s.pose.p_WB().head<2>();
+    const double before_h = s.pose.heading_rad;
+    cmd.forward_mps *= lin;
+    cmd.heading_rate_radps *= ang;
+    const sim::StepStatus status = world.step(cmd);
+    const sim::BodyState& after = world.state();
+    odo_s += (after.pose.p_WB().head<2>() - before_p).dot(fwd) / lin;
+    odo_turn += wrapPi(after.pose.heading_rad - before_h) / ang;
+    on_step(after);
+    const auto& events = world.contactEvents();
+    for (; contact_events < events.size(); ++contact_events)
+      last_object = events[contact_events].object_id;
+    if (status == sim::StepStatus::kOutOfWorld) {
+      result.outcome = ActionOutcome::kFell;
+      result.reason = "fell out of the world";
+      return result;
+    }
+    if (status == sim::StepStatus::kNumericalFailure) {
+      result.outcome = ActionOutcome::kNumericalFailure;
+      result.reason = "non-finite body state";
+      return result;
+    }
+    if (status == sim::StepStatus::kStuck && !arrived) {
+      result.outcome = ActionOutcome::kStuck;
+      result.reason = "no motion despite commands";
+      result.blocking_object = last_object;
+      return result;
+    }
+    const double now_rem = std::abs(turning ? turn_rad - odo_turn : distance_m - odo_s);
+    if (now_rem < best_rem - std::min(config.progress_m, 0.5 * kStraightToleranceM + 0.005)) {
+      best_rem = now_rem;
+      last_progress_t = after.time_s;
+    }
+    if (!arrived && after.in_contact && after.time_s - last_progress_t > config.blocked_time_s) {
+      result.outcome = ActionOutcome::kBlocked;
+      result.reason = fmt::format("in contact without progress for {:.1f} s, {:.2f} m short",
+                                  config.blocked_time_s, now_rem);
+      result.blocking_object = last_object;
+      return result;
+    }
+    if (after.time_s - t_start > budget_s) {
+      result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
+      if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", budget_s);
+      return result;
+    }
+  }
+}
+
+}  // namespace
+
+DriveResult driveStraight(sim::PhysicsWorld& world, double distance_m,
+                          const ControllerConfig& config,
+                          const std::function<void(const sim::BodyState&)>& on_step,
+                          const DriveSlip* slip) {
+  if (distance_m == 0.0) return DriveResult{ActionOutcome::kReached, "", -1};
+  return driveMove(world, distance_m, 0.0, config, on_step, slip);
+}
+
+DriveResult turnInPlace(sim::PhysicsWorld& world, double angle_rad, const ControllerConfig& config,
+                        const std::function<void(const sim::BodyState&)>& on_step,
+                        const DriveSlip* slip) {
+  if (angle_rad == 0.0) return DriveResult{ActionOutcome::kReached, "", -1};
+  return driveMove(world, 0.0, angle_rad, config, on_step, slip);
+}
+
 }  // namespace navbridge::bridge

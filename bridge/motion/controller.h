@@ -66,4 +66,25 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
                       const std::function<void(const sim::BodyState&)>& on_step,
                       const DriveSlip* slip = nullptr);
 
+/// The discrete moves of low-level and command agents (docs/eval.md, "Action spaces"), driven
+/// through Bullet as velocity commands within the body's limits.
+///
+/// driveStraight moves the body along its heading by `distance_m` (negative: backward) and
+/// holds the heading; it is reached once the travelled distance (by wheel odometry under
+/// `slip`) is within kStraightToleranceM of it and the body is at rest. turnInPlace turns it by
+/// `angle_rad` (clockwise positive) on the spot, reached within kTurnToleranceRad, at rest.
+/// Both end early as drivePath does: blocked (in contact without progress for
+/// blocked_time_s), stuck, fell (out of the world, or more than fall_drop_m below the floor
+/// the move began on and not grounded), timeout (actionBudgetS of the move) or
+/// numerical-failure.
+inline constexpr double kStraightToleranceM = 0.01;
+inline constexpr double kTurnToleranceRad = 0.01;
+DriveResult driveStraight(sim::PhysicsWorld& world, double distance_m,
+                          const ControllerConfig& config,
+                          const std::function<void(const sim::BodyState&)>& on_step,
+                          const DriveSlip* slip = nullptr);
+DriveResult turnInPlace(sim::PhysicsWorld& world, double angle_rad, const ControllerConfig& config,
+                        const std::function<void(const sim::BodyState&)>& on_step,
+                        const DriveSlip* slip = nullptr);
+
 }  // namespace navbridge::bridge

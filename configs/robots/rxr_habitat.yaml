@@ -3,6 +3,8 @@
 #  - camera 0.88 m: the RxR-Habitat task mounts its RGB-D sensors at the agent's height (as we
 #    read that config; not re-checked against the file when this was written).
 #  - step height 0.2 m, slope 45 degrees: the habitat-sim NavMeshSettings defaults.
+#  - turn 30 degrees, forward 0.25 m: the RxR-Habitat task's TURN_ANGLE and FORWARD_STEP_SIZE
+#    (low-level agents, docs/eval.md).
 #  - mass, velocities and accelerations: navbridge choices (the task teleports in 0.25 m / 30
 #    degree steps), the same as vlnce.yaml.
 name: rxr_habitat
@@ -17,3 +19,5 @@ max_linear_acceleration_m_per_s2: 1.0
 max_angular_acceleration_deg_per_s2: 180.0
 drive: differential
 camera_height_m: 0.88
+forward_step_m: 0.25
+turn_angle_deg: 30.0

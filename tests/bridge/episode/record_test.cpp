@@ -196,9 +196,13 @@ TEST(Record, NormalRecordsCarryNoNewFieldsAndOldRecordsStillRead) {
   EXPECT_FALSE(j.contains("stop_reason"));
   std::vector<std::string> keys;
   for (const auto& item : j["continuous"].items()) keys.push_back(item.key());
+  // Oracle success and SDTW of the true trajectory were added with the action spaces.
   EXPECT_EQ(keys, (std::vector<std::string>{"collisions", "navigation_error",
-                                            "navigation_error_euclidean", "ndtw", "spl", "success",
-                                            "trajectory_length"}));
+                                            "navigation_error_euclidean", "ndtw", "oracle_success",
+                                            "sdtw", "spl", "success", "trajectory_length"}));
+  EXPECT_FALSE(j.contains("action_space"));
+  EXPECT_FALSE(j.contains("fell"));
+  EXPECT_FALSE(j.contains("stuck"));
   // A record that errored before this version (metrics 0, no path) still reads.
   const std::string old =
       R"({"actions":[],"agent":"cmd","contact_points":[],"contacts":0,"continuous":)"
