@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "agent/dagger_expert.h"
+#include "agent/lowlevel_oracle.h"
 #include "agent/marval_loader.h"
 #include "agent/oracle_agent.h"
 #include "agent/replay_agent.h"
@@ -16,7 +17,10 @@ const char* AgentFactory::kHelp =
     "replay:FILE (an "
     "R2R submission), dagger (MARVAL's DAgger expert; also expert) or cmd:PROGRAM ARGS... (an "
     "external agent over JSON lines, docs/agent-protocol.md; cmd@S:... sets a per-step timeout "
-    "of S seconds, default 30) or marval:CHECKPOINT (the MARVAL transformer, e.g. "
+    "of S seconds, default 30), oracle-lowlevel[:R] (VLN-CE's shortest-path follower in the "
+    "lowlevel action space: FORWARD / TURN_LEFT / TURN_RIGHT, STOP within R m of the goal, "
+    "default 0.5), oracle-waypoint[:R] (the same with waypoints) or marval:CHECKPOINT (the MARVAL "
+    "transformer, e.g. "
     "agent/models/marval_tiny.pt; views are rendered for it, docs/marval.md)";
 
 std::optional<agent::marval::FeatureSettings> AgentFactory::viewsNeeded(const std::string& spec) {
@@ -27,8 +31,28 @@ std::optional<agent::marval::FeatureSettings> AgentFactory::viewsNeeded(const st
 
 AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes)
     : spec_(spec) {
+  const auto oracleRadius = [&](std::size_t prefix) {
+    if (spec.size() == prefix) return;
+    const std::string r = spec.substr(prefix + 1);
+    char* end = nullptr;
+    goal_radius_m_ = std::strtod(r.c_str(), &end);
+    if (spec[prefix] != ':' || r.empty() || *end != '\0' ||
+        !(goal_radius_m_ > 0.0 && goal_radius_m_ <= 100.0)) {
+      throw InputError("--agent", "",
+                       spec.substr(0, prefix) +
+                           ":R needs a goal radius R in metres in (0, 100], "
+                           "got " +
+                           spec);
+    }
+  };
   if (spec == "oracle") {
     kind_ = Kind::kOracle;
+  } else if (spec.rfind("oracle-lowlevel", 0) == 0) {
+    kind_ = Kind::kLowLevelOracle;
+    oracleRadius(15);
+  } else if (spec.rfind("oracle-waypoint", 0) == 0) {
+    kind_ = Kind::kWaypointOracle;
+    oracleRadius(15);
   } else if (spec == "random") {
     kind_ = Kind::kRandom;
   } else if (spec == "walker" || spec.rfind("walker:", 0) == 0) {
@@ -87,11 +111,10 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     // The workers run episodes side by side; a thread each is the fastest (threads.h).
     marval.set_compute_threads(1, 1);
   } else {
-    throw InputError(
-        "--agent", "",
-        "expected oracle, random, walker, noisy:P, replay:FILE, dagger, cmd:PROGRAM or "
-        "marval:CHECKPOINT, got " +
-            spec);
+    throw InputError("--agent", "",
+                     "expected oracle, random, walker, noisy:P, replay:FILE, dagger, cmd:PROGRAM, "
+                     "oracle-lowlevel[:R], oracle-waypoint[:R] or marval:CHECKPOINT, got " +
+                         spec);
   }
 }
 
@@ -118,8 +141,18 @@ std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
       return std::make_unique<agent::ExternalAgent>(pool_, episode.path);
     case Kind::kMarval:
       return agent::marval::marvalLibrary().make_agent(policy_);
+    case Kind::kLowLevelOracle:
+      return std::make_unique<agent::LowLevelOracleAgent>(goal_radius_m_);
+    case Kind::kWaypointOracle:
+      return std::make_unique<agent::WaypointOracleAgent>(goal_radius_m_);
   }
   return nullptr;
+}
+
+agent::ActionSpace AgentFactory::actionSpaceOf(const std::string& spec) {
+  if (spec.rfind("oracle-lowlevel", 0) == 0) return agent::ActionSpace::kLowLevel;
+  if (spec.rfind("oracle-waypoint", 0) == 0) return agent::ActionSpace::kWaypoint;
+  return agent::ActionSpace::kGraph;
 }
 
 }  // namespace navbridge::bridge

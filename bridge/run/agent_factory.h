@@ -12,6 +12,9 @@
 //   cmd:PROGRAM ARGS...    an external program over JSON lines (docs/agent-protocol.md),
 //                 started directly with argv split on spaces (no quoting, no shell);
 //   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30);
+//   oracle-lowlevel[:R]    VLN-CE's shortest-path follower: FORWARD / TURN_LEFT / TURN_RIGHT
+//                 along the geodesic, STOP within R m of the goal (0.5; agent/lowlevel_oracle.h);
+//   oracle-waypoint[:R]    waypoints at the geodesic's corners, STOP within R m;
 //   marval:CHECKPOINT      the MARVAL transformer (agent/marval/, `navbridge train`), which
 //                 needs views: eval and robustness render them as it was trained.
 
@@ -52,15 +55,32 @@ class AgentFactory {
   /// checkpoint), or nullopt when it needs none. InputError for an unreadable checkpoint.
   static std::optional<agent::marval::FeatureSettings> viewsNeeded(const std::string& spec);
 
+  /// The action space of the agents the factory makes (agent::Agent::actionSpace).
+  agent::ActionSpace actionSpace() const { return actionSpaceOf(spec_); }
+  /// The action space of the agents of `spec`, without making one.
+  static agent::ActionSpace actionSpaceOf(const std::string& spec);
+
   /// The accepted forms, for --help and error messages.
   static const char* kHelp;
 
  private:
-  enum class Kind { kOracle, kRandom, kWalker, kNoisy, kReplay, kDagger, kExternal, kMarval };
+  enum class Kind {
+    kOracle,
+    kRandom,
+    kWalker,
+    kNoisy,
+    kReplay,
+    kDagger,
+    kExternal,
+    kMarval,
+    kLowLevelOracle,
+    kWaypointOracle
+  };
   std::string spec_;
   Kind kind_ = Kind::kOracle;
   double noise_ = 0.0;
   int walker_moves_ = 6;
+  double goal_radius_m_ = 0.5;  // the low-level and waypoint oracles' STOP radius
   std::unordered_map<std::string, std::vector<std::string>> replay_;
   // External agents: idle processes, shared by every agent the factory makes (one per worker).
   std::shared_ptr<agent::AgentProcessPool> pool_;

@@ -121,6 +121,24 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
     eo.bridge.candidates = parseCandidateOrigin(o.candidates, "--candidates");
   }
   eo.agent = o.agent;
+  const agent::ActionSpace space = AgentFactory::actionSpaceOf(o.agent);
+  eo.action_space = agent::actionSpaceName(space);
+  if (o.max_moves < 1 || o.max_moves > 100000) {
+    throw InputError("--max-moves", "",
+                     "must be 1 to 100000 actions per episode, got " + std::to_string(o.max_moves));
+  }
+  if (!(o.waypoint_max_m > 0.0 && o.waypoint_max_m <= 100.0)) {
+    throw InputError("--waypoint-max", "",
+                     "must be a distance in (0, 100] m, got " + std::to_string(o.waypoint_max_m));
+  }
+  if (o.stuck_window < 1 || o.stuck_window > 10000) {
+    throw InputError("--stuck-window", "",
+                     "must be 1 to 10000 actions, got " + std::to_string(o.stuck_window));
+  }
+  eo.bridge.max_moves = o.max_moves;
+  eo.bridge.sliding = o.sliding;
+  eo.bridge.waypoint_max_m = o.waypoint_max_m;
+  eo.bridge.stuck.window_actions = o.stuck_window;
   eo.seed = o.seed;
   eo.max_episodes = o.max_episodes;
   eo.threads = o.threads;
@@ -148,6 +166,10 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
   }
   if (eo.bridge.mode != BridgeMode::kTeleport && o.robot.empty())
     throw InputError("--robot", "", "required in " + o.mode + " mode");
+  if (space != agent::ActionSpace::kGraph && o.robot.empty())
+    throw InputError("--robot", "",
+                     std::string("required for agents of the ") + agent::actionSpaceName(space) +
+                         " action space (" + o.agent + "), in every mode");
   if (!o.robot.empty()) body = sim::loadBodySpec(o.robot);
   eo.robot_name = body.name;
   // What `navbridge report` needs to draw maps of the run.
@@ -187,7 +209,9 @@ EvalSetup loadEvalSetup(const EvalSettings& o) {
     loaded.push_back(std::move(l));
   }
   if (scans.empty()) throw InputError("--episodes", "", "no episodes given (or none in the sets)");
-  const bool embodied = s.options.bridge.mode != BridgeMode::kTeleport;
+  // Agents off the graph move the body on the scene in every mode.
+  const bool embodied = s.options.bridge.mode != BridgeMode::kTeleport ||
+                        s.options.action_space != std::string("graph");
   const bool physics = s.options.bridge.mode == BridgeMode::kPhysics;
   if (!o.worlds.empty()) {
     s.worlds = EvalWorlds::fromWorldDirs(o.worlds, s.body, embodied, physics);

@@ -67,7 +67,8 @@ class EvalWorlds {
 
 struct EvalOptions {
   BridgeConfig bridge;
-  std::string agent = "oracle";  ///< oracle | random | replay:FILE
+  std::string agent = "oracle";        ///< oracle | random | replay:FILE
+  std::string action_space = "graph";  ///< the agent's (agent::actionSpaceName).
   std::uint64_t seed = 1;
   bool resume = false;
   int max_episodes = -1;  ///< < 0: all (of this shard).

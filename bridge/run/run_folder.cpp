@@ -139,6 +139,15 @@ RunSettings runSettings(const EvalOptions& o) {
   s["robot"] = o.robot_name;
   s["seed"] = std::to_string(o.seed);
   s["max_actions"] = std::to_string(o.bridge.max_actions);
+  // Off the graph only, so that the settings of graph runs (and their resumes) are unchanged.
+  if (o.action_space != "graph") {
+    s["action_space"] = o.action_space;
+    s["max_moves"] = std::to_string(o.bridge.max_moves);
+    s["sliding"] = o.bridge.sliding ? "on" : "off";
+    s["waypoint_max_m"] = fmt::format("{}", o.bridge.waypoint_max_m);
+  }
+  if (o.bridge.stuck.window_actions != StuckConfig{}.window_actions)
+    s["stuck_window"] = std::to_string(o.bridge.stuck.window_actions);
   s["shard"] =
       o.shard.count > 1 ? std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count) : "";
   const NoiseConfig& n = o.bridge.noise;

@@ -72,6 +72,9 @@ EvalSummary summarizeRecords(const std::vector<const EpisodeRecord*>& records) {
     ++s.episodes;
     addMetrics(metricValues(r.discrete), dsum, dcount);
     addMetrics(metricValues(r.continuous), csum, ccount);
+    if (r.fell) ++s.fell;
+    if (r.stuck) ++s.stuck;
+    if (r.contacts > 0) ++s.collided;
     for (const auto& a : r.actions) {
       ++s.outcomes[std::string(actionOutcomeName(a.outcome))];
       if (a.off_graph) ++s.outcomes["off-graph"];
@@ -156,6 +159,11 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
   o["agent"] = options.agent;
   o["robot"] = options.robot_name;
   o["seed"] = options.seed;
+  o["action_space"] = options.action_space;
+  if (options.action_space != "graph") {
+    o["sliding"] = options.bridge.sliding;
+    o["max_moves"] = options.bridge.max_moves;
+  }
   if (!options.worlds.empty()) o["worlds"] = options.worlds;
   if (!options.robot_file.empty()) o["robot_file"] = options.robot_file;
   const NoiseConfig& n = options.bridge.noise;
@@ -166,6 +174,20 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
   o["discrete"] = s.discrete;
   o["continuous"] = s.continuous;
   o["outcomes"] = s.outcomes;
+  const auto rate = [&](int count) {
+    return s.episodes > 0 ? static_cast<double>(count) / s.episodes : 0.0;
+  };
+  const StuckConfig& st = options.bridge.stuck;
+  o["episode_rates"] = {{"fall_rate", rate(s.fell)},
+                        {"stuck_rate", rate(s.stuck)},
+                        {"collision_rate", rate(s.collided)},
+                        {"fell", s.fell},
+                        {"stuck", s.stuck},
+                        {"collided", s.collided},
+                        {"stuck_rule",
+                         {{"window_actions", st.window_actions},
+                          {"distance_m", st.distance_m},
+                          {"angle_deg", st.angle_rad * 180.0 / 3.141592653589793}}}};
   o["success_disagreements"] = {{"count", s.success_disagreements},
                                 {"by_cause", s.disagreement_causes}};
   Json errored = Json::array();
@@ -222,7 +244,19 @@ std::string evalSummaryText(const EvalSummary& s) {
     t += row(m, cell(s.discrete, s.discrete_left_out, m, s.episodes),
              cell(s.continuous, s.continuous_left_out, m, s.episodes));
   }
+  for (const char* m : {"oracle_success", "sdtw"}) {
+    if (s.continuous.count(m))
+      t += row(m, cell(s.discrete, s.discrete_left_out, m, s.episodes),
+               cell(s.continuous, s.continuous_left_out, m, s.episodes));
+  }
   t += row("collisions", "-", cell(s.continuous, s.continuous_left_out, "collisions", s.episodes));
+  const auto share = [&](int n) {
+    return s.episodes > 0 ? fmt::format("{:.4f}", static_cast<double>(n) / s.episodes)
+                          : std::string("-");
+  };
+  t += row("fall rate", "-", share(s.fell));
+  t += row("stuck rate", "-", share(s.stuck));
+  t += row("collision rate", "-", share(s.collided));
   t += "rates and scores: mean over every episode, an errored or unreachable one counting 0;\n"
        "distances (NE, TL): mean over the episodes where finite, (n/N) when some are not\n";
   if (s.unreachable_discrete > 0 || s.unreachable_continuous > 0) {

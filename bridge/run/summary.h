@@ -45,7 +45,13 @@ struct EvalSummary {
   std::map<std::string, int> discrete_left_out;
   std::map<std::string, int> continuous_left_out;
   std::map<std::string, int> outcomes;  ///< action outcome -> count over all actions.
-  int success_disagreements = 0;        ///< episodes with discrete success != continuous.
+  /// Episodes that fell (EpisodeRecord::fell), were stuck (EpisodeRecord::stuck) and had at
+  /// least one collision (contacts > 0); their shares of `episodes` are the fall, stuck and
+  /// collision rates (docs/eval.md, "Fall and stuck").
+  int fell = 0;
+  int stuck = 0;
+  int collided = 0;
+  int success_disagreements = 0;  ///< episodes with discrete success != continuous.
   std::map<std::string, int> disagreement_causes;
   /// Episodes that ended with end: error (scored as failures), and the first kListed of them in
   /// instruction-id order.

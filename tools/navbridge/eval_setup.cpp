@@ -51,6 +51,20 @@ void addEvalSetupOptions(CLI::App& app, EvalSetupOptions& o, bool curves) {
       ->check(CLI::Range(1, std::numeric_limits<int>::max()));
   app.add_option("--max-actions", o.max_actions, "Agent actions per episode before it is stopped")
       ->default_val(30);
+  app.add_option("--max-moves", o.max_moves,
+                 "Actions per episode of agents off the graph (lowlevel, waypoint, command action "
+                 "spaces; VLN-CE's 500) before they are stopped")
+      ->default_val(500);
+  app.add_flag("!--no-sliding", o.sliding,
+               "Discrete moves of agents off the graph (teleport, kinematic) that hit something "
+               "do not happen, instead of sliding along it (VLN-CE's allow_sliding off)");
+  app.add_option("--waypoint-max", o.waypoint_max_m,
+                 "Waypoint agents' distances are capped at this, m")
+      ->default_val(3.0);
+  app.add_option("--stuck-window", o.stuck_window,
+                 "An episode is stuck when over this many actions the body moved < 0.2 m and "
+                 "turned < 15 degrees (VLN-PE)")
+      ->default_val(10);
   app.add_option("--threads", o.threads,
                  "Worker threads (0: all cores, divided among the MPI ranks of a machine); "
                  "records do not depend on it")
