@@ -1,7 +1,9 @@
 // Benchmarks of the bridge on the bundled worlds (docs/benchmarks.md):
 //   plan one graph edge, cold (no cache) and cached;
 //   whole episodes of the oracle in physics, kinematic and teleport modes (episodes/s and, for
-//   teleport, agent actions/s).
+//   teleport, agent actions/s);
+//   whole episodes of the low-level oracle (VLN-CE FORWARD / TURN moves) in physics mode, on
+//   one and on two threads (a runner each, real time).
 //
 //   build/bin/bench_bridge --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
@@ -9,6 +11,7 @@
 
 #include <memory>
 
+#include "agent/lowlevel_oracle.h"
 #include "agent/oracle_agent.h"
 #include "agent/replay_agent.h"
 #include "bridge/episode/runner.h"
@@ -115,6 +118,34 @@ void BM_EpisodeTeleport(benchmark::State& state) { runEpisodes(state, BridgeMode
 BENCHMARK(BM_EpisodePhysics)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EpisodeKinematic)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EpisodeTeleport)->Unit(benchmark::kMicrosecond);
+
+// Low-level oracle episodes in physics mode (about 55 actions each on this world's R2R
+// episodes, VLN-CE's length): episodes/s and actions/s; each thread has its own runner.
+void BM_EpisodeLowLevelPhysics(benchmark::State& state) {
+  const Loaded& l = loaded();
+  const EmbodiedWorld w = l.embodied();
+  BridgeConfig cfg;
+  cfg.mode = BridgeMode::kPhysics;
+  EpisodeRunner runner(w, cfg);
+  std::size_t k = static_cast<std::size_t>(state.thread_index());
+  std::int64_t actions = 0;
+  for (auto _ : state) {
+    const Episode& e = l.episodes[k % l.episodes.size()];
+    k += static_cast<std::size_t>(state.threads());
+    agent::LowLevelOracleAgent oracle;
+    const EpisodeRecord r = runner.run(e, oracle, k);
+    actions += static_cast<std::int64_t>(r.actions.size()) + 1;  // the STOP too
+    benchmark::DoNotOptimize(r.continuous.success);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["actions_per_s"] =
+      benchmark::Counter(static_cast<double>(actions), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_EpisodeLowLevelPhysics)
+    ->Unit(benchmark::kMillisecond)
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime();
 
 // Per-action cost of teleport mode: a random walk of 1,000 actions per episode, so that the
 // per-episode work (metrics) is spread thin.
