@@ -105,7 +105,22 @@ TEST_F(EvalCli, BadInputStopsBeforeTheRun) {
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output,
               HasSubstr("--agent: expected oracle, random, walker, noisy:P, replay:FILE, dagger, "
-                        "cmd:PROGRAM or marval:CHECKPOINT, got wizard"));
+                        "cmd:PROGRAM, oracle-lowlevel[:R], oracle-waypoint[:R] or "
+                        "marval:CHECKPOINT, got wizard"));
+  // Agents off the graph: their options and their body.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           // Teleport mode loads the scenes for them too (this demo has none).
+           {"--agent oracle-lowlevel --mode teleport --robot " + kRobots + "/vlnce.yaml",
+            "--scenes: this mode needs scene meshes"},
+           {"--agent oracle-lowlevel --mode teleport",
+            "--robot: required for agents of the lowlevel action space"},
+           {"--agent oracle --mode teleport --max-moves 0", "--max-moves: must be 1 to 100000"},
+           {"--agent oracle --mode teleport --waypoint-max -1", "--waypoint-max: must be"},
+           {"--agent oracle --mode teleport --stuck-window 0", "--stuck-window: must be 1"}}) {
+    r = runCommand(demoEval(args + " --out " + shellQuote(path("x"))));
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr(message)) << args;
+  }
   r = runCommand(demoEval("--mode teleport --agent marval:" + shellQuote(path("none.pt")) +
                           " --out " + shellQuote(path("m"))));
   EXPECT_EQ(r.status, 2);

@@ -59,6 +59,12 @@ TEST_F(AgentFactoryTest, EverySpecMakesItsKindOfAgent) {
   EXPECT_EQ(agentName("expert"), "dagger-expert");
   EXPECT_EQ(agentName("cmd:/usr/bin/python3 agent.py"), "cmd:python3");
   EXPECT_EQ(agentName("cmd@2.5:python3 x.py"), "cmd:python3");
+  EXPECT_EQ(agentName("oracle-lowlevel"), "oracle-lowlevel");
+  EXPECT_EQ(agentName("oracle-lowlevel:1.5"), "oracle-lowlevel");
+  EXPECT_EQ(agentName("oracle-waypoint"), "oracle-waypoint");
+  EXPECT_EQ(AgentFactory::actionSpaceOf("oracle-lowlevel:1.5"), agent::ActionSpace::kLowLevel);
+  EXPECT_EQ(AgentFactory::actionSpaceOf("oracle-waypoint"), agent::ActionSpace::kWaypoint);
+  EXPECT_EQ(AgentFactory::actionSpaceOf("oracle"), agent::ActionSpace::kGraph);
 }
 
 TEST_F(AgentFactoryTest, TheOracleItMakesFollowsTheEpisodesPath) {
@@ -101,6 +107,10 @@ TEST_F(AgentFactoryTest, BadSpecsNameTheAgentOption) {
   EXPECT_THAT(errorOf("cmd@-1:python3"), HasSubstr("needs a timeout S in seconds (> 0)"));
   EXPECT_THAT(errorOf("cmd@2"), HasSubstr("needs a timeout S"));
   EXPECT_EQ(errorOf("marval:"), "--agent: marval:CHECKPOINT needs a file");
+  EXPECT_THAT(errorOf("oracle-lowlevel:near"),
+              HasSubstr("--agent: oracle-lowlevel:R needs a goal radius R in metres"));
+  EXPECT_THAT(errorOf("oracle-waypoint:0"), HasSubstr("oracle-waypoint:R needs a goal radius"));
+  EXPECT_THAT(errorOf("oracle-lowlevelx"), HasSubstr("needs a goal radius"));
   EXPECT_THAT(errorOf("marval:" + path("absent.pt")), HasSubstr("not found"));
   const std::string unknown = errorOf("smart");
   EXPECT_THAT(unknown, HasSubstr("--agent: expected oracle, random, walker, noisy:P, replay:FILE"));
