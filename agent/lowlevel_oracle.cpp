@@ -32,8 +32,7 @@ bool GeodesicFollower::project(const Observation& o) {
   // The closest segment to the body (3-D), from the current one on (the path is followed
   // forwards), and the path left beyond the projection; false when the body is off the path.
   const GeodesicView::Point p{o.x_m, o.y_m, o.z_m};
-  double best =
-      path_.size() == 1 ? length(path_[0], p) : std::numeric_limits<double>::infinity();
+  double best = path_.size() == 1 ? length(path_[0], p) : std::numeric_limits<double>::infinity();
   std::size_t best_seg = segment_;
   double best_t = 0.0;
   for (std::size_t i = segment_; i + 1 < path_.size(); ++i) {
@@ -94,8 +93,7 @@ Action LowLevelOracleAgent::act(const Observation& obs) {
   // is within half a step of it already.
   const auto& path = follower_.path();
   std::size_t next = std::min(follower_.segment() + 1, path.size() - 1);
-  while (next + 1 < path.size() && dist3(path[next], obs) < 0.5 * start_.forward_step_m)
-    ++next;
+  while (next + 1 < path.size() && dist3(path[next], obs) < 0.5 * start_.forward_step_m) ++next;
   const double err = relativeHeading(path[next], obs.x_m, obs.y_m, obs.heading_rad);
   if (std::abs(err) > 0.5 * start_.turn_angle_rad + 1e-9)
     return err > 0.0 ? Action::TurnRight() : Action::TurnLeft();

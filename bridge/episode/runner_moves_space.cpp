@@ -99,8 +99,7 @@ Eigen::Vector3d followSurface(const Planner& planner, const Eigen::Vector3d& fro
 
 }  // namespace
 
-std::string EpisodeRunner::executeSpaceAction(State& s, const agent::Action& a,
-                                              ActionRecord& rec) {
+std::string EpisodeRunner::executeSpaceAction(State& s, const agent::Action& a, ActionRecord& rec) {
   const sim::BodySpec& body = world_.body;
   const bool finite = std::isfinite(a.heading_rad) && std::isfinite(a.distance_m);
   switch (space_) {
@@ -319,11 +318,11 @@ void EpisodeRunner::physicsPrimitive(State& s, ActionRecord& rec, double turn_ra
     record(s, false);
   };
   const bool slipping = slip && (slip->linear_scale != 1.0 || slip->angular_scale != 1.0);
-  const DriveResult drive =
-      distance_m != 0.0
-          ? driveStraight(*physics_, distance_m, config_.controller, on_step,
-                          slipping ? slip : nullptr)
-          : turnInPlace(*physics_, turn_rad, config_.controller, on_step, slipping ? slip : nullptr);
+  const DriveResult drive = distance_m != 0.0
+                                ? driveStraight(*physics_, distance_m, config_.controller, on_step,
+                                                slipping ? slip : nullptr)
+                                : turnInPlace(*physics_, turn_rad, config_.controller, on_step,
+                                              slipping ? slip : nullptr);
   const auto& events = physics_->contactEvents();
   s.contacts += static_cast<int>(events.size() - events0);
   for (std::size_t i = events0; i < events.size(); ++i)

@@ -173,7 +173,8 @@ TEST_P(LowLevelModes, ACommandTurnsThenMovesBackward) {
 
 TEST_P(LowLevelModes, ABodyDrivenIntoAWallIsStuckAndCollides) {
   // Facing the wall 0.8 m ahead: after three steps every FORWARD hits it.
-  const SceneWorld sw(fx::wallScene(3.0), Eigen::Vector3d(0, 2.0, 1.5), Eigen::Vector3d(0, -2, 1.5));
+  const SceneWorld sw(fx::wallScene(3.0), Eigen::Vector3d(0, 2.0, 1.5),
+                      Eigen::Vector3d(0, -2, 1.5));
   BridgeConfig cfg = config(GetParam());
   cfg.sliding = false;
   ScriptedAgent a(agent::ActionSpace::kLowLevel, repeat(agent::Action::Forward(), 16));
@@ -216,7 +217,8 @@ INSTANTIATE_TEST_SUITE_P(Modes, LowLevelModes,
 TEST(LowLevelTeleport, SlidingMovesAlongTheWallAndNoSlidingStays) {
   // 45 degrees into the wall from 0.1 m short of touching it: with sliding the body ends
   // along the wall; without, where it was.
-  const SceneWorld sw(fx::wallScene(3.0), Eigen::Vector3d(0, 2.7, 1.5), Eigen::Vector3d(0, -2, 1.5));
+  const SceneWorld sw(fx::wallScene(3.0), Eigen::Vector3d(0, 2.7, 1.5),
+                      Eigen::Vector3d(0, -2, 1.5));
   for (const bool sliding : {true, false}) {
     BridgeConfig cfg = config(BridgeMode::kTeleport);
     cfg.sliding = sliding;
