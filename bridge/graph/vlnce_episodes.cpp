@@ -290,6 +290,11 @@ std::vector<Episode> graphEpisodesFromVlnce(const VlnceEpisodeFile& file, const 
     e.language = v.instruction.language.value_or("");
     e.source = source;
     e.field = field;
+    // Scored against the episode's own goal (on the floor), not the node nearest it.
+    if (!v.goals.empty()) {
+      const Eigen::Vector3d& p = v.goals.front().position_W;
+      e.goal_position = std::array<double, 3>{p.x(), p.y(), p.z()};
+    }
     out.push_back(std::move(e));
   }
   return out;

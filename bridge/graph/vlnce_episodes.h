@@ -153,7 +153,8 @@ std::optional<VlnceEpisodeFile> vlnceEpisodesIn(const std::string& text, const s
 /// 3-D) to start_position, the goal the one nearest to the reference path's end (goals[0] when
 /// the path is empty), the reference path the graph's shortest path between them; heading from
 /// start_rotation; instr_id the instruction_id when there is one, else the episode_id; path_id
-/// the trajectory_id; distance_m info.geodesic_distance; field "episodes[i]". Throws
+/// the trajectory_id; distance_m info.geodesic_distance; goal_position goals[0]'s position (the
+/// continuous metrics score against it); field "episodes[i]". Throws
 /// InputError(source, "episodes[i]...") for a scan that is not loaded or a goal node the start
 /// node cannot reach on the graph.
 std::vector<Episode> graphEpisodesFromVlnce(const VlnceEpisodeFile& file, const NavGraphSet& graphs,

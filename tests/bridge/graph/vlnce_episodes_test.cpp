@@ -221,6 +221,9 @@ TEST(VlnceGraphEpisodes, StartAndGoalAreTheNearestNodesAndThePathTheShortestBetw
   const Episode e2 = graphEpisodesFromVlnce(VlnceEpisodeFile{{b}, Json()}, graphs, "f")[0];
   EXPECT_EQ(e2.instr_id, "7");
   EXPECT_EQ(e2.path, (std::vector<std::string>{vpId(0), vpId(1)}));
+  // The continuous goal is the episode's own goal, not the node nearest it.
+  ASSERT_TRUE(e2.goal_position.has_value());
+  EXPECT_EQ(*e2.goal_position, (std::array<double, 3>{2.1, 0.0, 0.0}));
   // A scan that is not loaded is named with the episode.
   EXPECT_EQ(
       navbridge::testing::inputErrorOf([&] { graphEpisodesFromVlnce(f, graphs, "e.json.gz"); }),
