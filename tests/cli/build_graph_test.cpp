@@ -168,12 +168,12 @@ TEST_F(BuildGraphCli, InputErrorsNameTheFileOrOption) {
 TEST_F(BuildGraphCli, WorldgenFromSceneWritesAWorldThatLoadsAndEvaluates) {
   ASSERT_EQ(runCommand(buildGraph(kHouseMesh, path("g.json"))).status, 0);
   const auto r = runCommand(nb() + " worldgen --from-scene " + shellQuote(kHouseMesh) +
-                            " --graph " + shellQuote(path("g.json")) + " --name scene_a --r2r 8 " +
+                            " --graph " + shellQuote(path("g.json")) + " --name scene-a --r2r 8 " +
                             "--rxr 4 --out " + shellQuote(path("w")));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("8 R2R paths, 4 RxR paths"));
   const bridge::World w = bridge::loadWorld(path("w"));
-  EXPECT_EQ(w.name(), "scene_a");
+  EXPECT_EQ(w.name(), "scene-a");
   EXPECT_EQ(w.spec.mesh, "house.glb");
   EXPECT_TRUE(w.objects.empty());
   EXPECT_EQ(w.spec.provenance.at("instructions"), "generic (no objects)");

@@ -62,6 +62,8 @@ TEST_F(WorldgenCli, BadOptionsExitTwoWithAMessage) {
       {"--seed 1 --split later" + out, "--split"},
       {"--seed 1", "--out"},
       {"--seed 1 --name a/b" + out, "--name"},
+      // A '_' breaks agents that split "<scan>_<viewpoint>" feature keys.
+      {"--seed 1 --name house_7" + out, "--name: 'house_7' contains '_'"},
   };
   for (const Case& c : cases) {
     const auto r = worldgen(c.args);

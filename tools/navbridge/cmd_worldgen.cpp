@@ -62,7 +62,9 @@ Command addWorldgen(CLI::App& app) {
   app.add_option("--rooms", opt->rooms, "Rooms over all storeys, MIN-MAX within 5-14")
       ->default_val("5-14");
   app.add_option("--name", opt->gen.name,
-                 "World (scan) name; default house_<seed> with the seed padded to 4 digits");
+                 "World (scan) name: letters, digits and '-' (no '_': agents split "
+                 "<scan>_<viewpoint> feature keys); default house<seed> with the seed padded to 4 "
+                 "digits, or with --from-scene the mesh file's stem with other characters as '-'");
   app.add_option("--r2r", opt->gen.r2r_paths, "R2R-style paths (3 instructions each)")
       ->default_val(60);
   app.add_option("--rxr", opt->gen.rxr_paths, "RxR-style paths (1 instruction each)")

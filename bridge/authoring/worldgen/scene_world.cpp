@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "bridge/authoring/worldgen/worldgen.h"
 #include "bridge/world/world.h"
 #include "sim/core/angles.h"
 #include "sim/core/error.h"
@@ -152,7 +153,8 @@ SceneWorldSummary writeSceneWorld(const SceneWorldOptions& o, const std::string&
   if (!fs::is_regular_file(o.scene)) throw InputError(o.scene, "", "no such mesh file");
   if (!fs::is_regular_file(o.graph)) throw InputError(o.graph, "", "no such connectivity file");
   SceneWorldSummary summary;
-  summary.name = o.name.empty() ? fs::path(o.scene).stem().string() : o.name;
+  if (!o.name.empty()) checkWorldName(o.name, "--name");
+  summary.name = o.name.empty() ? worldNameFromStem(fs::path(o.scene).stem().string()) : o.name;
   sim::SceneLoadOptions load;
   load.up_axis = o.up_axis;
   const sim::Scene scene = sim::loadScene(o.scene, load);  // checks that the mesh loads

@@ -29,7 +29,7 @@ struct SceneWorldOptions {
   std::string scene;  ///< the mesh file.
   sim::UpAxis up_axis = sim::UpAxis::kZ;
   std::string graph;  ///< a connectivity JSON for the scene (e.g. from build-graph).
-  std::string name;   ///< world (scan) name; empty: the mesh file's stem.
+  std::string name;   ///< world (scan) name; empty: worldNameFromStem(the mesh file's stem).
   std::uint64_t seed = 1;
   int r2r_paths = 60;
   int rxr_paths = 30;

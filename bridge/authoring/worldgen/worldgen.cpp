@@ -63,7 +63,35 @@ std::vector<SampledEpisode> ofSplit(const std::vector<SampledEpisode>& all,
 
 }  // namespace
 
-std::string defaultWorldName(std::uint64_t seed) { return fmt::format("house_{:04d}", seed); }
+std::string defaultWorldName(std::uint64_t seed) { return fmt::format("house{:04d}", seed); }
+
+namespace {
+bool worldNameChar(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-';
+}
+}  // namespace
+
+void checkWorldName(const std::string& name, const std::string& option) {
+  if (name.empty()) throw InputError(option, "", "expected a world name, got an empty one");
+  if (name.find('_') != std::string::npos) {
+    throw InputError(option, "",
+                     "'" + name +
+                         "' contains '_': agents key features by <scan>_<viewpoint> and split "
+                         "at the first '_'; use letters, digits and '-' (e.g. '" +
+                         worldNameFromStem(name) + "')");
+  }
+  for (char c : name) {
+    if (!worldNameChar(c)) {
+      throw InputError(option, "", "expected letters, digits and '-' only, got '" + name + "'");
+    }
+  }
+}
+
+std::string worldNameFromStem(const std::string& stem) {
+  std::string name;
+  for (char c : stem) name += worldNameChar(c) ? c : '-';
+  return name.empty() ? "world" : name;
+}
 
 void validateOptions(const WorldgenOptions& o) {
   if (o.seed > kMaxSeed) {
@@ -83,16 +111,7 @@ void validateOptions(const WorldgenOptions& o) {
   if (o.rxr_paths < 0 || o.rxr_paths > kMaxPaths) {
     throw InputError("--rxr", "", fmt::format("expected 0..{}, got {}", kMaxPaths, o.rxr_paths));
   }
-  if (!o.name.empty()) {
-    for (char c : o.name) {
-      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                      c == '_' || c == '-';
-      if (!ok) {
-        throw InputError("--name", "",
-                         "expected letters, digits, '_' and '-' only, got '" + o.name + "'");
-      }
-    }
-  }
+  if (!o.name.empty()) checkWorldName(o.name, "--name");
 }
 
 GeneratedWorld generateWorld(const WorldgenOptions& options) {

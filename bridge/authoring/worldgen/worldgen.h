@@ -41,8 +41,17 @@ struct WorldgenOptions {
   bool unseen = false;  ///< all episodes val_unseen (else train + val_seen).
 };
 
-/// "house_" and the seed, zero-padded to 4 digits ("house_0007").
+/// "house" and the seed, zero-padded to 4 digits ("house0007").
 std::string defaultWorldName(std::uint64_t seed);
+
+/// Throws InputError naming `option` unless `name` is a usable world (scan) name: letters,
+/// digits and '-' only. No '_': agent codebases key features by "<scan>_<viewpoint>" and split
+/// the key at its first '_' (EnvDrop, Recurrent-VLN-BERT), as Matterport3D scan ids allow.
+void checkWorldName(const std::string& name, const std::string& option);
+
+/// A world name made from a file stem: every character checkWorldName refuses becomes '-'
+/// ("aws_small_house" -> "aws-small-house"); "world" when nothing is left.
+std::string worldNameFromStem(const std::string& stem);
 
 /// Throws InputError naming the option for values outside the documented ranges.
 void validateOptions(const WorldgenOptions& options);

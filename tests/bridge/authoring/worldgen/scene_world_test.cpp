@@ -72,7 +72,7 @@ class SceneWorld : public fx::TempDirTest {
     SceneWorldOptions o;
     o.scene = kHouse + "/house.glb";
     o.graph = kHouse + "/connectivity.json";
-    o.name = "scene_x";
+    o.name = "scene-x";
     o.seed = 4;
     o.r2r_paths = 6;
     o.rxr_paths = 3;
@@ -82,13 +82,13 @@ class SceneWorld : public fx::TempDirTest {
 
 TEST_F(SceneWorld, WritesAWorldThatLoads) {
   const SceneWorldSummary s = writeSceneWorld(options(), path("w"));
-  EXPECT_EQ(s.name, "scene_x");
+  EXPECT_EQ(s.name, "scene-x");
   EXPECT_EQ(s.r2r, 6);
   EXPECT_EQ(s.rxr, 3);
   EXPECT_EQ(s.textures, 0);  // a GLB carries its own
   EXPECT_EQ(readFileText(path("w/house.glb")), readFileText(kHouse + "/house.glb"));
   const World w = loadWorld(path("w"));
-  EXPECT_EQ(w.name(), "scene_x");
+  EXPECT_EQ(w.name(), "scene-x");
   EXPECT_EQ(w.graph->includedCount(), s.nodes);
   EXPECT_EQ(w.graph->edgeCount(), s.edges);
   EXPECT_TRUE(w.objects.empty());
@@ -97,12 +97,27 @@ TEST_F(SceneWorld, WritesAWorldThatLoads) {
   const auto r2r = loadEpisodes(w.episodesPath("val_unseen_r2r"));
   EXPECT_EQ(r2r.size(), 18u);  // three instructions a path
   for (const Episode& e : r2r) {
-    EXPECT_EQ(e.scan, "scene_x");
+    EXPECT_EQ(e.scan, "scene-x");
     EXPECT_THAT(e.instruction, ::testing::MatchesRegex("[A-Z].*(metres?|stairs).*\\."));
   }
   const auto rxr = loadEpisodes(w.episodesPath("val_unseen_rxr"));
   ASSERT_EQ(rxr.size(), 3u);
   EXPECT_EQ(rxr[0].split, "val_unseen");
+}
+
+// A scan id never has a '_' (agents split "<scan>_<viewpoint>" feature keys): the mesh's stem
+// gives the name with '-' for it, and a --name with one is refused.
+TEST_F(SceneWorld, TheNameHasNoUnderscore) {
+  fs::create_directories(path("in"));
+  fs::copy_file(kHouse + "/house.glb", path("in/small_house.glb"));
+  SceneWorldOptions o = options();
+  o.scene = path("in/small_house.glb");
+  o.name.clear();
+  EXPECT_EQ(writeSceneWorld(o, path("w")).name, "small-house");
+  EXPECT_EQ(loadWorld(path("w")).name(), "small-house");
+  o.name = "small_house";
+  EXPECT_THROW(writeSceneWorld(o, path("w2")), InputError);
+  EXPECT_FALSE(fs::exists(path("w2")));
 }
 
 TEST_F(SceneWorld, TheSameInputsGiveTheSameBytes) {

@@ -553,6 +553,20 @@ TEST(Worldgen, BadOptionsAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("--name"));
   }
+  o.name = "house_7";
+  try {
+    validateOptions(o);
+    ADD_FAILURE() << "a name with '_' was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'house_7' contains '_'"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'house-7'"));  // the suggestion
+  }
+  o.name = "house-7";
+  EXPECT_NO_THROW(validateOptions(o));
+  EXPECT_EQ(defaultWorldName(7), "house0007");
+  EXPECT_NO_THROW(checkWorldName(defaultWorldName(7), "--name"));
+  EXPECT_EQ(worldNameFromStem("aws_small house.v2"), "aws-small-house-v2");
+  EXPECT_EQ(worldNameFromStem(""), "world");
 }
 
 TEST(Worldgen, WrittenWorldLoadsWithItsMesh) {
