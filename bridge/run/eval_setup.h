@@ -30,15 +30,15 @@ struct EvalSettings : WorldSource {
   std::uint64_t seed = 1;                 ///< run seed (--seed).
   int max_episodes = -1;                  ///< < 0: all (--max-episodes).
   int max_actions = 30;                   ///< per episode (--max-actions).
-  int max_moves = 500;          ///< per episode, agents off the graph (--max-moves).
+  int max_moves = 500;                    ///< per episode, agents off the graph (--max-moves).
   bool sliding = true;          ///< discrete moves slide along obstacles (--no-sliding: off).
   double waypoint_max_m = 3.0;  ///< waypoint distance cap (--waypoint-max).
   int stuck_window = 10;        ///< actions of the stuck window (--stuck-window).
-  int threads = 0;                        ///< 0: all cores (--threads).
-  std::string shard;                      ///< "i/K", or empty (--shard).
-  bool mpi = false;                       ///< one rank of an MPI job chooses the shards (--mpi).
-  bool quiet = false;                     ///< no progress bar (--quiet).
-  bool render = false;  ///< rendered views: --render, the same as observations "rendered".
+  int threads = 0;              ///< 0: all cores (--threads).
+  std::string shard;            ///< "i/K", or empty (--shard).
+  bool mpi = false;             ///< one rank of an MPI job chooses the shards (--mpi).
+  bool quiet = false;           ///< no progress bar (--quiet).
+  bool render = false;          ///< rendered views: --render, the same as observations "rendered".
   /// none, rendered or lookup (--observations); empty: the default, rendered for an agent that
   /// needs views (marval:) or with `render`, else none. docs/eval.md, "Observations".
   std::string observations;
