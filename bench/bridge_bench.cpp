@@ -31,7 +31,7 @@ using namespace navbridge::bridge;
 const std::string kRoot = NAVBRIDGE_SOURCE_DIR;
 
 struct Loaded {
-  World world = loadWorld(kRoot + "/worlds/house_0002");
+  World world = loadWorld(kRoot + "/worlds/house0002");
   sim::BodySpec body = sim::loadBodySpec(kRoot + "/configs/robots/vlnce.yaml");
   sim::CollisionWorld collision{*world.scene};
   sim::PhysicsScene physics{*world.scene};

@@ -38,7 +38,7 @@ const std::string kRoot = NAVBRIDGE_SOURCE_DIR;
 
 std::vector<std::string> worldDirs() {
   std::vector<std::string> dirs;
-  for (const char* w : {"house_0001", "house_0002", "house_0003", "house_0004", "house_0005"})
+  for (const char* w : {"house0001", "house0002", "house0003", "house0004", "house0005"})
     dirs.push_back(kRoot + "/worlds/" + w);
   return dirs;
 }

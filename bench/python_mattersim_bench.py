@@ -86,7 +86,7 @@ def main():
     if path == mp3d:
         scans = open(os.path.join(mp3d, "scans.txt")).read().split()
     else:
-        scans = ["house_000%d" % i for i in range(1, 6)]
+        scans = ["house000%d" % i for i in range(1, 6)]
     run_once(sim, scans, 2000, 0)  # warm-up
     loops, calls = [], []
     for k in range(args.repeats):

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Python MatterSim images benchmark: what state.rgb (and state.depth) cost per state.
 
-A random walk in teleport mode, batch 1, on the bundled worlds (worlds/house_0001..0005): each
+A random walk in teleport mode, batch 1, on the bundled worlds (worlds/house0001..0005): each
 step a makeAction (a random candidate or a 30 degree turn), then getState(); with images on,
 the state's rgb (and depth) is read, which renders it (sim::Renderer, OSMesa llvmpipe). The
 same walk with rendering off gives the loop's own cost; the difference is the image's.
@@ -27,7 +27,7 @@ SOURCE = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(SOURCE, "build", "python"))
 import MatterSim  # noqa: E402
 
-SCANS = ["house_000%d" % i for i in range(1, 6)]
+SCANS = ["house000%d" % i for i in range(1, 6)]
 
 
 def make_sim(width, height, rendering, depth):
@@ -74,7 +74,7 @@ def main():
     walk(base, 100, 0, False)
     base_cpu = statistics.median(walk(base, args.steps, k + 1, False)[0]
                                  for k in range(args.repeats))
-    print("worlds/house_0001..0005, teleport, batch 1, %d states x %d repeats; "
+    print("worlds/house0001..0005, teleport, batch 1, %d states x %d repeats; "
           "LP_NUM_THREADS=%s" % (args.steps, args.repeats, os.environ.get("LP_NUM_THREADS", "")))
     print("rendering off: %.1f us CPU per state" % (base_cpu * 1e6))
     for width, height, depth in configs:

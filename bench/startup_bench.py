@@ -23,7 +23,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def cases(exe, tmp):
     demo = os.path.join(ROOT, "worlds", "demo_scoring")
-    house = os.path.join(ROOT, "worlds", "house_0001")
+    house = os.path.join(ROOT, "worlds", "house0001")
     physics_out = os.path.join(tmp, "physics")
     return [
         ("navbridge --help", [exe, "--help"]),
@@ -31,7 +31,7 @@ def cases(exe, tmp):
          [exe, "score", "--connectivity", os.path.join(demo, "connectivity"),
           "--episodes", os.path.join(demo, "episodes.json"),
           "--predictions", os.path.join(demo, "predictions.json")]),
-        ("navbridge graph-stats --world house_0001", [exe, "graph-stats", "--world", house]),
+        ("navbridge graph-stats --world house0001", [exe, "graph-stats", "--world", house]),
         ("navbridge eval --help", [exe, "eval", "--help"]),
         ("navbridge eval physics, oracle, 1 episode",
          [exe, "eval", "--world", house, "--episode-set", "val_seen_r2r", "--agent", "oracle",

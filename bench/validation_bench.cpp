@@ -37,17 +37,17 @@ void BM_ValidateGraph(benchmark::State& state, const char* world_name, const cha
   state.counters["edges_per_second"] =
       benchmark::Counter(static_cast<double>(edges), benchmark::Counter::kIsRate);
 }
-BENCHMARK_CAPTURE(BM_ValidateGraph, house_0002_vlnce, "house_0002", "vlnce")
+BENCHMARK_CAPTURE(BM_ValidateGraph, house0002_vlnce, "house0002", "vlnce")
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK_CAPTURE(BM_ValidateGraph, house_0002_fetch, "house_0002", "fetch")
+BENCHMARK_CAPTURE(BM_ValidateGraph, house0002_fetch, "house0002", "fetch")
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK_CAPTURE(BM_ValidateGraph, house_0003_vlnce, "house_0003", "vlnce")
+BENCHMARK_CAPTURE(BM_ValidateGraph, house0003_vlnce, "house0003", "vlnce")
     ->Arg(1)
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
@@ -60,7 +60,7 @@ void BM_Validate21kEdges(benchmark::State& state) {
   const sim::BodySpec body = sim::loadBodySpec(root + "/configs/robots/vlnce.yaml");
   std::vector<World> worlds;
   std::vector<std::unique_ptr<sim::CollisionWorld>> collision;
-  for (const char* name : {"house_0001", "house_0002", "house_0003", "house_0004", "house_0005"}) {
+  for (const char* name : {"house0001", "house0002", "house0003", "house0004", "house0005"}) {
     worlds.push_back(loadWorld(root + "/worlds/" + name));
     collision.push_back(std::make_unique<sim::CollisionWorld>(*worlds.back().scene));
   }

@@ -40,9 +40,9 @@ void BM_WorldgenTenRoomsTwoStoreys(benchmark::State& state) {
 BENCHMARK(BM_WorldgenTenRoomsTwoStoreys)->Arg(300)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LoadBundledWorld(benchmark::State& state) {
-  const std::string dir = kWorlds + "/house_0002";
+  const std::string dir = kWorlds + "/house0002";
   if (!std::filesystem::exists(dir + "/world.yaml")) {
-    state.SkipWithError("worlds/house_0002 is absent");
+    state.SkipWithError("worlds/house0002 is absent");
     return;
   }
   for (auto _ : state) {

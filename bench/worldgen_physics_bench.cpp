@@ -1,6 +1,6 @@
 // Physics mode in generated worlds (issue 4's performance figures on a bundled world).
 //
-// Worlds: the bundled two-storey procedural house worlds/house_0002 (always), and the real AWS
+// Worlds: the bundled two-storey procedural house worlds/house0002 (always), and the real AWS
 // small house (../shared/data/scenes/aws_small_house/small_house.glb, y-up, 146 k triangles)
 // when it is present.
 //
@@ -8,7 +8,7 @@
 //  * BM_DrivePlan*: what physics mode does per action. A route of legs, each one planned by
 //    bridge::Planner and driven by bridge::drivePath at the default time step (1/120 s), one leg
 //    per iteration; at the end of the route the body is reset to its start (untimed). In
-//    house_0002 the route is the graph's shortest path between its two most distant nodes
+//    house0002 the route is the graph's shortest path between its two most distant nodes
 //    (through the staircase) and back again, one leg per graph edge; in the small house, a
 //    chain of planned legs between random free floor points 2-6 m apart (fixed seed).
 //    Counters: steps_per_s, real_time_factor (= steps_per_s x dt: simulated seconds per
@@ -78,9 +78,9 @@ struct DriveScene {
   }
 };
 
-// house_0002 with its graph.
+// house0002 with its graph.
 struct House0002 {
-  World world = loadWorld((kSourceDir / "worlds/house_0002").string());
+  World world = loadWorld((kSourceDir / "worlds/house0002").string());
   DriveScene drive{*world.scene};
   std::vector<double> floor_z;
 };
@@ -219,7 +219,7 @@ void BM_DrivePlanSmallHouse(benchmark::State& state) {
 }
 BENCHMARK(BM_DrivePlanSmallHouse)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
-// Random floor poses of both storeys of house_0002 (fixed seed), free or not, and the free ones.
+// Random floor poses of both storeys of house0002 (fixed seed), free or not, and the free ones.
 struct QueryPoses {
   std::vector<Eigen::Isometry3d> poses;
   std::vector<Eigen::Isometry3d> free_poses;

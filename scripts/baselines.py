@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The baselines that give the shipped MARVAL model's success rate its meaning.
 
-Runs `navbridge eval` on the bundled val_unseen R2R episodes (house_0004 and house_0005, 120
+Runs `navbridge eval` on the bundled val_unseen R2R episodes (house0004 and house0005, 120
 paths x 3 instructions) with:
 
   oracle            the reference path (the ceiling);
@@ -27,7 +27,7 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-WORLDS = ["house_0004", "house_0005"]
+WORLDS = ["house0004", "house0005"]
 
 
 def shuffled_episodes(out_dir, seed):

@@ -9,8 +9,8 @@ Worldgen 0.1.1 cut its words at 30, 60 and 150 degrees, the centres of the bins 
 135-165 degrees, so those bins held two kinds of move ("split"); docs/marval.md has the figures.
 Instruction styles are the R2R instruction index: 0 turn by turn, 1 room to room, 2 landmarks.
 
-    python3 scripts/move_accuracy_by_bin.py --run out/t --world worlds/house_0004 \\
-        --world worlds/house_0005
+    python3 scripts/move_accuracy_by_bin.py --run out/t --world worlds/house0004 \\
+        --world worlds/house0005
 """
 import argparse
 import collections

@@ -16,7 +16,7 @@ namespace navbridge::bridge {
 /// are made absolute and normal. Throws InputError naming the file when it cannot be read,
 /// parsed or written.
 /// The split (episode set) an episode file holds, as records and summaries name it: the file's
-/// name without its .gz, then .jsonl or .json ("worlds/house_0001/episodes/val_seen_r2r.json" ->
+/// name without its .gz, then .jsonl or .json ("worlds/house0001/episodes/val_seen_r2r.json" ->
 /// "val_seen_r2r"; a world's set files are named after their sets).
 std::string splitOfFile(const std::string& episode_file);
 

@@ -6,8 +6,8 @@
 // Reading: loadWorld(dir) parses world.yaml strictly, checks that every file it names exists,
 // and loads the navigation graph, the semantic objects and (unless skipped) the scene mesh.
 // Errors are InputError naming the file and the key or JSON field path, for example
-// "worlds/house_0001/world.yaml: up_axis: expected z or y, got x" or
-// "worlds/house_0001/objects.json: objects[3].size: expected 3 numbers, got 2".
+// "worlds/house0001/world.yaml: up_axis: expected z or y, got x" or
+// "worlds/house0001/objects.json: objects[3].size: expected 3 numbers, got 2".
 //
 // Writing: writeWorldYaml and writeObjectsJson write the same formats, byte-identically for equal
 // inputs, so the world generator and loadWorld share one definition of the format. What they

@@ -45,7 +45,7 @@ pretrain:
   update: all
 
 finetune:
-  worlds: [worlds/house_0001, worlds/house_0002, worlds/house_0003]
+  worlds: [worlds/house0001, worlds/house0002, worlds/house0003]
   episode_sets: [train_r2r, train_rxr]
   steps: 100
   episodes_per_batch: 8

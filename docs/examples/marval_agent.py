@@ -9,7 +9,7 @@ on and its candidate origin (what `--agent marval:` implies is not implied for a
 pass them), it takes the same actions as `--agent marval:CHECKPOINT`
 (tests/python/test_feature_agents_e2e.py checks this):
 
-    PYTHONPATH=build/python build/bin/navbridge eval --world worlds/house_0003 \
+    PYTHONPATH=build/python build/bin/navbridge eval --world worlds/house0003 \
       --episode-set val_seen_r2r --mode teleport --observations rendered --features semantic \
       --render-config configs/render/marval_tiny.yaml --candidates body-camera \
       --agent "cmd:python3 docs/examples/marval_agent.py agent/models/marval_tiny.pt" --out runs/x

@@ -6,7 +6,7 @@ moves to the next reference node when it is a candidate, and stops at the goal. 
 reference (only possible in embodied modes) it heads for the candidate closest in index to a
 later reference node it can see, or stops.
 
-    navbridge eval --world worlds/house_0001 --episode-set val_seen_r2r --mode teleport \
+    navbridge eval --world worlds/house0001 --episode-set val_seen_r2r --mode teleport \
       --agent "cmd:python3 docs/examples/oracle_agent.py" --out runs/external-oracle
 
 Standard library only; one JSON object per line on stdin and stdout.

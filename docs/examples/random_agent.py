@@ -5,7 +5,7 @@ At every step it stops with probability 0.1 (or when there is no candidate), oth
 to a uniformly chosen candidate. Its draws come only from the episode seed in the reset message,
 so a run is reproducible.
 
-    navbridge eval --world worlds/house_0001 --episode-set val_seen_r2r --mode teleport \
+    navbridge eval --world worlds/house0001 --episode-set val_seen_r2r --mode teleport \
       --agent "cmd:python3 docs/examples/random_agent.py" --out runs/external-random
 """
 import json

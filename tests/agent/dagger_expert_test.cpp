@@ -153,7 +153,7 @@ TEST(DaggerExpertWorld, PlaysTheReferenceOnABundledWorld) {
   bridge::WorldLoadOptions wo;
   wo.load_mesh = false;
   const bridge::World w =
-      bridge::loadWorld(navbridge::testing::sourceDir() + "/worlds/house_0001", wo);
+      bridge::loadWorld(navbridge::testing::sourceDir() + "/worlds/house0001", wo);
   const auto episodes = bridge::loadEpisodes(w.episodesPath("val_seen_r2r"));
   ASSERT_FALSE(episodes.empty());
   bridge::EmbodiedWorld ew;

@@ -34,7 +34,7 @@ namespace {
 using ::testing::HasSubstr;
 namespace fx = navbridge::testing;
 
-const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 const std::string kOracleExample = fx::sourceDir() + "/docs/examples/oracle_agent.py";
 const std::string kRandomExample = fx::sourceDir() + "/docs/examples/random_agent.py";
 const std::string kMisbehaving = fx::sourceDir() + "/tests/agent/misbehaving_agent.py";
@@ -343,13 +343,13 @@ class ExternalAgentFeatures : public ExternalAgentTest {
   // Node i's view v, float d: i * 1000 + v + d / 8 (exact in float32).
   std::shared_ptr<bridge::FeatureLookup> syntheticLookup(int size) {
     auto lookup = std::make_shared<bridge::FeatureLookup>("synthetic.tsv", size);
-    const bridge::NavGraph& g = worlds_.graphs().scan("house_0001");
+    const bridge::NavGraph& g = worlds_.graphs().scan("house0001");
     for (int i = 0; i < g.size(); ++i) {
       std::vector<float> values;
       for (int v = 0; v < 36; ++v)
         for (int d = 0; d < size; ++d)
           values.push_back(static_cast<float>(i * 1000 + v) + static_cast<float>(d) / 8.0f);
-      lookup->add("house_0001", g.viewpointId(i), std::move(values));
+      lookup->add("house0001", g.viewpointId(i), std::move(values));
     }
     return lookup;
   }
@@ -380,7 +380,7 @@ TEST_F(ExternalAgentFeatures, AVersion3AgentGetsTheLocalisedNodesRowsFromTheFeat
     EXPECT_EQ(f.at("source"), "lookup");
     EXPECT_EQ(f.at("size"), size);
     EXPECT_EQ(m.at("off_graph"), false);
-    const float* rows = lookup->find("house_0001", m.at("viewpoint").get<std::string>());
+    const float* rows = lookup->find("house0001", m.at("viewpoint").get<std::string>());
     ASSERT_NE(rows, nullptr);
     const auto views = float32FromBase64(f.at("views").get<std::string>());
     ASSERT_TRUE(views.has_value());

@@ -67,11 +67,11 @@ TEST_P(OracleOnBundledWorld, ReachesTheGoalWithoutFallOrStuck) {
 INSTANTIATE_TEST_SUITE_P(
     Worlds, OracleOnBundledWorld,
     ::testing::Values(
-        Case{"house_0001", "val_seen_r2r", false}, Case{"house_0002", "val_seen_r2r", false},
-        Case{"house_0003", "val_seen_r2r", false}, Case{"house_0004", "val_unseen_r2r", false},
-        Case{"house_0005", "val_unseen_r2r", false}, Case{"house_0001", "val_seen_r2r", true},
-        Case{"house_0002", "val_seen_r2r", true}, Case{"house_0003", "val_seen_r2r", true},
-        Case{"house_0004", "val_unseen_r2r", true}, Case{"house_0005", "val_unseen_r2r", true}),
+        Case{"house0001", "val_seen_r2r", false}, Case{"house0002", "val_seen_r2r", false},
+        Case{"house0003", "val_seen_r2r", false}, Case{"house0004", "val_unseen_r2r", false},
+        Case{"house0005", "val_unseen_r2r", false}, Case{"house0001", "val_seen_r2r", true},
+        Case{"house0002", "val_seen_r2r", true}, Case{"house0003", "val_seen_r2r", true},
+        Case{"house0004", "val_unseen_r2r", true}, Case{"house0005", "val_unseen_r2r", true}),
     [](const auto& p) { return p.param.world + (p.param.waypoint ? "_waypoint" : "_lowlevel"); });
 
 }  // namespace

@@ -28,7 +28,7 @@ using ::testing::HasSubstr;
 
 const std::string kWorlds = navbridge::testing::sourceDir() + "/worlds";
 const std::string kVlnce = navbridge::testing::sourceDir() + "/configs/robots/vlnce.yaml";
-const std::string kHouseMesh = kWorlds + "/house_0001/house.glb";
+const std::string kHouseMesh = kWorlds + "/house0001/house.glb";
 
 std::string nb() { return navbridge::testing::navbridgeCommand(); }
 
@@ -63,7 +63,7 @@ TEST_F(BuildGraphCli, MapShowsTheDroppedRegionsNumberedWithTheirArea) {
   const auto r =
       runCommand(buildGraph(kHouseMesh, path("g.json"), "--map " + shellQuote(path("g.png"))));
   ASSERT_EQ(r.status, 0) << r.output;
-  // house_0001's furniture tops are floor-like regions the body cannot reach: dropped.
+  // house0001's furniture tops are floor-like regions the body cannot reach: dropped.
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.output, m, std::regex("dropped region 1: ([0-9.]+) m2")))
       << r.output;
@@ -99,16 +99,16 @@ TEST_F(BuildGraphCli, OptionsHaveRanges) {
     EXPECT_EQ(r.status, 2) << option << ": " << r.output;
     EXPECT_THAT(r.output, HasSubstr(message)) << option;
   }
-  auto r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") +
+  auto r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house0001") +
                       " --robot " + shellQuote(kVlnce) + " --threads 1000");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("graph-fit: --threads: expected 0 (all cores) to 256, got 1000"));
-  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") + " --out " +
+  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0001") + " --out " +
                  shellQuote(path("m.png")) + " --px-per-m -5");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output,
               HasSubstr("map: --px-per-m: expected pixels per metre in [1, 1000], got -5"));
-  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") + " --out " +
+  r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0001") + " --out " +
                  shellQuote(path("m.png")) + " --px-per-m nan");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("--px-per-m"));
@@ -159,7 +159,7 @@ TEST_F(BuildGraphCli, InputErrorsNameTheFileOrOption) {
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--seed"));
 
-  r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") + " --robot " +
+  r = runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house0001") + " --robot " +
                  shellQuote(kVlnce) + " --grid-lambda-d 2:1:0.1");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--grid-lambda-d: expected LO:HI:STEP"));
@@ -222,8 +222,8 @@ TEST_F(BuildGraphCli, WorldgenFromSceneCopiesTheFilesAnObjNames) {
 
 TEST_F(BuildGraphCli, GraphFitReportsPrecisionRecallAndF1) {
   const auto r =
-      runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house_0001") + " --world " +
-                 shellQuote(kWorlds + "/house_0004") + " --robot " + shellQuote(kVlnce) +
+      runCommand(nb() + " graph-fit --world " + shellQuote(kWorlds + "/house0001") + " --world " +
+                 shellQuote(kWorlds + "/house0004") + " --robot " + shellQuote(kVlnce) +
                  " --grid-lambda-d 0.9:1.2:0.1 --grid-lambda-p 0:0.4:0.2 --out " +
                  shellQuote(path("fit.jsonl")));
   ASSERT_EQ(r.status, 0) << r.output;

@@ -33,7 +33,7 @@ std::string nb() { return navbridge::testing::navbridgeCommand(); }
 std::string allWorlds() {
   std::string s;
   for (int i = 1; i <= 5; ++i)
-    s += " --world " + shellQuote(kWorlds + "/house_000" + std::to_string(i));
+    s += " --world " + shellQuote(kWorlds + "/house000" + std::to_string(i));
   for (const char* set : {"val_seen_r2r", "val_seen_rxr", "val_unseen_r2r", "val_unseen_rxr"})
     s += std::string(" --episode-set ") + set;
   return s;
@@ -105,9 +105,9 @@ TEST_F(ConvertCli, AgreesWithValidatePerEpisodeOnTheBundledWorldsForThreeBodies)
 }
 
 TEST_F(ConvertCli, EvalRunsTheConvertedEpisodesForGraphAgentsAndTheBodyWalksThemAll) {
-  // fetch cannot climb house_0002's stairs: its own val_seen_r2r fails some episodes in
+  // fetch cannot climb house0002's stairs: its own val_seen_r2r fails some episodes in
   // physics; the episodes convert keeps for it all succeed.
-  const std::string world = " --world " + shellQuote(kWorlds + "/house_0002");
+  const std::string world = " --world " + shellQuote(kWorlds + "/house0002");
   const std::string fetch = shellQuote(kRobots + "/fetch.yaml");
   auto r = runCommand(nb() + " convert --quiet" + world + " --episode-set val_seen_r2r --robot " +
                       fetch + " --out " + shellQuote(path("c")));
@@ -132,22 +132,22 @@ TEST_F(ConvertCli, EvalRunsTheConvertedEpisodesForGraphAgentsAndTheBodyWalksThem
 }
 
 TEST_F(ConvertCli, MatterportLayoutGivesTheSameFilesAsTheWorldFolder) {
-  // worlds/house_0002 laid out as Matterport3D data: a connectivity folder and a scenes folder.
+  // worlds/house0002 laid out as Matterport3D data: a connectivity folder and a scenes folder.
   namespace fs = std::filesystem;
   fs::create_directories(path("conn"));
-  fs::create_directories(path("scenes/house_0002"));
-  std::ofstream(path("conn/scans.txt")) << "house_0002\n";
-  fs::copy_file(kWorlds + "/house_0002/connectivity.json",
-                path("conn/house_0002_connectivity.json"));
-  fs::copy_file(kWorlds + "/house_0002/house.glb", path("scenes/house_0002/house_0002.glb"));
+  fs::create_directories(path("scenes/house0002"));
+  std::ofstream(path("conn/scans.txt")) << "house0002\n";
+  fs::copy_file(kWorlds + "/house0002/connectivity.json",
+                path("conn/house0002_connectivity.json"));
+  fs::copy_file(kWorlds + "/house0002/house.glb", path("scenes/house0002/house0002.glb"));
   const std::string rest = " --quiet --robot " + shellQuote(kRobots + "/fetch.yaml") +
                            " --episodes " +
-                           shellQuote(kWorlds + "/house_0002/episodes/val_seen_r2r.json");
+                           shellQuote(kWorlds + "/house0002/episodes/val_seen_r2r.json");
   auto r = runCommand(nb() + " convert --connectivity " + shellQuote(path("conn")) + " --scenes " +
                       shellQuote(path("scenes")) + " --scene-up z" + rest + " --out " +
                       shellQuote(path("mp")));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = runCommand(nb() + " convert --world " + shellQuote(kWorlds + "/house_0002") + rest +
+  r = runCommand(nb() + " convert --world " + shellQuote(kWorlds + "/house0002") + rest +
                  " --out " + shellQuote(path("world")));
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string file = "/val_seen_r2r/val_seen_r2r.json.gz";
@@ -158,7 +158,7 @@ TEST_F(ConvertCli, MatterportLayoutGivesTheSameFilesAsTheWorldFolder) {
 
 TEST_F(ConvertCli, ReplacesItsOwnOutputOnlyAndNamesBadOptions) {
   const std::string base = nb() + " convert --quiet --world " +
-                           shellQuote(kWorlds + "/house_0001") +
+                           shellQuote(kWorlds + "/house0001") +
                            " --episode-set val_seen_rxr --robot " +
                            shellQuote(kRobots + "/vlnce.yaml") + " --out " + shellQuote(path("o"));
   auto r = runCommand(base);
@@ -177,13 +177,13 @@ TEST_F(ConvertCli, ReplacesItsOwnOutputOnlyAndNamesBadOptions) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("val_seen_rxr.json.gz: --out: exists and is not a VLN-CE"));
   std::ofstream(path("file")) << "x";
-  r = runCommand(nb() + " convert --world " + shellQuote(kWorlds + "/house_0001") +
+  r = runCommand(nb() + " convert --world " + shellQuote(kWorlds + "/house0001") +
                  " --episode-set val_seen_rxr --robot " + shellQuote(kRobots + "/vlnce.yaml") +
                  " --out " + shellQuote(path("file")));
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("--out: exists and is not a folder"));
 
-  const std::string bad = nb() + " convert --quiet --world " + shellQuote(kWorlds + "/house_0001") +
+  const std::string bad = nb() + " convert --quiet --world " + shellQuote(kWorlds + "/house0001") +
                           " --robot " + shellQuote(kRobots + "/vlnce.yaml") + " --out " +
                           shellQuote(path("b"));
   r = runCommand(bad + " --episode-set val_seen_rxr --max-detour 0.5");

@@ -325,7 +325,7 @@ class BundledWorldEval : public EvalCli {
 };
 
 TEST_F(BundledWorldEval, OracleVlnceSucceedsInEveryModeAndPhysicsIsReproducible) {
-  for (const char* world : {"house_0001", "house_0002"}) {
+  for (const char* world : {"house0001", "house0002"}) {
     for (const char* mode : {"teleport", "kinematic", "physics"}) {
       SCOPED_TRACE(std::string(world) + " " + mode);
       const auto eps = run(world, mode, "vlnce", std::string(world) + "_" + mode);
@@ -344,15 +344,15 @@ TEST_F(BundledWorldEval, OracleVlnceSucceedsInEveryModeAndPhysicsIsReproducible)
       EXPECT_LE(ne[ne.size() / 2], 0.5);
     }
   }
-  run("house_0002", "physics", "vlnce", "again");
+  run("house0002", "physics", "vlnce", "again");
   EXPECT_EQ(readFileText(path("again/episodes.jsonl")),
-            readFileText(path("house_0002_physics/episodes.jsonl")));
+            readFileText(path("house0002_physics/episodes.jsonl")));
 }
 
 TEST_F(BundledWorldEval, FetchBodySucceedsLessAndTheFailedEdgesAreNamed) {
-  // house_0002 has two storeys: its stairs are too high a step for fetch (0.03 m).
-  const auto vlnce = run("house_0002", "physics", "vlnce", "vlnce");
-  const auto fetch = run("house_0002", "physics", "fetch", "fetch");
+  // house0002 has two storeys: its stairs are too high a step for fetch (0.03 m).
+  const auto vlnce = run("house0002", "physics", "vlnce", "vlnce");
+  const auto fetch = run("house0002", "physics", "fetch", "fetch");
   double sr_vlnce = 0.0;
   double sr_fetch = 0.0;
   int named = 0;

@@ -21,7 +21,7 @@ using navbridge::testing::runCommand;
 using navbridge::testing::shellQuote;
 using ::testing::HasSubstr;
 
-const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house_0002";
+const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house0002";
 const std::string kEpisodes = kWorld + "/episodes/val_seen_r2r.json";
 const std::string kRobot = navbridge::testing::sourceDir() + "/configs/robots/fetch.yaml";
 
@@ -60,8 +60,8 @@ TEST_F(ExportSubmissionCli, ScoresToTheRunsDiscreteMetricsAndValidateReadsIt) {
 
   // Scored on the world's graph as Matterport3D data: the run's discrete means.
   fs::create_directories(path("conn"));
-  std::ofstream(path("conn/scans.txt")) << "house_0002\n";
-  fs::copy_file(kWorld + "/connectivity.json", path("conn/house_0002_connectivity.json"));
+  std::ofstream(path("conn/scans.txt")) << "house0002\n";
+  fs::copy_file(kWorld + "/connectivity.json", path("conn/house0002_connectivity.json"));
   // Without --allow-missing: the submission has every episode of the file.
   r = runCommand(nb() + " score --connectivity " + shellQuote(path("conn")) + " --episodes " +
                  shellQuote(kEpisodes) + " --predictions " + shellQuote(path("sub.json")) +

@@ -22,7 +22,7 @@ class ExternalAgentCli : public navbridge::testing::TempDirTest {
  protected:
   navbridge::testing::CommandResult eval(const std::string& agent, const std::string& out) {
     return runCommand(navbridge::testing::navbridgeCommand() + " eval --quiet --world " +
-                      shellQuote(kSrc + "/worlds/house_0002") +
+                      shellQuote(kSrc + "/worlds/house0002") +
                       " --episode-set val_seen_r2r --mode teleport --max-episodes 10 --agent " +
                       shellQuote(agent) + " --out " + shellQuote(path(out)));
   }

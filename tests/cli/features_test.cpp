@@ -1,4 +1,4 @@
-// End-to-end tests of `navbridge features`: both layouts of the bundled house_0001, rows equal to
+// End-to-end tests of `navbridge features`: both layouts of the bundled house0001, rows equal to
 // the built-in observer's, byte-identical TSV for any thread count, and the refusals.
 
 #include <gmock/gmock.h>
@@ -24,7 +24,7 @@ using navbridge::testing::runCommand;
 using navbridge::testing::shellQuote;
 using ::testing::HasSubstr;
 
-const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house_0001";
+const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house0001";
 
 std::string nb() { return "env -u DISPLAY " + navbridge::testing::navbridgeCommand(); }
 
@@ -72,7 +72,7 @@ TEST_F(FeaturesCli, TsvHasEveryNodeAndIsTheSameBytesForAnyThreadCount) {
   bridge::ViewObserver observer(*world.scene, oc);
   for (int i = 0; i < world.graph->size(); ++i) {
     const bridge::NodeFeatures& n = f.nodes[static_cast<std::size_t>(i)];
-    EXPECT_EQ(n.scan, "house_0001");
+    EXPECT_EQ(n.scan, "house0001");
     EXPECT_EQ(n.viewpoint, world.graph->viewpointId(i));
     ASSERT_EQ(n.values.size(), 36u * 128u);
     if (i % 10 != 3) continue;
@@ -146,7 +146,7 @@ TEST_F(FeaturesCli, BadInputIsRefusedWithExitTwoAndForeignFilesAreKept) {
   r = runCommand(nb() + " features --world " + shellQuote(kWorld) + " --world " +
                  shellQuote(kWorld) + " --format tsv --out " + shellQuote(path("x.tsv")));
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.output, HasSubstr("are both scan house_0001"));
+  EXPECT_THAT(r.output, HasSubstr("are both scan house0001"));
   EXPECT_FALSE(fs::exists(path("x.tsv")));
 }
 

@@ -22,7 +22,7 @@ TEST_F(MarvalEvalCli, TheShippedModelOnTwentyFourEpisodesOfHouse0003) {
   const std::string src = navbridge::testing::sourceDir();
   const auto r = runCommand(
       navbridge::testing::navbridgeCommand() + " eval --quiet --world " +
-      shellQuote(src + "/worlds/house_0003") +
+      shellQuote(src + "/worlds/house0003") +
       " --episode-set val_seen_r2r --mode teleport --max-episodes 24" +
       " --seed 1 --threads 2 --agent marval:" + shellQuote(src + "/agent/models/marval_tiny.pt") +
       " --out " + shellQuote(path("run")));

@@ -24,7 +24,7 @@ using navbridge::testing::shellQuote;
 using ::testing::HasSubstr;
 
 const std::string kSrc = navbridge::testing::sourceDir();
-const std::string kWorld = kSrc + "/worlds/house_0001";
+const std::string kWorld = kSrc + "/worlds/house0001";
 const std::string kLogAgent = "cmd:python3 " + kSrc + "/tests/agent/misbehaving_agent.py log ";
 
 std::string nb() { return "env -u DISPLAY " + navbridge::testing::navbridgeCommand(); }
@@ -36,7 +36,7 @@ class ObservationsCli : public navbridge::testing::TempDirTest {
     if (!std::ifstream(p)) std::ofstream(p) << "width: 32\nheight: 24\nvfov_deg: 60\n";
     return p;
   }
-  // house_0001's features, every node (navbridge features), once per test.
+  // house0001's features, every node (navbridge features), once per test.
   std::string featureFile() {
     const std::string p = path("features.tsv");
     if (std::ifstream(p)) return p;
@@ -146,7 +146,7 @@ TEST_F(ObservationsCli, SettingsTheRunCannotHonourAreRefusedNamingTheOption) {
       {"--observations lookup --feature-file " + shellQuote(path("absent.tsv")),
        "absent.tsv: no such file"},
       {"--observations lookup --feature-file " + shellQuote(partial),
-       "house_0001_" + dropped + ": no features for this node"},
+       "house0001_" + dropped + ": no features for this node"},
       {"--candidates sideways",
        "--candidates: expected graph-camera or body-camera, got 'sideways'"},
   };

@@ -93,7 +93,7 @@ class LoadedLibraries : public TempDirTest {};
 
 TEST_F(LoadedLibraries, OnlyAMarvalAgentLoadsLibtorch) {
   const std::string eval = navbridgeCommand() + " eval --world " +
-                           shellQuote(sourceDir() + "/worlds/house_0001") +
+                           shellQuote(sourceDir() + "/worlds/house0001") +
                            " --episode-set val_seen_r2r --max-episodes 1 --quiet --mode ";
   const std::string physics = loadedObjects(eval + "physics --robot " +
                                             shellQuote(sourceDir() + "/configs/robots/vlnce.yaml") +

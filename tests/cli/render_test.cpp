@@ -27,8 +27,8 @@ using navbridge::testing::runCommand;
 using navbridge::testing::shellQuote;
 using ::testing::HasSubstr;
 
-const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house_0001";
-const std::string kNode = "131fd053074d6af5b976f207f35e9b33";  // house_0001's first node
+const std::string kWorld = navbridge::testing::sourceDir() + "/worlds/house0001";
+const std::string kNode = "131fd053074d6af5b976f207f35e9b33";  // house0001's first node
 
 std::string nb() { return "env -u DISPLAY " + navbridge::testing::navbridgeCommand(); }
 
@@ -222,7 +222,7 @@ TEST_F(RenderCli, InputErrorsAreClear) {
   auto r = runCommand(base + " --viewpoint nowhere");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("connectivity.json: --viewpoint: no viewpoint nowhere in the "
-                                  "graph of house_0001"));
+                                  "graph of house0001"));
   r = runCommand(base + " --pose 1,2,3");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output, HasSubstr("--pose: expected x,y,z,heading_deg (4 numbers), got '1,2,3'"));

@@ -111,11 +111,11 @@ void expectLoadsInChromium(const fs::path& report, const std::string& html) {
 
 class ReportCli : public navbridge::testing::TempDirTest {
  protected:
-  // A physics eval of the fetch body on house_0002: the first 15 episodes include path 200024,
+  // A physics eval of the fetch body on house0002: the first 15 episodes include path 200024,
   // whose episodes have contacts, and several failures.
   void runEval() {
     const auto r =
-        runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house_0002") +
+        runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house0002") +
                    " --episode-set val_seen_r2r --max-episodes 15 --mode physics" + " --robot " +
                    shellQuote(kRobots + "/fetch.yaml") + " --out " + shellQuote(path("run")));
     ASSERT_EQ(r.status, 0) << r.output;
@@ -134,7 +134,7 @@ TEST_F(ReportCli, EvalReportIsStaticWellFormedHtmlWithEveryImageAValidPng) {
   const Json summary = parseJson(readFileText(path("run/summary.json")), "summary.json");
   ASSERT_TRUE(summary.contains("worlds"));
   EXPECT_EQ(fs::path(summary["worlds"][0].get<std::string>()),
-            fs::absolute(kWorlds + "/house_0002").lexically_normal());
+            fs::absolute(kWorlds + "/house0002").lexically_normal());
   EXPECT_TRUE(fs::exists(summary["robot_file"].get<std::string>()));
 
   const auto r = runCommand(nb() + " report --quiet " + shellQuote(path("run")));
@@ -186,14 +186,14 @@ TEST_F(ReportCli, OpensInHeadlessChromiumWithEveryImageLoaded) {
 
 TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
   runEval();
-  const auto r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+  const auto r = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0002") +
                             " --run " + shellQuote(path("run")) + " --episode 200024_0 --out " +
                             shellQuote(path("ep.png")));
   ASSERT_EQ(r.status, 0) << r.output;
   const cv::Mat ep = cv::imread(path("ep.png"));
   EXPECT_FALSE(ep.empty());
   // The house is not large: the default is the whole scene, and --crop makes it smaller.
-  const std::string episode = nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+  const std::string episode = nb() + " map --world " + shellQuote(kWorlds + "/house0002") +
                               " --run " + shellQuote(path("run")) + " --episode 200024_0";
   const auto full = runCommand(episode + " --no-crop --out " + shellQuote(path("full.png")));
   ASSERT_EQ(full.status, 0) << full.output;
@@ -203,27 +203,27 @@ TEST_F(ReportCli, MapOfAnEpisodeAndOfAWorld) {
   EXPECT_LT(cv::imread(path("crop.png")).cols, ep.cols);
   const auto both = runCommand(episode + " --crop --no-crop --out " + shellQuote(path("x.png")));
   EXPECT_NE(both.status, 0);
-  const auto no_episode = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") +
+  const auto no_episode = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0002") +
                                      " --crop --out " + shellQuote(path("x.png")));
   EXPECT_EQ(no_episode.status, 2) << no_episode.output;
   EXPECT_THAT(no_episode.output, HasSubstr("--crop: crops to an episode"));
-  const auto w = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+  const auto w = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0001") +
                             " --floor 0 --out " + shellQuote(path("world.png")));
   ASSERT_EQ(w.status, 0) << w.output;
   EXPECT_FALSE(cv::imread(path("world.png")).empty());
 
   // Bad input: an episode of another world, an unknown episode, a storey the world lacks.
-  const auto other = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+  const auto other = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0001") +
                                 " --run " + shellQuote(path("run")) + " --episode 200024_0 --out " +
                                 shellQuote(path("x.png")));
   EXPECT_EQ(other.status, 2) << other.output;
-  EXPECT_THAT(other.output, HasSubstr("ran in house_0002"));
+  EXPECT_THAT(other.output, HasSubstr("ran in house0002"));
   const auto unknown =
-      runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0002") + " --run " +
+      runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0002") + " --run " +
                  shellQuote(path("run")) + " --episode nope_0 --out " + shellQuote(path("x.png")));
   EXPECT_EQ(unknown.status, 2) << unknown.output;
   EXPECT_THAT(unknown.output, HasSubstr("nope_0"));
-  const auto floor = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house_0001") +
+  const auto floor = runCommand(nb() + " map --world " + shellQuote(kWorlds + "/house0001") +
                                 " --floor 4 --out " + shellQuote(path("x.png")));
   EXPECT_EQ(floor.status, 2) << floor.output;
   EXPECT_THAT(floor.output, HasSubstr("--floor"));
@@ -234,7 +234,7 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
   // (0.3 m radius) does not.
   std::string worlds;
   std::string episodes;
-  for (const char* w : {"house_0001", "house_0002"}) {
+  for (const char* w : {"house0001", "house0002"}) {
     worlds += " --world " + shellQuote(kWorlds + "/" + w);
     episodes += " " + shellQuote(kWorlds + "/" + w + "/episodes/val_seen_r2r.json");
   }
@@ -257,8 +257,8 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
   EXPECT_THAT(html, HasSubstr("<h3 id=\"non-free-edges\">Edges that are not free</h3>"));
   EXPECT_THAT(html, HasSubstr("<h3 id=\"blocked-episodes\">Episodes that are not executable</h3>"));
   // The same file name in two worlds: two rows of the split, and their total.
-  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house_0001"));
-  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house_0002"));
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house0001"));
+  EXPECT_THAT(html, HasSubstr("<tr><td class=\"l\">val_seen_r2r</td><td class=\"l\">house0002"));
   EXPECT_THAT(html, HasSubstr("all 2 scans"));
   // A map for each scan and robot with an edge that is not free, and no other.
   std::set<std::string> not_free;
@@ -272,7 +272,7 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
   ASSERT_FALSE(not_free.empty());
   const auto srcs = expectImagesArePngs(report, html);
   EXPECT_EQ(std::set<std::string>(srcs.begin(), srcs.end()), not_free);
-  ASSERT_LT(not_free.size(), pairs.size());  // vlnce is free on house_0001
+  ASSERT_LT(not_free.size(), pairs.size());  // vlnce is free on house0001
   EXPECT_THAT(html, HasSubstr("All edges free, no map drawn"));
 
   expectLoadsInChromium(report, html);
@@ -280,7 +280,7 @@ TEST_F(ReportCli, ValidateReportAnswersWhatIsBlockedFirstAndDrawsMapsOnlyWhereAn
 
 TEST_F(ReportCli, RobustnessReportHasSettingsTablesAndSvgPlotsThatLoadWithoutScrolling) {
   // A small sweep: its report is written by `robustness` and again by `report`.
-  auto r = runCommand(nb() + " robustness --quiet --world " + shellQuote(kWorlds + "/house_0001") +
+  auto r = runCommand(nb() + " robustness --quiet --world " + shellQuote(kWorlds + "/house0001") +
                       " --episode-set val_seen_r2r --max-episodes 3 --agent oracle --mode "
                       "physics --robot " +
                       shellQuote(kRobots + "/vlnce.yaml") +
@@ -318,11 +318,11 @@ TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {
   const auto bare = runCommand(nb() + " report --quiet --worst 2 " + shellQuote(path("run")));
   ASSERT_EQ(bare.status, 0) << bare.output;
   std::string html = readFileText(path("run/report/index.html"));
-  EXPECT_THAT(html, HasSubstr("No map: the world of scan house_0002 is not known"));
+  EXPECT_THAT(html, HasSubstr("No map: the world of scan house0002 is not known"));
   EXPECT_TRUE(expectImagesArePngs(path("run/report"), html).empty());
 
   const auto given =
-      runCommand(nb() + " report --quiet --worst 2 --world " + shellQuote(kWorlds + "/house_0002") +
+      runCommand(nb() + " report --quiet --worst 2 --world " + shellQuote(kWorlds + "/house0002") +
                  " " + shellQuote(path("run")));
   ASSERT_EQ(given.status, 0) << given.output;
   html = readFileText(path("run/report/index.html"));

@@ -27,8 +27,8 @@ const std::string kVlnce = navbridge::testing::sourceDir() + "/configs/robots/vl
 std::string nb() { return navbridge::testing::navbridgeCommand(); }
 
 std::string inputs() {
-  return " --quiet --world " + shellQuote(kWorlds + "/house_0001") + " --world " +
-         shellQuote(kWorlds + "/house_0003") +
+  return " --quiet --world " + shellQuote(kWorlds + "/house0001") + " --world " +
+         shellQuote(kWorlds + "/house0003") +
          " --episode-set val_seen_r2r --agent oracle --robot " + shellQuote(kVlnce);
 }
 

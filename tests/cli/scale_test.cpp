@@ -38,7 +38,7 @@ std::string nb() { return navbridge::testing::navbridgeCommand(); }
 
 // Physics runs of the noisy oracle (wrong moves and recoveries) on a two-storey world.
 std::vector<std::string> evalArgs() {
-  return {"eval",          "--quiet",      "--world",       kWorlds + "/house_0002",
+  return {"eval",          "--quiet",      "--world",       kWorlds + "/house0002",
           "--episode-set", "val_seen_r2r", "--episode-set", "train_r2r",
           "--agent",       "noisy:0.3",    "--mode",        "physics",
           "--robot",       kVlnce};

@@ -40,7 +40,7 @@ pretrain:
   episodes_per_batch: 2
   mlm_probability: 0.15
 finetune:
-  worlds: [)" << kWorlds << R"(/house_0001]
+  worlds: [)" << kWorlds << R"(/house0001]
   steps: 2
   episodes_per_batch: 2
 dagger:
@@ -79,7 +79,7 @@ TEST_F(TrainCli, TrainsResumesAndEvaluates) {
   EXPECT_THAT(r.output, HasSubstr("holds a run of other settings"));
 
   // The checkpoint as an agent: views are rendered for it without --render.
-  r = runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house_0004") +
+  r = runCommand(nb() + " eval --quiet --world " + shellQuote(kWorlds + "/house0004") +
                  " --episode-set val_unseen_r2r --max-episodes 3 --mode teleport --agent marval:" +
                  shellQuote(path("tiny.pt")) + " --out " + shellQuote(path("run")));
   ASSERT_EQ(r.status, 0) << r.output;

@@ -28,13 +28,13 @@ std::string nb() { return navbridge::testing::navbridgeCommand(); }
 class ValidateCli : public navbridge::testing::TempDirTest {
  protected:
   std::string validate(const std::string& extra) const {
-    return nb() + " validate --world " + shellQuote(kWorlds + "/house_0001") + " --world " +
-           shellQuote(kWorlds + "/house_0002") + " " + extra;
+    return nb() + " validate --world " + shellQuote(kWorlds + "/house0001") + " --world " +
+           shellQuote(kWorlds + "/house0002") + " " + extra;
   }
 };
 
 TEST_F(ValidateCli, SeveralRobotsGiveOneTableAndOneRecordPerEdgeAndRobot) {
-  const std::string episodes = kWorlds + "/house_0002/episodes/val_seen_r2r.json";
+  const std::string episodes = kWorlds + "/house0002/episodes/val_seen_r2r.json";
   const auto r =
       runCommand(validate("--robot " + shellQuote(kRobots + "/vlnce.yaml") + " --robot " +
                           shellQuote(kRobots + "/fetch.yaml") + " --episodes " +
@@ -45,8 +45,8 @@ TEST_F(ValidateCli, SeveralRobotsGiveOneTableAndOneRecordPerEdgeAndRobot) {
   EXPECT_THAT(r.output, ::testing::ContainsRegex("\n  free +1\\.0000 +0\\.[0-9]{4}\n"));
   EXPECT_THAT(r.output, ::testing::ContainsRegex("\n  val_seen_r2r\\.json +1\\.0000 +0\\."));
 
-  for (const char* png : {"house_0001_vlnce.png", "house_0001_fetch.png", "house_0002_vlnce.png",
-                          "house_0002_fetch.png"}) {
+  for (const char* png : {"house0001_vlnce.png", "house0001_fetch.png", "house0002_vlnce.png",
+                          "house0002_fetch.png"}) {
     EXPECT_EQ(readFileText(path("out/") + png).substr(0, 8), "\x89PNG\r\n\x1a\n") << png;
   }
   EXPECT_FALSE(fs::exists(path("out/trajectories.jsonl")));
@@ -71,7 +71,7 @@ TEST_F(ValidateCli, SeveralRobotsGiveOneTableAndOneRecordPerEdgeAndRobot) {
   }
   EXPECT_EQ(per_robot["vlnce"], 48 + 110);  // every undirected edge of the two houses
   EXPECT_EQ(per_robot["fetch"], 48 + 110);
-  EXPECT_GT(fetch_verdicts["step"], 0);  // fetch climbs 3 cm: not the stairs of house_0002
+  EXPECT_GT(fetch_verdicts["step"], 0);  // fetch climbs 3 cm: not the stairs of house0002
   EXPECT_GT(fetch_verdicts["detour"], 0);
 
   const auto paths = parseJsonLines(readFileText(path("out/episodes.jsonl")), "episodes.jsonl");
@@ -103,7 +103,7 @@ TEST_F(ValidateCli, SeveralRobotsGiveOneTableAndOneRecordPerEdgeAndRobot) {
 }
 
 TEST_F(ValidateCli, PredictionsAreCheckedLikeReferencePaths) {
-  const std::string episodes = kWorlds + "/house_0002/episodes/val_seen_r2r.json";
+  const std::string episodes = kWorlds + "/house0002/episodes/val_seen_r2r.json";
   const Json reference = parseJson(readFileText(episodes), "val_seen_r2r.json");
   Json sub = Json::array();
   for (const auto& e : reference) {
@@ -141,10 +141,10 @@ TEST_F(ValidateCli, PredictionsAreCheckedLikeReferencePaths) {
 
 TEST_F(ValidateCli, TrajectoriesOfAnEvalRunAreSwept) {
   // Two trajectories in the style of an eval run's episodes.jsonl: one between two nodes of
-  // house_0001 joined by a free edge (floor points from its connectivity), one far outside
+  // house0001 joined by a free edge (floor points from its connectivity), one far outside
   // through the house's outer wall.
   const Json graph =
-      parseJson(readFileText(kWorlds + "/house_0001/connectivity.json"), "connectivity.json");
+      parseJson(readFileText(kWorlds + "/house0001/connectivity.json"), "connectivity.json");
   auto floor = [&](std::size_t i) {
     const Json& p = graph[i]["pose"];
     return Json::array({p[3], p[7], p[11].get<double>() - graph[i]["height"].get<double>()});
@@ -153,13 +153,13 @@ TEST_F(ValidateCli, TrajectoriesOfAnEvalRunAreSwept) {
   while (!graph[0]["unobstructed"][j].get<bool>()) ++j;
   const Json a = floor(0);
   const Json b = floor(j);
-  Json inside = {{"instr_id", "1_0"}, {"scan", "house_0001"}, {"mode", "physics"}};
+  Json inside = {{"instr_id", "1_0"}, {"scan", "house0001"}, {"mode", "physics"}};
   inside["trajectory"] = Json::array({{0.0, a[0], a[1], a[2], 0.0}, {2.0, b[0], b[1], b[2], 0.0}});
-  Json through = {{"instr_id", "2_0"}, {"scan", "house_0001"}};
+  Json through = {{"instr_id", "2_0"}, {"scan", "house0001"}};
   through["trajectory"] = Json::array(
       {{0.0, a[0], a[1], a[2], 0.0}, {10.0, a[0].get<double>() + 100.0, a[1], a[2], 0.0}});
   std::ofstream(path("run.jsonl")) << inside.dump() << "\n" << through.dump() << "\n";
-  const auto r = runCommand(nb() + " validate --world " + shellQuote(kWorlds + "/house_0001") +
+  const auto r = runCommand(nb() + " validate --world " + shellQuote(kWorlds + "/house0001") +
                             " --robot " + shellQuote(kRobots + "/vlnce.yaml") + " --trajectories " +
                             shellQuote(path("run.jsonl")) + " --out " + shellQuote(path("out")));
   ASSERT_EQ(r.status, 0) << r.output;
@@ -175,8 +175,8 @@ TEST_F(ValidateCli, TrajectoriesOfAnEvalRunAreSwept) {
 }
 
 TEST_F(ValidateCli, SameNamedEpisodeFilesOfTwoWorldsAreOneGroupButTwoScansOfTheirSplit) {
-  const std::string a = kWorlds + "/house_0001/episodes/val_seen_r2r.json";
-  const std::string b = kWorlds + "/house_0002/episodes/val_seen_r2r.json";
+  const std::string a = kWorlds + "/house0001/episodes/val_seen_r2r.json";
+  const std::string b = kWorlds + "/house0002/episodes/val_seen_r2r.json";
   const auto r = runCommand(validate("--quiet --robot " + shellQuote(kRobots + "/fetch.yaml") +
                                      " --episodes " + shellQuote(a) + " " + shellQuote(b) +
                                      " --out " + shellQuote(path("out"))));
@@ -194,11 +194,11 @@ TEST_F(ValidateCli, SameNamedEpisodeFilesOfTwoWorldsAreOneGroupButTwoScansOfThei
   const Json& fetch = summary.at("robots").at("fetch");
   // The group merges the two files; by_split keeps their worlds apart.
   EXPECT_EQ(fetch.at("episodes").at("val_seen_r2r.json").at("episodes"),
-            episodes["house_0001"] + episodes["house_0002"]);
+            episodes["house0001"] + episodes["house0002"]);
   const Json& split = fetch.at("by_split").at("val_seen_r2r");
   ASSERT_EQ(split.size(), 2u);
   int edges = 0;
-  for (const char* scan : {"house_0001", "house_0002"}) {
+  for (const char* scan : {"house0001", "house0002"}) {
     EXPECT_EQ(split.at(scan).at("episodes"), episodes[scan]) << scan;
     EXPECT_EQ(split.at(scan).at("executable"), executable[scan]) << scan;
     const Json& s = fetch.at("by_scan").at(scan);
@@ -206,24 +206,24 @@ TEST_F(ValidateCli, SameNamedEpisodeFilesOfTwoWorldsAreOneGroupButTwoScansOfThei
     edges += s.at("edges").at("total").get<int>();
   }
   EXPECT_EQ(edges, fetch.at("edges").at("total"));
-  EXPECT_EQ(fetch.at("by_scan").at("house_0001").at("edges").at("total"), 48);
-  EXPECT_LT(executable["house_0002"], episodes["house_0002"]);  // fetch fails some there
+  EXPECT_EQ(fetch.at("by_scan").at("house0001").at("edges").at("total"), 48);
+  EXPECT_LT(executable["house0002"], episodes["house0002"]);  // fetch fails some there
 }
 
 TEST_F(ValidateCli, MatterportLayoutGivesTheSameVerdictsAsTheWorldFolder) {
-  // worlds/house_0001 laid out as Matterport3D data: a connectivity folder and a scenes folder.
+  // worlds/house0001 laid out as Matterport3D data: a connectivity folder and a scenes folder.
   fs::create_directories(path("conn"));
-  fs::create_directories(path("scenes/house_0001"));
-  std::ofstream(path("conn/scans.txt")) << "house_0001\n";
-  fs::copy_file(kWorlds + "/house_0001/connectivity.json",
-                path("conn/house_0001_connectivity.json"));
-  fs::copy_file(kWorlds + "/house_0001/house.glb", path("scenes/house_0001/house_0001.glb"));
+  fs::create_directories(path("scenes/house0001"));
+  std::ofstream(path("conn/scans.txt")) << "house0001\n";
+  fs::copy_file(kWorlds + "/house0001/connectivity.json",
+                path("conn/house0001_connectivity.json"));
+  fs::copy_file(kWorlds + "/house0001/house.glb", path("scenes/house0001/house0001.glb"));
   const std::string robot = " --robot " + shellQuote(kRobots + "/fetch.yaml");
   auto r = runCommand(nb() + " validate --connectivity " + shellQuote(path("conn")) + " --scenes " +
                       shellQuote(path("scenes")) + " --scene-up z" + robot + " --out " +
                       shellQuote(path("mp")));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = runCommand(nb() + " validate --world " + shellQuote(kWorlds + "/house_0001") + robot +
+  r = runCommand(nb() + " validate --world " + shellQuote(kWorlds + "/house0001") + robot +
                  " --out " + shellQuote(path("world")));
   ASSERT_EQ(r.status, 0) << r.output;
   const auto mp = parseJsonLines(readFileText(path("mp/edges.jsonl")), "mp");
@@ -266,7 +266,7 @@ TEST_F(ValidateCli, BadInputIsExitTwoWithTheFileOrOption) {
   EXPECT_THAT(r.output, HasSubstr("sub.json: [0]: instr_id x_0: viewpoint abc is in no loaded "
                                   "graph"));
   std::ofstream(path("traj.jsonl"))
-      << R"({"instr_id": "1_0", "scan": "house_0001", "trajectory": [[0, 1, 2]]})";
+      << R"({"instr_id": "1_0", "scan": "house0001", "trajectory": [[0, 1, 2]]})";
   r = runCommand(validate(robot + " --trajectories " + shellQuote(path("traj.jsonl")) + out));
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.output,

@@ -77,7 +77,7 @@ TEST_F(WorldgenCli, SameSeedGivesIdenticalFiles) {
   ASSERT_EQ(worldgen(args + shellQuote(path("a"))).status, 0);
   const auto r = worldgen(args + shellQuote(path("b")));
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("house_0009"));
+  EXPECT_THAT(r.output, HasSubstr("house0009"));
   int files = 0;
   for (const auto& f : fs::recursive_directory_iterator(path("a"))) {
     if (!f.is_regular_file()) continue;
@@ -88,7 +88,7 @@ TEST_F(WorldgenCli, SameSeedGivesIdenticalFiles) {
   }
   EXPECT_EQ(files, 8);  // world.yaml, house.glb, connectivity, objects, 4 episode files
   const bridge::World w = bridge::loadWorld(path("a"));
-  EXPECT_EQ(w.name(), "house_0009");
+  EXPECT_EQ(w.name(), "house0009");
   EXPECT_EQ(w.spec.provenance.at("seed"), "9");
 }
 

@@ -30,8 +30,8 @@ BINARY = os.path.abspath(L.BINARY)
 NB = os.path.join(BINARY, "bin", "navbridge")
 PYDIR = os.path.join(BINARY, "python")
 WORLDS = os.path.join(SOURCE, "worlds")
-W1 = os.path.join(WORLDS, "house_0001")
-W2 = os.path.join(WORLDS, "house_0002")
+W1 = os.path.join(WORLDS, "house0001")
+W2 = os.path.join(WORLDS, "house0002")
 ROBOTS = os.path.join(SOURCE, "configs", "robots")
 VLNCE = os.path.join(ROBOTS, "vlnce.yaml")
 FETCH = os.path.join(ROBOTS, "fetch.yaml")
@@ -136,7 +136,7 @@ def load_json(path):
 
 
 def episodes_file(t, name, edit=None, n=2, source=W1_SET):
-    """The first n records of house_0001's val_seen_r2r, edited by edit(records)."""
+    """The first n records of house0001's val_seen_r2r, edited by edit(records)."""
     recs = load_json(source)[:n]
     if edit:
         edit(recs)
@@ -433,7 +433,7 @@ def py_call(fn):
 
 def py_score_empty(t, which):
     import navbridge
-    g = navbridge.Worlds(W1).graph("house_0001")
+    g = navbridge.Worlds(W1).graph("house0001")
     path = load_json(W1_SET)[0]["path"]
     py_call(lambda: g.score([], path) if which == "reference" else g.score(path, []))
 
@@ -496,19 +496,19 @@ def py_mattersim(t, what):
         if what == "batchhuge":
             sim.setBatchSize(10 ** 9)
             sim.initialize()
-            sim.newRandomEpisode(["house_0001"] * 10 ** 9)
+            sim.newRandomEpisode(["house0001"] * 10 ** 9)
             return None
         sim.setBatchSize(1)
         sim.initialize()
         e = load_json(W1_SET)[0]
         if what == "heading_inf":
-            return sim.newEpisode(["house_0001"], [e["path"][0]], [float("inf")], [0.0])
+            return sim.newEpisode(["house0001"], [e["path"][0]], [float("inf")], [0.0])
         if what == "embody_bad_robot":
             sim.setEmbodiment("kinematic", robot_file(t, radius_m="1e9"))
-            return sim.newEpisode(["house_0001"], [e["path"][0]], [0.0], [0.0])
+            return sim.newEpisode(["house0001"], [e["path"][0]], [0.0], [0.0])
         if what == "embody_max_actions":
             sim.setEmbodiment("kinematic", VLNCE, None, 0)
-            return sim.newEpisode(["house_0001"], [e["path"][0]], [0.0], [0.0])
+            return sim.newEpisode(["house0001"], [e["path"][0]], [0.0], [0.0])
         raise SystemExit("unknown " + what)
     py_call(go)
 
@@ -602,7 +602,7 @@ def check_resume_blank(t, res):
 
 
 def check_sr0_flagged(t, res):
-    """fetch on house_0002: goals unreachable for the body; SR 0 with NE < 3 m flagged in the
+    """fetch on house0002: goals unreachable for the body; SR 0 with NE < 3 m flagged in the
     table, summary and report; unreachable episodes count as failures in every mean."""
     if res.rc != 0:
         raise Fail("exit %s: %s" % (res.rc, res.excerpt()))
@@ -792,7 +792,7 @@ def gzip_setup(t):
 
 
 def utf8_world_setup(t):
-    world_copy(t, edit_yaml=lambda y: y.replace(b"name: house_0001", b"name: house_\xff\xfe"))
+    world_copy(t, edit_yaml=lambda y: y.replace(b"name: house0001", b"name: house_\xff\xfe"))
 
 
 def utf8_robot_setup(t):
@@ -949,7 +949,7 @@ row("merge-different-settings", B_SUCCESS,
     setup=merge_setup)
 row("merge-not-a-run", B_MINE,
     lambda t: nb("merge", "--out", os.path.join(t, "m"), os.path.join(t, "s0"), W1),
-    Named(r"house_0001", absent=["{t}/m/episodes.jsonl"]), setup=merge_setup)
+    Named(r"house0001", absent=["{t}/m/episodes.jsonl"]), setup=merge_setup)
 row("worldgen-out-existing-world", B_SUCCESS,
     lambda t: nb("worldgen", "--seed", 5, "--quiet", "--out", os.path.join(t, "w")),
     Named(r"--out: .*w\b.*(exists|not empty)", unchanged=["{t}/w"]),
@@ -1089,7 +1089,7 @@ row("build-graph-scene-empty-file", B_MINE,
 row("build-graph-scene-directory", B_MINE,
     lambda t: nb("build-graph", "--scene", W1, "--robot", VLNCE, "--quiet", "--out",
                  os.path.join(t, "g.json")),
-    Named(r"house_0001"))
+    Named(r"house0001"))
 row("map-px-per-m-neg5", B_RANGE, map_cmd("--px-per-m", "-5"),
     Named(r"map: --px-per-m: expected pixels per metre in .*got -5"))
 row("map-px-per-m-nan", B_RANGE, map_cmd("--px-per-m", "nan"), Named(r"map: --px-per-m"))
@@ -1131,7 +1131,7 @@ row("episodes-blank-lines-jsonl", B_MINE,
     lambda t: teleport(RUN, episodes=write(os.path.join(t, "e.jsonl"), "\n\n  \n")),
     Named(r"e\.jsonl|no episodes", absent=[RUN]))
 row("episodes-directory", B_MINE, lambda t: teleport(RUN, episodes=W1),
-    Named(r"house_0001", r"[Dd]irectory|not a (regular )?file", absent=[RUN]))
+    Named(r"house0001", r"[Dd]irectory|not a (regular )?file", absent=[RUN]))
 row("episodes-missing-file", B_MINE, lambda t: teleport(RUN, episodes=os.path.join(t, "none.json")),
     Named(r"none\.json", absent=[RUN]))
 row("episode-set-unknown", B_MINE,

@@ -34,7 +34,7 @@ def paths(run):
 
 def main():
     ckpt = os.path.join(L.SOURCE, "agent", "models", "marval_tiny.pt")
-    world = os.path.join(L.WORLDS, "house_0003")
+    world = os.path.join(L.WORLDS, "house0003")
     episodes = navbridge.world_episodes(world, "val_seen_r2r")[:EPISODES]
     worlds = navbridge.Worlds(world)
     out = tempfile.mkdtemp(prefix="navbridge_feature_agents_")

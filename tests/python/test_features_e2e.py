@@ -22,7 +22,7 @@ except ImportError:  # python3-h5py is in scripts/lib.sh; another interpreter ma
 SOURCE = os.environ.get("NAVBRIDGE_SOURCE_DIR",
                         os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 BINARY = os.environ.get("NAVBRIDGE_BINARY_DIR", os.path.join(SOURCE, "build"))
-WORLD = os.path.join(SOURCE, "worlds", "house_0001")
+WORLD = os.path.join(SOURCE, "worlds", "house0001")
 TSV_FIELDNAMES = ["scanId", "viewpointId", "image_w", "image_h", "vfov", "features"]
 VIEWS = 36
 
@@ -54,7 +54,7 @@ def read_tsv(path):
 
 def main():
     with open(os.path.join(WORLD, "connectivity.json")) as f:
-        keys = {"house_0001_" + n["image_id"] for n in json.load(f)}
+        keys = {"house0001_" + n["image_id"] for n in json.load(f)}
     with tempfile.TemporaryDirectory() as tmp:
         config = os.path.join(tmp, "small.yaml")
         with open(config, "w") as f:

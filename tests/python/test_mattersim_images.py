@@ -26,7 +26,7 @@ import r2r_loop as L  # noqa: E402
 
 import MatterSim  # noqa: E402
 
-WORLD = os.path.join(L.WORLDS, "house_0001")
+WORLD = os.path.join(L.WORLDS, "house0001")
 VLNCE = os.path.join(L.SOURCE, "configs", "robots", "vlnce.yaml")
 WIDTH, HEIGHT, VFOV = 80, 60, 0.8  # small views; 0.8 rad is MatterSim's default
 
@@ -143,7 +143,7 @@ def nodes():
 def walk(sim, start, steps):
     """newEpisode at `start`, then moves to the first neighbour in view and turns, yielding
     every state."""
-    sim.newEpisode(["house_0001"], [start], [0.3], [0.1])
+    sim.newEpisode(["house0001"], [start], [0.3], [0.1])
     yield sim.getState()[0]
     for k in range(steps):
         s = sim.getState()[0]
@@ -196,13 +196,13 @@ def check_settings():
     for rendering, depth in ((False, True), (True, False)):
         sim = make_sim(WORLD, depth=depth, rendering=rendering)
         sim.initialize()
-        sim.newEpisode(["house_0001"], [start], [0.0], [0.0])
+        sim.newEpisode(["house0001"], [start], [0.0], [0.0])
         s = sim.getState()[0]
         assert (s.rgb is None) == (not rendering) and s.depth is None, (rendering, depth)
     # Rendered once per observation, however often it is read; a v0.1 copy shares it.
     sim = make_sim(WORLD, discretized=True)
     sim.init()
-    sim.newEpisode("house_0001", start, 1.0, 0.2)
+    sim.newEpisode("house0001", start, 1.0, 0.2)
     a, b = sim.getState(), sim.getState()
     assert a.heading == 2 * math.pi / 12 * 2 and a.elevation == 0.0  # snapped: 60 deg, level
     first = memoryview(a.rgb).tobytes()
@@ -246,9 +246,9 @@ def check_settings():
 def check_batch():
     """A batch on two scans: each agent's image is the one a batch-1 simulator shows at the same
     state (one renderer per scan, used in turn)."""
-    other = json.load(open(os.path.join(L.WORLDS, "house_0002", "connectivity.json")))
-    starts = [("house_0001", sorted(nodes())[3]),
-              ("house_0002", sorted(r["image_id"] for r in other if r["included"])[2])]
+    other = json.load(open(os.path.join(L.WORLDS, "house0002", "connectivity.json")))
+    starts = [("house0001", sorted(nodes())[3]),
+              ("house0002", sorted(r["image_id"] for r in other if r["included"])[2])]
     batch = make_sim(L.WORLDS)
     batch.setBatchSize(2)
     batch.initialize()
@@ -260,7 +260,7 @@ def check_batch():
         one = make_sim(L.WORLDS)
         one.initialize()
         one.newEpisode([scan], [vp], [h], [e])
-        one.makeAction([0], [0.6 if scan == "house_0001" else -0.6], [0.0])
+        one.makeAction([0], [0.6 if scan == "house0001" else -0.6], [0.0])
         assert memoryview(one.getState()[0].rgb).tobytes() == image, scan
     return 2
 
@@ -271,24 +271,24 @@ def check_connectivity(tmp):
     image is a ValueError naming the scan and the files looked for."""
     conn, scans = os.path.join(tmp, "connectivity"), os.path.join(tmp, "scans")
     os.makedirs(conn)
-    os.makedirs(os.path.join(scans, "house_0001"))
+    os.makedirs(os.path.join(scans, "house0001"))
     shutil.copy(os.path.join(WORLD, "connectivity.json"),
-                os.path.join(conn, "house_0001_connectivity.json"))
-    shutil.copy(os.path.join(L.WORLDS, "house_0002", "connectivity.json"),
+                os.path.join(conn, "house0001_connectivity.json"))
+    shutil.copy(os.path.join(L.WORLDS, "house0002", "connectivity.json"),
                 os.path.join(conn, "ZMojNkEp431_connectivity.json"))
     with open(os.path.join(conn, "scans.txt"), "w") as f:
-        f.write("house_0001\nZMojNkEp431\n")
-    shutil.copy(os.path.join(WORLD, "house.glb"), os.path.join(scans, "house_0001",
-                                                               "house_0001.glb"))
+        f.write("house0001\nZMojNkEp431\n")
+    shutil.copy(os.path.join(WORLD, "house.glb"), os.path.join(scans, "house0001",
+                                                               "house0001.glb"))
     start = sorted(nodes())[3]
     sim = make_sim(conn, dataset=scans)
     sim.initialize()
-    sim.newEpisode(["house_0001"], [start], [0.3], [0.1])
+    sim.newEpisode(["house0001"], [start], [0.3], [0.1])
     s = sim.getState()[0]
     # Same graph camera, same mesh: the world folder's image.
     world = make_sim(WORLD)
     world.initialize()
-    world.newEpisode(["house_0001"], [start], [0.3], [0.1])
+    world.newEpisode(["house0001"], [start], [0.3], [0.1])
     assert memoryview(s.rgb).tobytes() == memoryview(world.getState()[0].rgb).tobytes()
     # Loaded on demand: in a fresh process, a teleport run on the connectivity folder with
     # rendering on maps neither the embodiment library nor OSMesa until an image is read.
@@ -300,7 +300,7 @@ def mapped():
 sim = MatterSim.Simulator()
 sim.setNavGraphPath(sys.argv[1]); sim.setDatasetPath(sys.argv[2]); sim.setBatchSize(1)
 sim.initialize()
-sim.newEpisode(["house_0001"], [sys.argv[3]], [0.3], [0.1])
+sim.newEpisode(["house0001"], [sys.argv[3]], [0.3], [0.1])
 s = sim.getState()[0]
 before = mapped()
 s.rgb
@@ -310,7 +310,7 @@ print(before, mapped())
                        stderr=subprocess.STDOUT, text=True)
     assert r.returncode == 0 and r.stdout.split() == ["(False,", "False)", "(True,", "True)"], \
         r.stdout
-    other = json.load(open(os.path.join(L.WORLDS, "house_0002", "connectivity.json")))
+    other = json.load(open(os.path.join(L.WORLDS, "house0002", "connectivity.json")))
     vp = [r["image_id"] for r in other if r["included"]][0]
     sim.newEpisode(["ZMojNkEp431"], [vp], [0.0], [0.0])
     assert sim.getState()[0].navigableLocations[0].viewpointId == vp

@@ -51,18 +51,18 @@ def by_make_action(mode, scan, path, heading):
 
 
 def main(mode):
-    worlds = navbridge.Worlds(os.path.join(L.WORLDS, "house_0001"))
-    g = worlds.graph("house_0001")
+    worlds = navbridge.Worlds(os.path.join(L.WORLDS, "house0001"))
+    g = worlds.graph("house0001")
     a, b = far_pair(g, 3)
     path = g.shortest_path(a, b)
 
     # A move: three edges, three steps, each reached; the poses those of makeAction's moves.
     sim = body_sim(mode)
-    sim.newEpisode(["house_0001"], [a], [0.5], [0.0])
+    sim.newEpisode(["house0001"], [a], [0.5], [0.0])
     assert sim.getState()[0].step == 0
     poses = []
     for nxt in path[1:]:
-        sim.newEpisode(["house_0001"], [nxt], [1.0], [0.0])
+        sim.newEpisode(["house0001"], [nxt], [1.0], [0.0])
         s = sim.getState()[0]
         assert s.location.viewpointId == nxt and s.actionOutcome == "reached", \
             (nxt, s.location.viewpointId, s.actionOutcome, s.actionReason)
@@ -70,13 +70,13 @@ def main(mode):
     s = sim.getState()[0]
     assert s.step == 3, s.step
     assert abs(s.heading - 2 * math.pi / 12 * 2) < 1e-12  # snapped as newEpisode snaps: 60 deg
-    expected = by_make_action(mode, "house_0001", path, 0.5)
+    expected = by_make_action(mode, "house0001", path, 0.5)
     assert poses == expected, (poses, expected)
 
     # Several edges in one call: driven along the shortest path, one step each.
     many = body_sim(mode)
-    many.newEpisode(["house_0001"], [a], [0.5], [0.0])
-    many.newEpisode(["house_0001"], [b], [1.0], [0.0])
+    many.newEpisode(["house0001"], [a], [0.5], [0.0])
+    many.newEpisode(["house0001"], [b], [1.0], [0.0])
     s = many.getState()[0]
     assert (s.location.viewpointId, s.step, s.actionOutcome) == (b, 3, "reached"), \
         (s.location.viewpointId, s.step, s.actionOutcome)
@@ -86,8 +86,8 @@ def main(mode):
     x, y, z = g.position(a)
     for sim2, kw in ((body_sim(mode), {"reset": True}),
                      (body_sim(mode, new_episode_moves=False), {})):
-        sim2.newEpisode(["house_0001"], [b], [0.0], [0.0])
-        sim2.newEpisode(["house_0001"], [a], [0.0], [0.0], **kw)
+        sim2.newEpisode(["house0001"], [b], [0.0], [0.0])
+        sim2.newEpisode(["house0001"], [a], [0.0], [0.0], **kw)
         s = sim2.getState()[0]
         assert (s.location.viewpointId, s.step) == (a, 0), (s.location.viewpointId, s.step)
         assert abs(s.pose[0] - x) < 1e-6 and abs(s.pose[1] - y) < 1e-6, (s.pose, x, y)
@@ -95,39 +95,39 @@ def main(mode):
     v01 = L.make_sim(L.WORLDS, batch=1, config=UNRESTRICTED)
     v01.setEmbodiment(mode, ROBOT)
     v01.init()
-    v01.newEpisode("house_0001", a, 0.0, 0.0)
-    v01.newEpisode("house_0001", b, 0.0, 0.0)
+    v01.newEpisode("house0001", a, 0.0, 0.0)
+    v01.newEpisode("house0001", b, 0.0, 0.0)
     assert v01.getState().step == 3
-    v01.newEpisode("house_0001", a, 0.0, 0.0, reset=True)
+    v01.newEpisode("house0001", a, 0.0, 0.0, reset=True)
     assert v01.getState().step == 0
 
     # Another scan is a new episode.
-    other = navbridge.Worlds(os.path.join(L.WORLDS, "house_0002")).graph("house_0002")
+    other = navbridge.Worlds(os.path.join(L.WORLDS, "house0002")).graph("house0002")
     c = sorted(v for v in other.viewpoints() if other.included(v))[0]
     multi = L.make_sim(L.WORLDS, batch=1, config=UNRESTRICTED)
     multi.setEmbodiment(mode, ROBOT)
     multi.initialize()
-    multi.newEpisode(["house_0001"], [a], [0.0], [0.0])
-    multi.newEpisode(["house_0002"], [c], [0.0], [0.0])
+    multi.newEpisode(["house0001"], [a], [0.0], [0.0])
+    multi.newEpisode(["house0002"], [c], [0.0], [0.0])
     s = multi.getState()[0]
-    assert (s.scanId, s.location.viewpointId, s.step) == ("house_0002", c, 0)
+    assert (s.scanId, s.location.viewpointId, s.step) == ("house0002", c, 0)
 
     # A move that ends the body's episode (max_actions) stops there; the next one is a reset.
     short = body_sim(mode, max_actions=2)
-    short.newEpisode(["house_0001"], [a], [0.0], [0.0])
-    short.newEpisode(["house_0001"], [b], [0.0], [0.0])
+    short.newEpisode(["house0001"], [a], [0.0], [0.0])
+    short.newEpisode(["house0001"], [b], [0.0], [0.0])
     s = short.getState()[0]
     assert s.episodeEnded and s.step == 2 and s.location.viewpointId == path[2], \
         (s.episodeEnded, s.step, s.location.viewpointId)
-    short.newEpisode(["house_0001"], [b], [0.0], [0.0])
+    short.newEpisode(["house0001"], [b], [0.0], [0.0])
     s = short.getState()[0]
     assert (s.location.viewpointId, s.step, s.episodeEnded) == (b, 0, False)
 
     # Teleport: MatterSim's newEpisode, whatever the keyword.
     tele = L.make_sim(L.WORLDS, batch=1, config=UNRESTRICTED)
     tele.initialize()
-    tele.newEpisode(["house_0001"], [a], [0.0], [0.0])
-    tele.newEpisode(["house_0001"], [b], [0.0], [0.0])
+    tele.newEpisode(["house0001"], [a], [0.0], [0.0])
+    tele.newEpisode(["house0001"], [b], [0.0], [0.0])
     assert (tele.getState()[0].step, tele.getState()[0].location.viewpointId) == (0, b)
     print("OK (%s): newEpisode moves along %d edges as makeAction does; resets when asked, on "
           "another scan and after the body's episode ended" % (mode, len(path) - 1))

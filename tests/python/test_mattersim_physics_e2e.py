@@ -25,25 +25,25 @@ def check_meshes_per_scan(mode, robot):
     with tempfile.TemporaryDirectory() as tmp:
         conn, scenes = os.path.join(tmp, "connectivity"), os.path.join(tmp, "scans")
         os.makedirs(conn)
-        os.makedirs(os.path.join(scenes, "house_0001"))
-        shutil.copy(os.path.join(L.WORLDS, "house_0001", "connectivity.json"),
-                    os.path.join(conn, "house_0001_connectivity.json"))
-        shutil.copy(os.path.join(L.WORLDS, "house_0002", "connectivity.json"),
+        os.makedirs(os.path.join(scenes, "house0001"))
+        shutil.copy(os.path.join(L.WORLDS, "house0001", "connectivity.json"),
+                    os.path.join(conn, "house0001_connectivity.json"))
+        shutil.copy(os.path.join(L.WORLDS, "house0002", "connectivity.json"),
                     os.path.join(conn, "ZMojNkEp431_connectivity.json"))
         with open(os.path.join(conn, "scans.txt"), "w") as f:
-            f.write("house_0001\nZMojNkEp431\n")
-        shutil.copy(os.path.join(L.WORLDS, "house_0001", "house.glb"),
-                    os.path.join(scenes, "house_0001", "house_0001.glb"))
+            f.write("house0001\nZMojNkEp431\n")
+        shutil.copy(os.path.join(L.WORLDS, "house0001", "house.glb"),
+                    os.path.join(scenes, "house0001", "house0001.glb"))
         sim = L.make_sim(conn, batch=2)
         sim.setDatasetPath(scenes)
         sim.setEmbodiment(mode, robot)
         worlds = navbridge.Worlds(conn)
-        a = [v for v in worlds.graph("house_0001").viewpoints()][0]
+        a = [v for v in worlds.graph("house0001").viewpoints()][0]
         b = [v for v in worlds.graph("ZMojNkEp431").viewpoints()][0]
-        sim.newEpisode(["house_0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
+        sim.newEpisode(["house0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
         before = [s.pose for s in sim.getState()]
         try:
-            sim.newEpisode(["house_0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0])
+            sim.newEpisode(["house0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0])
             sys.exit("an episode on a scan without a mesh did not raise")
         except ValueError as e:
             assert "no mesh ZMojNkEp431/ZMojNkEp431.glb" in str(e), str(e)
@@ -60,14 +60,14 @@ def check_graph_beside_worlds(mode, robot):
     episode there, or an image of it, is a ValueError naming the scan, its graph file and where
     its world folder was looked for, raised before any body changes."""
     with tempfile.TemporaryDirectory() as tmp:
-        for name in ("house_0001", "house_0002"):
+        for name in ("house0001", "house0002"):
             os.symlink(os.path.join(L.WORLDS, name), os.path.join(tmp, name))
-        shutil.copy(os.path.join(L.WORLDS, "house_0003", "connectivity.json"),
+        shutil.copy(os.path.join(L.WORLDS, "house0003", "connectivity.json"),
                     os.path.join(tmp, "ZMojNkEp431_connectivity.json"))
         worlds = navbridge.Worlds(tmp)
-        assert sorted(worlds.scans()) == ["ZMojNkEp431", "house_0001", "house_0002"], \
+        assert sorted(worlds.scans()) == ["ZMojNkEp431", "house0001", "house0002"], \
             worlds.scans()
-        a = [v for v in worlds.graph("house_0001").viewpoints()][0]
+        a = [v for v in worlds.graph("house0001").viewpoints()][0]
         b = [v for v in worlds.graph("ZMojNkEp431").viewpoints()][0]
         graph_file = os.path.join(tmp, "ZMojNkEp431_connectivity.json")
         teleport = L.make_sim(tmp, batch=1)
@@ -82,10 +82,10 @@ def check_graph_beside_worlds(mode, robot):
             assert "scan ZMojNkEp431 has no mesh" in str(e) and graph_file in str(e), str(e)
         sim = L.make_sim(tmp, batch=2)
         sim.setEmbodiment(mode, robot)
-        sim.newEpisode(["house_0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
+        sim.newEpisode(["house0001"] * 2, [a, a], [0.0, 0.0], [0.0, 0.0])
         before = [s.pose for s in sim.getState()]
         try:
-            sim.newEpisode(["house_0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0],
+            sim.newEpisode(["house0001", "ZMojNkEp431"], [a, b], [1.0, 1.0], [0.0, 0.0],
                            reset=True)
             sys.exit("an embodied episode on a graph-only scan did not raise")
         except ValueError as e:
@@ -96,7 +96,7 @@ def check_graph_beside_worlds(mode, robot):
 
 
 def main(mode):
-    world = os.path.join(L.WORLDS, "house_0001")
+    world = os.path.join(L.WORLDS, "house0001")
     robot = os.path.join(L.SOURCE, "configs", "robots", "vlnce.yaml")
     episodes = navbridge.world_episodes(world, "val_seen_r2r")[: L.BATCH]
     worlds = navbridge.Worlds(world)

@@ -15,7 +15,7 @@ import navbridge  # noqa: E402
 
 
 def main():
-    world = os.path.join(L.WORLDS, "house_0001")
+    world = os.path.join(L.WORLDS, "house0001")
     robot = navbridge.load_robot(os.path.join(L.SOURCE, "configs", "robots", "vlnce.yaml"))
     assert robot["name"] == "vlnce" and robot["radius_m"] > 0
     episodes = navbridge.world_episodes(world, "val_seen_r2r")

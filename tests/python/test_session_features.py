@@ -42,7 +42,7 @@ def direction_bin(heading, elevation):
 
 
 def main():
-    world = os.path.join(L.WORLDS, "house_0001")
+    world = os.path.join(L.WORLDS, "house0001")
     episodes = navbridge.world_episodes(world, "val_seen_r2r")
     worlds = navbridge.Worlds(world)
     scan = episodes[0].scan

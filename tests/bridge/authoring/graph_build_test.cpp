@@ -321,7 +321,7 @@ TEST(BuildGraph, ConfigErrorsNameTheOption) {
 }
 
 TEST(GraphFit, DefaultRuleReachesF1OfPointSevenOnABundledWorld) {
-  const World w = loadWorld(navbridge::testing::sourceDir() + "/worlds/house_0001");
+  const World w = loadWorld(navbridge::testing::sourceDir() + "/worlds/house0001");
   const sim::CollisionWorld cw(*w.scene);
   GraphBuildConfig c = allRegions();
   const WalkableGrid grid(*w.scene, cw, vlnce(), c);

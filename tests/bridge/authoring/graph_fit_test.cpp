@@ -27,7 +27,7 @@ using navbridge::testing::inputErrorOf;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house_0001";
+const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house0001";
 
 sim::BodySpec vlnce() {
   return sim::loadBodySpec(navbridge::testing::sourceDir() + "/configs/robots/vlnce.yaml");
@@ -91,7 +91,7 @@ TEST(ScoreFitWorld, NumbersIncludedNodesAndCountsUnplacedOnes) {
 TEST(FitEdgeRule, GridOrderBestPointAndPooledWorlds) {
   const FitWorld w = loadFitWorld(kHouse, vlnce(), GraphBuildConfig{});
   const World world = loadWorld(kHouse);
-  EXPECT_EQ(w.name, "house_0001");
+  EXPECT_EQ(w.name, "house0001");
   EXPECT_EQ(w.nodes, world.graph->size());
   EXPECT_EQ(w.unplaced, 0);
   EXPECT_EQ(w.reference.size(), 48u);  // the house's undirected edges

@@ -159,7 +159,7 @@ TEST_F(OnnxFeatures, BadSpecsAndFilesAreInputErrors) {
 class HouseObservations : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    world_ = new World(loadWorld(navbridge::testing::sourceDir() + "/worlds/house_0001"));
+    world_ = new World(loadWorld(navbridge::testing::sourceDir() + "/worlds/house0001"));
   }
   static void TearDownTestSuite() {
     delete world_;

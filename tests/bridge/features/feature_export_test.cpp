@@ -15,7 +15,7 @@ namespace navbridge::bridge {
 namespace {
 
 const World& house() {
-  static const World w = loadWorld(testing::sourceDir() + "/worlds/house_0001");
+  static const World w = loadWorld(testing::sourceDir() + "/worlds/house0001");
   return w;
 }
 
@@ -32,7 +32,7 @@ TEST(FeatureExport, EveryNodeInGraphOrderWith36RowsOfTheExtractorsSize) {
   const NavGraph& g = *house().graph;
   ASSERT_EQ(nodes.size(), static_cast<std::size_t>(g.size()));
   for (int i = 0; i < g.size(); ++i) {
-    EXPECT_EQ(nodes[i].scan, "house_0001");
+    EXPECT_EQ(nodes[i].scan, "house0001");
     EXPECT_EQ(nodes[i].viewpoint, g.viewpointId(i));
     EXPECT_EQ(nodes[i].values.size(), 36u * kBuiltinFeatureSize);
   }
@@ -106,7 +106,7 @@ TEST(FeatureExport, BadSettingsNameTheirSource) {
             "--at: expected node or body, got 'floor'");
   WorldLoadOptions no_mesh;
   no_mesh.load_mesh = false;
-  const World bare = loadWorld(testing::sourceDir() + "/worlds/house_0001", no_mesh);
+  const World bare = loadWorld(testing::sourceDir() + "/worlds/house0001", no_mesh);
   EXPECT_NE(testing::inputErrorOf([&] {
               exportWorldFeatures(bare, smallConfig("builtin"));
             }).find("feature export needs the world's mesh"),

@@ -27,13 +27,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kHouse2 = navbridge::testing::sourceDir() + "/worlds/house_0002";
+const std::string kHouse2 = navbridge::testing::sourceDir() + "/worlds/house0002";
 
 Eigen::Vector2i rounded(const Eigen::Vector2d& p) {
   return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
 }
 
-// The physics episodes of house_0002's path 200024 with the fetch body: the body starts
+// The physics episodes of house0002's path 200024 with the fetch body: the body starts
 // touching the bed beside its start node, so each has a recorded contact.
 struct FetchRun {
   World world = loadWorld(kHouse2);
@@ -284,7 +284,7 @@ TEST(AutoCrop, CropsWhenTheSceneIsMoreThanTwiceTheEpisodeInADirection) {
   EXPECT_FALSE(autoCrop(campus, Eigen::AlignedBox2d(), 0.5));
 }
 
-// A synthetic episode on house_0002's ground floor: the reference path from node `a` to `b`, a
+// A synthetic episode on house0002's ground floor: the reference path from node `a` to `b`, a
 // trajectory along it, and failed moves from `a`'s floor point.
 struct HouseEpisode {
   World world = loadWorld(kHouse2);

@@ -30,7 +30,7 @@ namespace fx = navbridge::testing;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 
 // The src of every <img> in `html`.
 std::vector<std::string> imageSources(const std::string& html) {
@@ -169,13 +169,13 @@ TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
   EXPECT_THAT(html_one, Not(HasSubstr("Per scan")));  // one scan: the means above say it all
   Json summary = parseJson(readFileText(run + "/summary.json"), "summary.json");
   ASSERT_TRUE(summary.contains("by_scan"));
-  Json other = summary["by_scan"]["house_0001"];
+  Json other = summary["by_scan"]["house0001"];
   other["errored"] = 1;
   summary["by_scan"]["<other>"] = other;
   std::ofstream(run + "/summary.json", std::ios::trunc) << summary.dump(2);
   const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
   EXPECT_THAT(html, HasSubstr("<h3>Per scan</h3>"));
-  EXPECT_THAT(html, HasSubstr("<td class=\"l\">house_0001</td><td>4</td><td>0</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"l\">house0001</td><td>4</td><td>0</td>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">&lt;other&gt;</td><td>4</td><td>1</td>"));
 }
 

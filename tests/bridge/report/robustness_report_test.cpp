@@ -31,7 +31,7 @@ class RobustnessReport : public navbridge::testing::TempDirTest {
     out_ = path("rob");
     RobustnessInfo info;
     info.agent = "oracle";
-    info.worlds = {"worlds/house_0001"};
+    info.worlds = {"worlds/house0001"};
     info.episode_sets = {"val_seen_r2r"};
     info.max_actions = 30;
     info.modes = {"kinematic", "physics"};

@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 namespace fx = navbridge::testing;
 using ::testing::HasSubstr;
 
-const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 const std::string kConfigs = fx::sourceDir() + "/configs";
 
 EvalSettings teleportOnTheWorld() {
@@ -56,7 +56,7 @@ TEST(EvalOptions, TheSettingsBecomeTheRunsOptions) {
   s.planner = kConfigs + "/planner/rrtconnect.yaml";
   s.controller = kConfigs + "/controller/default.yaml";
   s.noise = kConfigs + "/noise/locobot.yaml";
-  s.worlds = {fx::sourceDir() + "/worlds/./house_0001"};
+  s.worlds = {fx::sourceDir() + "/worlds/./house0001"};
   sim::BodySpec body;
   const EvalOptions o = evalOptions(s, body);
   EXPECT_EQ(o.bridge.mode, BridgeMode::kPhysics);
@@ -126,9 +126,9 @@ TEST(EvalOptions, BadOptionsNameTheOption) {
 TEST(EvalSetup, EpisodesComeFromTheWorldsSetsAndFiles) {
   const EvalSetup setup = loadEvalSetup(teleportOnTheWorld());
   ASSERT_EQ(setup.episodes.size(), 36u);  // 12 paths x 3 instructions
-  EXPECT_EQ(setup.episodes[0].scan, "house_0001");
-  EXPECT_NO_THROW(setup.worlds.world("house_0001"));
-  EXPECT_TRUE(setup.worlds.graphs().find("house_0001") != nullptr);
+  EXPECT_EQ(setup.episodes[0].scan, "house0001");
+  EXPECT_NO_THROW(setup.worlds.world("house0001"));
+  EXPECT_TRUE(setup.worlds.graphs().find("house0001") != nullptr);
   // A file and a set add up.
   EvalSettings both = teleportOnTheWorld();
   both.episodes = {kWorld + "/episodes/val_seen_rxr.json"};
@@ -180,7 +180,7 @@ TEST(EvalSetup, OnlyRenderingRunsAndViewAgentsGetRendering) {
             "--scenes: --render needs scene meshes");
   mp3d.scenes = "/nonexistent/scenes";
   EXPECT_THAT(fx::inputErrorOf([&] { makeRendering(mp3d, setup.episodes, {}); }),
-              HasSubstr("/nonexistent/scenes: no mesh house_0001/house_0001.glb"));
+              HasSubstr("/nonexistent/scenes: no mesh house0001/house0001.glb"));
 }
 
 TEST(EvalSetup, AMarvalCheckpointAlwaysSeesTheViewsItWasTrainedOn) {
@@ -287,10 +287,10 @@ TEST(EvalSetup, TheObservationSourceFromItsOptionsWithEveryConflictNamed) {
 
 class EvalSetupLookup : public fx::TempDirTest {
  protected:
-  // A TSV feature file of house_0001's nodes with `size` floats a view, every node but `skip`.
+  // A TSV feature file of house0001's nodes with `size` floats a view, every node but `skip`.
   std::string writeFile(const std::string& name, int size, const std::string& skip = "") {
     const EvalSetup setup = loadEvalSetup(teleportOnTheWorld());
-    const NavGraph& g = setup.worlds.graphs().scan("house_0001");
+    const NavGraph& g = setup.worlds.graphs().scan("house0001");
     FeatureFileInfo info;
     info.image_w = info.image_h = 64;
     info.vfov_deg = 60.0;
@@ -300,7 +300,7 @@ class EvalSetupLookup : public fx::TempDirTest {
     for (int i = 0; i < g.size(); ++i) {
       if (g.viewpointId(i) == skip) continue;
       NodeFeatures n{
-          "house_0001", g.viewpointId(i),
+          "house0001", g.viewpointId(i),
           std::vector<float>(static_cast<std::size_t>(36 * size), static_cast<float>(i))};
       w->add(n);
     }
@@ -318,16 +318,16 @@ TEST_F(EvalSetupLookup, AFileOfEveryNodeIsLoadedAndOneMissingANodeIsRefusedNamin
   const auto lookup = observationLookup(s, setup.episodes, setup.worlds.graphs());
   ASSERT_NE(lookup, nullptr);
   EXPECT_EQ(lookup->featureSize(), 8);
-  const NavGraph& g = setup.worlds.graphs().scan("house_0001");
+  const NavGraph& g = setup.worlds.graphs().scan("house0001");
   EXPECT_EQ(lookup->nodeCount(), static_cast<std::size_t>(g.size()));
-  const float* row = lookup->find("house_0001", g.viewpointId(3));
+  const float* row = lookup->find("house0001", g.viewpointId(3));
   ASSERT_NE(row, nullptr);
   EXPECT_EQ(row[36 * 8 - 1], 3.0f);
   EXPECT_EQ(observationRendering(s, setup.episodes, setup.body), nullptr);
   // What the lookup gives an observation: the node's rows, the candidates' by direction bin.
   agent::Observation obs;
   observeCandidates(g, 3, g.position(3), 0.3, 0, obs);
-  lookup->observe("house_0001", obs);
+  lookup->observe("house0001", obs);
   ASSERT_EQ(obs.views.size(), 36u);
   EXPECT_EQ(obs.views[35].feature, std::vector<float>(8, 3.0f));
   EXPECT_EQ(obs.views[12].view_index, 12);
@@ -337,7 +337,7 @@ TEST_F(EvalSetupLookup, AFileOfEveryNodeIsLoadedAndOneMissingANodeIsRefusedNamin
   s.feature_file = writeFile("missing.tsv", 8, missing);
   EXPECT_THAT(
       fx::inputErrorOf([&] { observationLookup(s, setup.episodes, setup.worlds.graphs()); }),
-      HasSubstr("--feature-file " + s.feature_file + ": house_0001_" + missing +
+      HasSubstr("--feature-file " + s.feature_file + ": house0001_" + missing +
                 ": no features for this node (1 of the"));
   s.feature_file = path("absent.tsv");
   EXPECT_THAT(
@@ -376,15 +376,15 @@ TEST_F(EvalSetupFiles, VlnceEpisodesStartAtTheNearestNodeAndEndAtTheReferencePat
   // nodes: graph agents get the same paths back.
   const std::vector<Episode> graph_episodes = loadEpisodes(kWorld + "/episodes/val_seen_r2r.json");
   const NavGraphSet graphs = loadWorldGraphs({kWorld});
-  const NavGraph& g = graphs.scan("house_0001");
+  const NavGraph& g = graphs.scan("house0001");
   VlnceEpisodeFile file;
   for (std::size_t i = 0; i < 5; ++i) {
     const Episode& e = graph_episodes[i];
     VlnceEpisode v;
     v.episode_id = static_cast<std::int64_t>(i) + 1;
     v.trajectory_id = std::stoll(e.path_id);
-    v.scene_id = "mp3d/house_0001/house_0001.glb";
-    v.scan = "house_0001";
+    v.scene_id = "mp3d/house0001/house0001.glb";
+    v.scan = "house0001";
     v.start_W = g.floorPoint(*g.find(e.path.front())) + Eigen::Vector3d(0.2, 0.0, 0.0);
     v.start_rotation = vlnceRotation(e.heading_rad);
     for (const auto& vp : e.path) v.reference_path_W.push_back(g.floorPoint(*g.find(vp)));

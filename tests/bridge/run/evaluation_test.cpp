@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 namespace fx = navbridge::testing;
 using ::testing::HasSubstr;
 
-const std::string kWorld = fx::sourceDir() + "/worlds/house_0001";
+const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 
 std::vector<Episode> worldEpisodes() {
   WorldLoadOptions wo;
@@ -260,7 +260,7 @@ TEST_F(Evaluation, BadInputIsFoundBeforeAnyEpisodeRuns) {
   EXPECT_FALSE(fs::exists(path("b/episodes.jsonl")));
   EXPECT_EQ(fx::inputErrorOf([&] { worlds_.world("no_such_scan"); }),
             "worlds: unknown scan no_such_scan");
-  EXPECT_NO_THROW(worlds_.world("house_0001"));
+  EXPECT_NO_THROW(worlds_.world("house0001"));
 }
 
 TEST_F(Evaluation, AResumeWithOtherSettingsIsRefusedAndTheRecordsKept) {
@@ -302,7 +302,7 @@ TEST_F(Evaluation, AResumeWithOtherSettingsIsRefusedAndTheRecordsKept) {
 
 TEST_F(Evaluation, AResumeOfAFileThatIsNoRunFileNamesTheLine) {
   fs::create_directories(path("run"));
-  std::ofstream(path("run/episodes.jsonl")) << "{\"scan\": \"house_0001\"}\n";
+  std::ofstream(path("run/episodes.jsonl")) << "{\"scan\": \"house0001\"}\n";
   EvalOptions o = teleport("oracle", 1);
   o.resume = true;
   EXPECT_THAT(
@@ -338,17 +338,17 @@ TEST_F(Evaluation, GraphsAddedBesideWorldsAreGraphOnlyAndNeverReplaceOne) {
   fs::copy_file(kWorld + "/connectivity.json", path("ZMojNkEp431_connectivity.json"));
   EvalWorlds w = EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, true, false);
   w.addGraphs(path(""), {"ZMojNkEp431"}, sim::BodySpec{});
-  EXPECT_EQ(w.graphs().scanIds(), (std::vector<std::string>{"house_0001", "ZMojNkEp431"}));
-  EXPECT_NE(w.world("house_0001").collision, nullptr);
+  EXPECT_EQ(w.graphs().scanIds(), (std::vector<std::string>{"house0001", "ZMojNkEp431"}));
+  EXPECT_NE(w.world("house0001").collision, nullptr);
   EXPECT_EQ(w.world("ZMojNkEp431").collision, nullptr);
   EXPECT_EQ(w.world("ZMojNkEp431").graph, &w.graphs().scan("ZMojNkEp431"));
-  EXPECT_EQ(w.graphs().scan("ZMojNkEp431").size(), w.graphs().scan("house_0001").size());
+  EXPECT_EQ(w.graphs().scan("ZMojNkEp431").size(), w.graphs().scan("house0001").size());
   // A graph named like a loaded world is refused, naming its file.
-  fs::copy_file(kWorld + "/connectivity.json", path("house_0001_connectivity.json"));
+  fs::copy_file(kWorld + "/connectivity.json", path("house0001_connectivity.json"));
   const std::string message =
-      fx::inputErrorOf([&] { w.addGraphs(path(""), {"house_0001"}, sim::BodySpec{}); });
-  EXPECT_THAT(message, HasSubstr("house_0001_connectivity.json"));
-  EXPECT_THAT(message, HasSubstr("a graph named house_0001 is already loaded"));
+      fx::inputErrorOf([&] { w.addGraphs(path(""), {"house0001"}, sim::BodySpec{}); });
+  EXPECT_THAT(message, HasSubstr("house0001_connectivity.json"));
+  EXPECT_THAT(message, HasSubstr("a graph named house0001 is already loaded"));
 }
 
 }  // namespace

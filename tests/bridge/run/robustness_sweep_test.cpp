@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 using navbridge::testing::inputErrorOf;
 using ::testing::HasSubstr;
 
-const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house_0001";
+const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house0001";
 const std::string kVlnce = navbridge::testing::sourceDir() + "/configs/robots/vlnce.yaml";
 
 std::string runName(const RobustnessRun& r) {

@@ -98,7 +98,7 @@ TEST_F(RobustnessLevels, TheJsonTableReadsBackWithItsSettingsAndRunFolders) {
   row.runs = {"runs/physics-vlnce/localisation-2/seed-1"};
   RobustnessInfo info;
   info.agent = "oracle";
-  info.worlds = {"worlds/house_0001"};
+  info.worlds = {"worlds/house0001"};
   info.modes = {"physics"};
   info.seeds = 1;
   info.command = "navbridge robustness --sweep localisation=2";

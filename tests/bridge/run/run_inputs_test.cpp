@@ -69,7 +69,7 @@ TEST_F(RunInputs, AnUnreadableSummaryNamesTheFile) {
 }
 
 TEST(SplitOfFile, IsTheFileNameWithoutItsJsonAndGzipExtensions) {
-  EXPECT_EQ(splitOfFile("worlds/house_0001/episodes/val_seen_r2r.json"), "val_seen_r2r");
+  EXPECT_EQ(splitOfFile("worlds/house0001/episodes/val_seen_r2r.json"), "val_seen_r2r");
   EXPECT_EQ(splitOfFile("/data/rxr_val_seen_guide.jsonl.gz"), "rxr_val_seen_guide");
   EXPECT_EQ(splitOfFile("train.jsonl"), "train");
   EXPECT_EQ(splitOfFile("paths.v2.json"), "paths.v2");

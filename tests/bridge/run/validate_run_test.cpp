@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 using navbridge::testing::inputErrorOf;
 using ::testing::HasSubstr;
 
-const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house_0001";
+const std::string kHouse = navbridge::testing::sourceDir() + "/worlds/house0001";
 const std::string kEpisodes = kHouse + "/episodes/val_seen_r2r.json";
 const std::string kVlnce = navbridge::testing::sourceDir() + "/configs/robots/vlnce.yaml";
 
@@ -65,7 +65,7 @@ TEST_F(ValidateRun, OneRobotOnAWorldIsWhatValidateGraphAndValidatePathGive) {
   WorldLoadOptions no_mesh;
   no_mesh.load_mesh = false;
   const World world = loadWorld(kHouse, no_mesh);
-  const EmbodiedWorld& w = worlds.world("house_0001");
+  const EmbodiedWorld& w = worlds.world("house0001");
   ValidationConfig config;
   config.threads = 1;
   const GraphValidation direct = validateGraph(*w.collision, *w.graph, body, config, world.objects);
@@ -75,7 +75,7 @@ TEST_F(ValidateRun, OneRobotOnAWorldIsWhatValidateGraphAndValidatePathGive) {
   EXPECT_EQ(r.robot, "vlnce");
   ASSERT_EQ(r.graphs.size(), 1u);
   const GraphValidation& g = r.graphs[0];
-  EXPECT_EQ(g.scan, "house_0001");
+  EXPECT_EQ(g.scan, "house0001");
   EXPECT_EQ(g.robot, "vlnce");
   EXPECT_FALSE(g.directed);
   ASSERT_EQ(g.edges.size(), 48u);  // the house's undirected edges
@@ -100,20 +100,20 @@ TEST_F(ValidateRun, OneRobotOnAWorldIsWhatValidateGraphAndValidatePathGive) {
     const PathValidation p = validatePath(direct, *w.graph, episodes[i].path);
     EXPECT_EQ(r.paths[i].instr_id, episodes[i].instr_id);
     EXPECT_EQ(r.paths[i].group, "val_seen_r2r.json");
-    EXPECT_EQ(r.paths[i].scan, "house_0001");
+    EXPECT_EQ(r.paths[i].scan, "house0001");
     EXPECT_EQ(r.paths[i].executable, p.executable);
     EXPECT_EQ(r.paths[i].reason, p.reason);
   }
   EXPECT_EQ(r.paths.back().instr_id, "p_0");
   EXPECT_EQ(r.paths.back().group, "predictions");
-  EXPECT_EQ(r.paths.back().scan, "house_0001");
+  EXPECT_EQ(r.paths.back().scan, "house0001");
   EXPECT_TRUE(r.trajectories.empty());
 
   // The run folder, with what `navbridge report` needs in summary.json.
   EXPECT_EQ(parseJsonLines(readFileText(path("out/edges.jsonl")), "edges").size(), 48u);
   EXPECT_EQ(parseJsonLines(readFileText(path("out/episodes.jsonl")), "episodes").size(),
             episodes.size() + 1);
-  EXPECT_TRUE(fs::exists(path("out/house_0001_vlnce.png")));
+  EXPECT_TRUE(fs::exists(path("out/house0001_vlnce.png")));
   EXPECT_FALSE(fs::exists(path("out/trajectories.jsonl")));
   const Json summary = parseJson(readFileText(path("out/summary.json")), "summary.json");
   EXPECT_EQ(summary["robots"]["vlnce"]["edges"]["total"], 48);
@@ -125,7 +125,7 @@ TEST_F(ValidateRun, TrajectoriesAreSweptAndNothingIsWrittenWithoutOut) {
   // A trajectory from node 0 far out through the house's outer wall.
   const World world = loadWorld(kHouse);
   const Eigen::Vector3d a = world.graph->floorPoint(0);
-  Json through = {{"instr_id", "1_0"}, {"scan", "house_0001"}};
+  Json through = {{"instr_id", "1_0"}, {"scan", "house0001"}};
   through["trajectory"] =
       Json::array({{0.0, a.x(), a.y(), a.z(), 0.0}, {10.0, a.x() + 100.0, a.y(), a.z(), 0.0}});
   std::ofstream(path("run.jsonl")) << through.dump() << "\n";

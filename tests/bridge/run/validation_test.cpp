@@ -256,7 +256,7 @@ TEST(Validation, RampSteeperThanTheBodyClimbsIsSlope) {
 }
 
 TEST(Validation, LowStepBodyGetsStepOnEveryStairsEdgeOfATwoFloorWorld) {
-  const World w = loadWorld(fx::sourceDir() + "/worlds/house_0002");
+  const World w = loadWorld(fx::sourceDir() + "/worlds/house0002");
   const sim::CollisionWorld world(*w.scene);
   const NavGraph& graph = *w.graph;
   sim::BodySpec low = body(0.1);
@@ -275,7 +275,7 @@ TEST(Validation, LowStepBodyGetsStepOnEveryStairsEdgeOfATwoFloorWorld) {
 }
 
 TEST(Validation, ThreadsDoNotChangeTheVerdicts) {
-  const World w = loadWorld(fx::sourceDir() + "/worlds/house_0001");
+  const World w = loadWorld(fx::sourceDir() + "/worlds/house0001");
   const sim::CollisionWorld world(*w.scene);
   ValidationConfig one;
   one.threads = 1;
@@ -429,9 +429,9 @@ TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
     agree.add(physicsAgreements(scene, *graph, body(0.2), g));
   }
   // Bundled houses with the wide, low-step fetch body: free, detour, blocked and (on the stairs
-  // of the two-storey house_0002) step edges.
+  // of the two-storey house0002) step edges.
   const sim::BodySpec fetch = sim::loadBodySpec(fx::sourceDir() + "/configs/robots/fetch.yaml");
-  for (const char* house : {"house_0001", "house_0002"}) {
+  for (const char* house : {"house0001", "house0002"}) {
     const World w = loadWorld(fx::sourceDir() + "/worlds/" + house);
     const GraphValidation g = validateGraph(sim::CollisionWorld(*w.scene), *w.graph, fetch, {});
     agree.add(physicsAgreements(*w.scene, *w.graph, fetch, g));
@@ -452,7 +452,7 @@ TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
   EXPECT_GE(agree.by_verdict.size(), 4u);  // free, detour and at least two kinds of blocked
   EXPECT_GE(executable_agree, executable * 95 / 100);
   // Every non-executable verdict is confirmed by driving, but for one known wrong verdict:
-  // validate calls the doorway edge 1-19 of house_0002 blocked for fetch, and Bullet's body
+  // validate calls the doorway edge 1-19 of house0002 blocked for fetch, and Bullet's body
   // drives it straight (an open bug, listed so that any other wrong verdict, or its fix,
   // fails this test).
   std::vector<std::string> wrong_blocked;
@@ -462,7 +462,7 @@ TEST(Validation, VerdictsAgreeWithDrivingTheBodyInPhysics) {
     }
   }
   EXPECT_EQ(wrong_blocked,
-            (std::vector<std::string>{"house_0002 1_19: blocked, straight drive reached"}));
+            (std::vector<std::string>{"house0002 1_19: blocked, straight drive reached"}));
   EXPECT_EQ(blocked_agree, blocked - 1);
 }
 

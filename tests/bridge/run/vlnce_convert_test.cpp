@@ -30,11 +30,11 @@ using ::testing::HasSubstr;
 const std::string kWorlds = navbridge::testing::sourceDir() + "/worlds/";
 const std::string kRobots = navbridge::testing::sourceDir() + "/configs/robots/";
 
-// house_0002 (two storeys with stairs): the fetch body meets steps, detours and a start beside
+// house0002 (two storeys with stairs): the fetch body meets steps, detours and a start beside
 // a bed.
 ConvertRequest houseRequest(const std::string& robot) {
   ConvertRequest r;
-  r.worlds = {kWorlds + "house_0002"};
+  r.worlds = {kWorlds + "house0002"};
   r.episode_sets = {"val_seen_r2r", "val_seen_rxr"};
   r.robot = kRobots + robot + ".yaml";
   r.quiet = true;
@@ -98,7 +98,7 @@ TEST_F(VlnceConvert, KeepsWhatValidateExecutesAndDropsTheRestWithItsReason) {
     if (robot == "vlnce") {
       EXPECT_EQ(countOf(result, ConvertStatus::kKept), static_cast<int>(paths.size()));
     } else {
-      // The low bodies cannot climb house_0002's stairs.
+      // The low bodies cannot climb house0002's stairs.
       EXPECT_GT(countOf(result, ConvertStatus::kDropped), 0) << robot;
       for (const auto& e : result.episodes) {
         if (e.status == ConvertStatus::kDropped) {
@@ -120,7 +120,7 @@ TEST_F(VlnceConvert, RepairsAStartWhereTheBodyTouchesTheSceneWithinTheRadiusOnly
     EXPECT_GT(e.repair_m, 0.0);
     EXPECT_LE(e.repair_m, 0.5 + 1e-9);
   }
-  ASSERT_FALSE(repaired.empty()) << "house_0002 has starts beside furniture for fetch";
+  ASSERT_FALSE(repaired.empty()) << "house0002 has starts beside furniture for fetch";
   // With no repair radius the same episodes are dropped, and only they change.
   ConvertRequest strict = houseRequest("fetch");
   strict.repair_radius_m = 0.0;
@@ -157,7 +157,7 @@ TEST_F(VlnceConvert, DropsDetoursLongerThanMaxDetour) {
       EXPECT_EQ(b.status, a.status) << a.instr_id;
     }
   }
-  EXPECT_GT(long_detours, 0) << "house_0002 has detours over 1.5 times the straight walk";
+  EXPECT_GT(long_detours, 0) << "house0002 has detours over 1.5 times the straight walk";
 }
 
 TEST_F(VlnceConvert, WrittenFilesReadBackToTheSameEpisodesOnTheWalkingSurface) {
@@ -168,10 +168,10 @@ TEST_F(VlnceConvert, WrittenFilesReadBackToTheSameEpisodesOnTheWalkingSurface) {
   for (const auto& o : outputs) EXPECT_TRUE(o.is_kind(o.path)) << o.path;
   ASSERT_EQ(result.files.size(), 2u);
 
-  const NavGraphSet graphs = loadWorldGraphs({kWorlds + "house_0002"});
-  const NavGraph& graph = graphs.scan("house_0002");
+  const NavGraphSet graphs = loadWorldGraphs({kWorlds + "house0002"});
+  const NavGraph& graph = graphs.scan("house0002");
   const std::vector<Episode> episodes =
-      loadEpisodes(kWorlds + "house_0002/episodes/val_seen_r2r.json");
+      loadEpisodes(kWorlds + "house0002/episodes/val_seen_r2r.json");
   std::map<std::int64_t, const ConvertedEpisode*> by_id;
   for (const auto& e : result.episodes) {
     if (e.split == "val_seen_r2r" && e.episode_id >= 0) by_id[e.episode_id] = &e;
@@ -193,8 +193,8 @@ TEST_F(VlnceConvert, WrittenFilesReadBackToTheSameEpisodesOnTheWalkingSurface) {
       if (x.instr_id == c.instr_id) e = &x;
     }
     ASSERT_NE(e, nullptr);
-    EXPECT_EQ(v.scan, "house_0002");
-    EXPECT_EQ(v.scene_id, "mp3d/house_0002/house_0002.glb");
+    EXPECT_EQ(v.scan, "house0002");
+    EXPECT_EQ(v.scene_id, "mp3d/house0002/house0002.glb");
     EXPECT_EQ(v.trajectory_id, std::stoll(e->path_id));
     EXPECT_EQ(v.instruction.text, e->instruction);
     EXPECT_NEAR(wrapPi(vlnceHeading(v.start_rotation) - e->heading_rad), 0.0, 1e-9);

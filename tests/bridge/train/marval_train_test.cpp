@@ -33,7 +33,7 @@ marval::FeatureSettings smallFeatures() {
 }
 
 const World& house() {
-  static const World w = loadWorld(testing::sourceDir() + "/worlds/house_0001");
+  static const World w = loadWorld(testing::sourceDir() + "/worlds/house0001");
   return w;
 }
 

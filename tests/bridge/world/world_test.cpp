@@ -165,14 +165,14 @@ constexpr const char* kMinimalYaml = "name: w\nmesh: m.glb\nconnectivity: c.json
 // Loading.
 
 TEST_F(WorldTest, LoadsEverything) {
-  const std::string dir = makeWorld("house_0001");
+  const std::string dir = makeWorld("house0001");
   const World w = loadWorld(dir);
-  EXPECT_EQ(w.name(), "house_0001");
+  EXPECT_EQ(w.name(), "house0001");
   EXPECT_EQ(w.dir, dir);
   EXPECT_EQ(w.spec.up_axis, sim::UpAxis::kY);
   EXPECT_EQ(w.spec.provenance.at("seed"), "1");
   ASSERT_NE(w.graph, nullptr);
-  EXPECT_EQ(w.graph->scanId(), "house_0001");
+  EXPECT_EQ(w.graph->scanId(), "house0001");
   EXPECT_EQ(w.graph->size(), 3);
   EXPECT_EQ(w.graph->edgeCount(), 2);
   EXPECT_EQ(w.graph->source(), dir + "/connectivity.json");
@@ -320,7 +320,7 @@ TEST_F(WorldTest, RealSceneThroughWorldYaml) {
 
 TEST(WorldYaml, WritesTheDocumentedFormat) {
   WorldSpec spec;
-  spec.name = "house_0001";
+  spec.name = "house0001";
   spec.up_axis = sim::UpAxis::kZ;
   spec.scale = 1.0;
   spec.mesh = "house.glb";
@@ -332,7 +332,7 @@ TEST(WorldYaml, WritesTheDocumentedFormat) {
   const std::string text = worldYamlText(spec);
   EXPECT_EQ(text,
             "# navbridge world (docs/worlds.md)\n"
-            "name: house_0001\n"
+            "name: house0001\n"
             "units: metres\n"
             "up_axis: z\n"
             "scale: 1.0\n"

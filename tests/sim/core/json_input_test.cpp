@@ -99,7 +99,7 @@ TEST(JsonInput, GzipFilesHaveADecompressedSizeLimit) {
 
 TEST(JsonInput, Utf8Checks) {
   EXPECT_TRUE(validUtf8(""));
-  EXPECT_TRUE(validUtf8("house_0001 \u00e9\u4e2d\U0001F600"));
+  EXPECT_TRUE(validUtf8("house0001 \u00e9\u4e2d\U0001F600"));
   EXPECT_FALSE(validUtf8("a\xff"));
   EXPECT_FALSE(validUtf8("\xc3"));              // truncated two-byte sequence
   EXPECT_FALSE(validUtf8("\xe4\xb8"));          // truncated three-byte sequence

@@ -20,7 +20,7 @@ class SharedRender : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     unsetenv("DISPLAY");
-    world_ = new bridge::World(bridge::loadWorld(testing::sourceDir() + "/worlds/house_0001"));
+    world_ = new bridge::World(bridge::loadWorld(testing::sourceDir() + "/worlds/house0001"));
   }
   static void TearDownTestSuite() {
     delete world_;

@@ -182,7 +182,7 @@ TEST_F(RenderTest, NothingHitIsBlackZeroDepthAndNoHit) {
 class HouseRender : public RenderTest {
  protected:
   static void SetUpTestSuite() {
-    world_ = new bridge::World(bridge::loadWorld(testing::sourceDir() + "/worlds/house_0001"));
+    world_ = new bridge::World(bridge::loadWorld(testing::sourceDir() + "/worlds/house0001"));
   }
   static void TearDownTestSuite() {
     delete world_;
@@ -281,7 +281,7 @@ TEST_F(HouseRender, YawShiftsEquirectColumns) {
   EXPECT_EQ(a.object_id[90 * 360 + 180], pano.views[12].object_id[32 * 64 + 32]);
 }
 
-// Golden images of six views (cube-map path, 64 x 64) of house_0001 at its first node.
+// Golden images of six views (cube-map path, 64 x 64) of house0001 at its first node.
 TEST_F(HouseRender, GoldenViews) {
   const std::string dir = testing::sourceDir() + "/tests/golden/render";
   const bool regenerate = std::getenv("NAVBRIDGE_REGENERATE_GOLDEN") != nullptr;
@@ -290,7 +290,7 @@ TEST_F(HouseRender, GoldenViews) {
   r.renderPanorama(camera(), 0.0, kRgb, pano);
   for (int k : {0, 6, 12, 15, 18, 27}) {
     char name[64];
-    std::snprintf(name, sizeof(name), "house_0001_node0_view%02d.png", k);
+    std::snprintf(name, sizeof(name), "house0001_node0_view%02d.png", k);
     const std::string path = dir + "/" + name;
     SCOPED_TRACE(path);
     if (regenerate) {

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 namespace fx = navbridge::testing;
 using ::testing::HasSubstr;
 
-const std::string kHouse = fx::sourceDir() + "/worlds/house_0001";
+const std::string kHouse = fx::sourceDir() + "/worlds/house0001";
 
 // Camera centres: 0 (0, 0), 1 (0, 2), 2 (0, 4), 3 (2, 4), and 4 (2, 7) two metres up (stairs).
 std::unique_ptr<NavGraph> graph() {

@@ -1,5 +1,5 @@
 // Issue 4's acceptance checks on generated worlds: the Bullet body (sim/physics.h) and the FCL
-// queries (sim/collision.h) in the bundled two-storey procedural house worlds/house_0002
+// queries (sim/collision.h) in the bundled two-storey procedural house worlds/house0002
 // (written by `navbridge worldgen --seed 2 --floors 2`), driven by the planner and the
 // path-following controller of physics mode.
 //
@@ -66,7 +66,7 @@ const LoadedWorld& bundled(const std::string& name) {
   return *w;
 }
 
-const LoadedWorld& house0002() { return bundled("house_0002"); }
+const LoadedWorld& house0002() { return bundled("house0002"); }
 
 // A two-storey house generated here (not one of the bundled ones), written to a temporary folder
 // and loaded back as any world is, with the generator's own description of its staircase.
@@ -297,7 +297,7 @@ TEST_P(Staircase, BodyWithA5cmStepCannotClimbIt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(TwoStoreyWorlds, Staircase,
-                         ::testing::Values("house_0002", "house_0005", "generated"));
+                         ::testing::Values("house0002", "house0005", "generated"));
 
 // The chain found in the graph is the generator's staircase: the flight nodes stand over its
 // footprint, the foot and head on the storeys it joins, and it ends stopped at its first riser.

@@ -1,5 +1,5 @@
 # navbridge world (docs/worlds.md)
-name: house_0003
+name: house0004
 units: metres
 up_axis: z
 scale: 1.0
@@ -7,15 +7,13 @@ mesh: house.glb
 connectivity: connectivity.json
 objects: objects.json
 episodes:
-  train_r2r: episodes/train_r2r.json
-  train_rxr: episodes/train_rxr.json
-  val_seen_r2r: episodes/val_seen_r2r.json
-  val_seen_rxr: episodes/val_seen_rxr.json
+  val_unseen_r2r: episodes/val_unseen_r2r.json
+  val_unseen_rxr: episodes/val_unseen_rxr.json
 provenance:
   floors: "1"
   generator: "navbridge worldgen 0.1.2"
   r2r_paths: "60"
-  rooms: "9-12"
+  rooms: "6-9"
   rxr_paths: "30"
-  seed: "3"
-  split: "seen"
+  seed: "4"
+  split: "unseen"

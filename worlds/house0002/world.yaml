@@ -1,5 +1,5 @@
 # navbridge world (docs/worlds.md)
-name: house_0002
+name: house0002
 units: metres
 up_axis: z
 scale: 1.0

@@ -1,5 +1,5 @@
 # navbridge world (docs/worlds.md)
-name: house_0005
+name: house0005
 units: metres
 up_axis: z
 scale: 1.0

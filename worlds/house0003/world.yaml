@@ -1,5 +1,5 @@
 # navbridge world (docs/worlds.md)
-name: house_0001
+name: house0003
 units: metres
 up_axis: z
 scale: 1.0
@@ -15,7 +15,7 @@ provenance:
   floors: "1"
   generator: "navbridge worldgen 0.1.2"
   r2r_paths: "60"
-  rooms: "6-9"
+  rooms: "9-12"
   rxr_paths: "30"
-  seed: "1"
+  seed: "3"
   split: "seen"
