@@ -80,7 +80,7 @@ TEST(Shard, TheHashIsFixed) {
                                          {"1_2", 0, 2, 5},
                                          {"2_0", 1, 0, 6},
                                          {"2_1", 0, 2, 0},
-                                         {"house0001_17", 0, 1, 1},
+                                         {"house_0001_17", 0, 1, 1},
                                          {"abc", 1, 2, 3}}) {
     const std::pair<int, int> shards[] = {{c.of2, 2}, {c.of3, 3}, {c.of7, 7}};
     for (const auto& [index, count] : shards) {
