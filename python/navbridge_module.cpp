@@ -5,11 +5,16 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <exception>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "agent/dagger_expert.h"
@@ -263,10 +268,137 @@ struct Expert {
   agent::DaggerExpert expert;
 };
 
+// "Type: message" of the Python exception being handled.
+std::string pythonErrorText(const py::error_already_set& e) {
+  const std::string type = py::str(e.type().attr("__name__")).cast<std::string>();
+  const std::string message = py::str(e.value()).cast<std::string>();
+  return message.empty() ? type : type + ": " + message;
+}
+
+/// An agent::Agent that calls a Python agent: a callable f(obs) -> candidate index | "stop", or
+/// an object with act(obs) (and reset(start), called at each episode's start when it has one).
+/// Every call holds the GIL, so the workers of a run take turns on it. The Python object is
+/// borrowed: run_eval keeps it alive for the run.
+class PythonAgent : public agent::Agent {
+ public:
+  PythonAgent(py::handle target, const std::string& name, const bridge::Episode& episode,
+              const std::atomic<bool>* stop)
+      : target_(target), name_(name), reference_(episode.path), stop_(stop) {}
+
+  std::string name() const override { return name_; }
+
+  void reset(const agent::EpisodeStart& start) override {
+    episode_ = start.instr_id;
+    py::gil_scoped_acquire gil;
+    if (!py::hasattr(target_, "reset")) return;
+    py::dict d;
+    d["episode"] = start.instr_id;
+    d["scan"] = start.scan_id;
+    d["instruction"] = start.instruction;
+    d["start"] = start.start_viewpoint_id;
+    d["heading"] = start.heading_rad;
+    d["seed"] = start.seed;
+    d["reference"] = reference_;
+    call([&] { target_.attr("reset")(d); });
+  }
+
+  agent::Action act(const agent::Observation& obs) override {
+    if (stop_ && stop_->load()) throw bridge::RunInterrupted("run_eval: interrupted");
+    py::gil_scoped_acquire gil;
+    py::dict d = observationDict(obs);
+    d["episode"] = episode_;
+    py::object answer;
+    call([&] { answer = py::hasattr(target_, "act") ? target_.attr("act")(d) : target_(d); });
+    const auto n = static_cast<int>(obs.candidates.size());
+    if (py::isinstance<py::str>(answer) && answer.cast<std::string>() == "stop")
+      return agent::Action::Stop();
+    // An int, or what indexes like one (numpy's integers); not a bool.
+    if (PyIndex_Check(answer.ptr()) && !py::isinstance<py::bool_>(answer)) {
+      const Py_ssize_t k = PyNumber_AsSsize_t(answer.ptr(), nullptr);
+      if (k == -1 && PyErr_Occurred()) PyErr_Clear();  // named in the error below
+      if (k >= 0 && k < n) return agent::Action::MoveTo(static_cast<int>(k));
+    }
+    throw std::runtime_error(fmt::format(
+        "agent {} returned {} at step {}: expected \"stop\" or a candidate index in 0..{}", name_,
+        py::repr(answer).cast<std::string>(), obs.step, n - 1));
+  }
+
+ private:
+  // Runs a call into Python: KeyboardInterrupt stops the run, any other exception fails the
+  // episode with its type and message.
+  template <typename F>
+  void call(F&& f) {
+    try {
+      f();
+    } catch (py::error_already_set& e) {
+      if (e.matches(PyExc_KeyboardInterrupt)) throw bridge::RunInterrupted("KeyboardInterrupt");
+      throw std::runtime_error(pythonErrorText(e));
+    }
+  }
+
+  py::handle target_;
+  std::string name_;
+  std::vector<std::string> reference_;
+  const std::atomic<bool>* stop_;
+  std::string episode_;
+};
+
+// The name a Python agent is recorded under: python:<qualname> of the function, or of the
+// object's type.
+std::string pythonAgentName(const py::handle& agent) {
+  const py::handle named = py::hasattr(agent, "act") || !py::hasattr(agent, "__qualname__")
+                               ? py::handle(py::type::handle_of(agent))
+                               : agent;
+  return "python:" + py::str(named.attr("__qualname__")).cast<std::string>();
+}
+
+// Runs the evaluation on a thread of its own while this (the calling) thread waits without the
+// GIL and checks for signals every 100 ms: Ctrl-C (KeyboardInterrupt) sets `stop`, the run ends
+// after the episodes in flight, and the KeyboardInterrupt is raised. Other exceptions of the
+// run are rethrown here.
+bridge::EvalSummary runInterruptibly(const bridge::EvalWorlds& worlds,
+                                     const std::vector<bridge::Episode>& episodes,
+                                     bridge::EvalOptions& o, const std::string& out_dir,
+                                     std::atomic<bool>& stop) {
+  o.stop = &stop;
+  std::promise<bridge::EvalSummary> promise;
+  std::future<bridge::EvalSummary> result = promise.get_future();
+  std::thread run([&] {
+    try {
+      promise.set_value(bridge::runEvaluation(worlds, episodes, o, out_dir));
+    } catch (...) {
+      promise.set_exception(std::current_exception());
+    }
+  });
+  std::unique_ptr<py::error_already_set> interrupt;
+  for (;;) {
+    bool ready = false;
+    {
+      py::gil_scoped_release release;
+      ready = result.wait_for(std::chrono::milliseconds(100)) == std::future_status::ready;
+    }
+    if (ready) break;
+    if (!interrupt && PyErr_CheckSignals() != 0) {
+      interrupt = std::make_unique<py::error_already_set>();
+      stop = true;
+    }
+  }
+  run.join();
+  if (interrupt) throw *interrupt;
+  try {
+    return result.get();
+  } catch (const bridge::RunInterrupted& e) {
+    // An agent raised KeyboardInterrupt (PythonAgent): raised as such here.
+    PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
+    throw py::error_already_set();
+  }
+}
+
 // The settings of `navbridge eval` (bridge/run/eval_setup.h), so that run_eval takes every
-// option the command line does, with the same checks and messages.
+// option the command line does, with the same checks and messages. `agent` is an --agent spec
+// or a Python agent (PythonAgent).
 py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes,
-                   const std::string& agent, const std::string& out_dir, std::uint64_t seed,
+                   const py::object& agent, const std::string& out_dir, std::uint64_t seed,
                    int max_episodes, int max_actions, bool resume, const py::object& planner,
                    const py::object& controller, const py::object& noise, int threads,
                    const std::string& shard, bool render, const py::object& render_config,
@@ -274,7 +406,14 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                    const py::object& feature_file, const std::string& candidates) {
   bridge::EvalSettings settings = worldSettings(w);
   settings.candidates = candidates;
-  settings.agent = agent;
+  const bool in_python = !py::isinstance<py::str>(agent);
+  if (in_python && !(py::hasattr(agent, "act") || PyCallable_Check(agent.ptr()))) {
+    throw InputError("run_eval", "agent",
+                     "expected an --agent spec (str), a callable f(obs) or an object with "
+                     "act(obs), got " +
+                         py::repr(agent).cast<std::string>());
+  }
+  settings.agent = in_python ? pythonAgentName(agent) : agent.cast<std::string>();
   settings.observations = observations;
   settings.feature_file = optionalPath(feature_file);
   settings.planner = optionalPath(planner);
@@ -294,11 +433,14 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
   o.resume = resume;
   o.bridge.rendering = bridge::observationRendering(settings, episodes, body);
   o.bridge.lookup = bridge::observationLookup(settings, episodes, w.worlds->graphs());
-  bridge::EvalSummary s;
-  {
-    py::gil_scoped_release release;
-    s = bridge::runEvaluation(*w.worlds, episodes, o, out_dir);
+  std::atomic<bool> stop{false};
+  if (in_python) {
+    o.make_agent = [target = py::handle(agent), name = settings.agent, &stop](
+                       const bridge::Episode& e, const agent::GraphView&) {
+      return std::make_unique<PythonAgent>(target, name, e, &stop);
+    };
   }
+  const bridge::EvalSummary s = runInterruptibly(*w.worlds, episodes, o, out_dir, stop);
   // As `navbridge eval` exits 1: everything is written, then errored episodes are an error.
   if (bridge::evalExitStatus(s, allow_errors) != 0)
     throw std::runtime_error(bridge::erroredText(s, allow_errors));
@@ -583,14 +725,17 @@ PYBIND11_MODULE(navbridge, m) {
       .def_property_readonly("last_action", &Session::lastAction)
       .def("record", &Session::record, "The episode record (docs/eval.md), final once done.");
 
-  m.def("run_eval", &runEval, py::arg("worlds"), py::arg("episodes"), py::arg("agent") = "oracle",
-        py::arg("out"), py::arg("seed") = 1, py::arg("max_episodes") = -1,
-        py::arg("max_actions") = 30, py::arg("resume") = false, py::arg("planner") = py::none(),
-        py::arg("controller") = py::none(), py::arg("noise") = py::none(), py::arg("threads") = 0,
-        py::arg("shard") = "", py::arg("render") = false, py::arg("render_config") = py::none(),
-        py::arg("features") = "", py::arg("allow_errors") = false, py::arg("observations") = "",
+  m.def("run_eval", &runEval, py::arg("worlds"), py::arg("episodes"),
+        py::arg("agent") = py::str("oracle"), py::arg("out"), py::arg("seed") = 1,
+        py::arg("max_episodes") = -1, py::arg("max_actions") = 30, py::arg("resume") = false,
+        py::arg("planner") = py::none(), py::arg("controller") = py::none(),
+        py::arg("noise") = py::none(), py::arg("threads") = 0, py::arg("shard") = "",
+        py::arg("render") = false, py::arg("render_config") = py::none(), py::arg("features") = "",
+        py::arg("allow_errors") = false, py::arg("observations") = "",
         py::arg("feature_file") = py::none(), py::arg("candidates") = "",
         "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
+        "agent: an --agent spec, a callable f(obs) -> index | 'stop', or an object with\n"
+        "act(obs) and optionally reset(start) (called holding the GIL; docs/python.md).\n"
         "Raises RuntimeError (after writing both) when an episode errored, unless allow_errors.\n"
         "The worlds give the mode and robot; the other settings are eval's options of the same\n"
         "names (planner, controller, noise: settings files; shard 'i/K'; observations, render,\n"

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <unordered_map>
@@ -171,7 +172,14 @@ EpisodeRecord failedEpisodeRecord(const EvalWorlds& worlds, EpisodeRunner* runne
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir) {
   validateEpisodes(episodes, worlds.graphs());
-  const AgentFactory agents(options.agent, episodes);
+  // The spec's agents, unless the caller makes them (make_agent).
+  std::optional<AgentFactory> factory;
+  if (!options.make_agent) factory.emplace(options.agent, episodes);
+  const AgentMaker make_agent =
+      options.make_agent ? options.make_agent
+                         : AgentMaker([&factory](const Episode& e, const agent::GraphView& g) {
+                             return factory->make(e, g);
+                           });
   // One process owns the folder for the run's life; its files are never written through links.
   const RunFolderLock folder_lock(out_dir);
   refuseSymlinkedRunFiles(out_dir);
@@ -207,6 +215,8 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   }
 
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> interrupted{false};  // an agent threw RunInterrupted
+  auto stopping = [&] { return interrupted || (options.stop && options.stop->load()); };
   std::mutex out_mutex;
   std::size_t finished = total - pending.size();
   ProgressBar progress(total, "episodes", !options.progress);
@@ -215,7 +225,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   // record depends only on the episode and the run seed, never on the worker that ran it.
   auto work = [&] {
     std::map<std::string, std::unique_ptr<EpisodeRunner>> runners;
-    for (std::size_t i = next++; i < pending.size(); i = next++) {
+    for (std::size_t i = next++; i < pending.size() && !stopping(); i = next++) {
       const Episode& e = *pending[i];
       EpisodeRecord rec;
       std::string agent_name = options.agent;
@@ -226,9 +236,13 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
         auto& owned = runners[e.scan];
         if (!owned) owned = std::make_unique<EpisodeRunner>(w, options.bridge);
         runner = owned.get();
-        std::unique_ptr<agent::Agent> a = agents.make(e, *views.at(e.scan));
+        std::unique_ptr<agent::Agent> a = make_agent(e, *views.at(e.scan));
         agent_name = a->name();
         rec = runner->run(e, *a, seed);
+      } catch (const RunInterrupted&) {
+        // Not this episode's failure: it is left unrecorded for a resume to run.
+        interrupted = true;
+        break;
       } catch (const std::exception& ex) {
         // A failure inside an episode is recorded, never dropped, and never ends the run. It
         // scores as a failure, measured from the body's last true pose (docs/metrics.md).
@@ -255,6 +269,11 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   }
   progress.finish();
   out.close();
+  if (finished < total && stopping()) {
+    throw RunInterrupted(fmt::format(
+        "the run was stopped: {} of {} episodes recorded in {}; resume it to run the rest",
+        finished, total, jsonl));
+  }
   std::map<std::string, std::string> lines;
   readRecordLines(jsonl, lines);
   writeSortedRecords(jsonl, lines);

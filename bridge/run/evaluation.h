@@ -10,13 +10,17 @@
 // rewritten in instruction-id order, so a finished run's files do not depend on the number of
 // threads, on sharding (bridge/run/shard.h, merged by mergeRuns) or on restarts.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "agent/agent.h"
+#include "agent/graph_view.h"
 #include "bridge/episode/runner.h"
 #include "bridge/graph/episodes.h"
 #include "bridge/graph/nav_graph.h"
@@ -65,9 +69,31 @@ class EvalWorlds {
   std::map<std::string, std::unique_ptr<EmbodiedWorld>> worlds_;
 };
 
+/// Stops a run: thrown by an agent's reset() or act() (the episode it was in is not recorded),
+/// and by runEvaluation when it stopped early (EvalOptions::stop, or an agent threw it). The
+/// episodes recorded so far stay in RUN_DIR/episodes.jsonl, summary.json is not written; a
+/// resume runs the rest.
+class RunInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Makes the agent of one episode (the episode's scan graph outlives it). Called by the workers
+/// concurrently: it must be thread-safe.
+using AgentMaker =
+    std::function<std::unique_ptr<agent::Agent>(const Episode&, const agent::GraphView&)>;
+
 struct EvalOptions {
   BridgeConfig bridge;
-  std::string agent = "oracle";        ///< oracle | random | replay:FILE
+  /// An AgentFactory spec (bridge/run/agent_factory.h); with make_agent set, only the name the
+  /// run is recorded under (run.json, summary.json), e.g. "python:MyAgent".
+  std::string agent = "oracle";
+  /// When set, makes the agents instead of the `agent` spec (Python's run_eval with a callable).
+  AgentMaker make_agent;
+  /// When set, polled before each episode: once true the workers start no further episode and,
+  /// after the episodes in flight are recorded, runEvaluation throws RunInterrupted (unless
+  /// every episode had been recorded). Not owned; must outlive the run.
+  const std::atomic<bool>* stop = nullptr;
   std::string action_space = "graph";  ///< the agent's (agent::actionSpaceName).
   std::uint64_t seed = 1;
   bool resume = false;
@@ -88,7 +114,7 @@ struct EvalOptions {
 /// Runs the evaluation into `out_dir` (created if needed), which it owns for the run's life
 /// (RunFolderLock: a second process is refused). Writes RUN_DIR/run.json, the run's settings,
 /// before any episode; a resume with other settings is refused. Throws InputError for bad input
-/// (found before any episode runs).
+/// (found before any episode runs), RunInterrupted when the run stopped early (EvalOptions::stop).
 EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& episodes,
                           const EvalOptions& options, const std::string& out_dir);
 
