@@ -10,6 +10,8 @@
 #include <cmath>
 #include <exception>
 #include <future>
+#include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -253,10 +255,144 @@ class Session {
     return r ? py::object(actionDict(*r)) : py::object(py::none());
   }
   py::object record() const { return pyJson(bridge::recordToJson(session_->record())); }
+  const bridge::EmbodiedSession& embodied() const { return *session_; }
 
  private:
   std::shared_ptr<const bridge::EvalWorlds> worlds_;
   std::unique_ptr<bridge::EmbodiedSession> session_;
+};
+
+/// A Gym-style environment over episodes, on one Session per scan (made on the scan's first
+/// episode). docs/python.md, "Env".
+class Env {
+ public:
+  Env(const Worlds& worlds, std::vector<bridge::Episode> episodes, int max_actions,
+      double localise_radius_m, const std::string& observations, const std::string& features,
+      const py::object& render_config, const py::object& feature_file, const std::string& agent,
+      std::uint64_t seed, double success_reward)
+      : worlds_(worlds),
+        episodes_(std::move(episodes)),
+        max_actions_(max_actions),
+        localise_radius_m_(localise_radius_m),
+        observations_(observations),
+        features_(features),
+        render_config_(render_config),
+        feature_file_(feature_file),
+        agent_(agent),
+        seed_(seed),
+        success_reward_(success_reward) {
+    if (!(std::isfinite(success_reward) && success_reward >= 0.0 && success_reward <= 1.0e6)) {
+      throw InputError("Env", "success_reward",
+                       fmt::format("must be in [0, 1e6], got {}", success_reward));
+    }
+    bridge::validateEpisodes(episodes_, worlds_.worlds->graphs());
+    // The options are checked now (a Session of the first scan), not at the first reset.
+    if (!episodes_.empty()) session(episodes_.front().scan);
+  }
+
+  py::dict reset(const py::object& which) {
+    const bridge::Episode* e = nullptr;
+    if (which.is_none()) {
+      if (episodes_.empty())
+        throw InputError("Env.reset", "episode", "the Env has no episodes: pass one");
+      e = &episodes_[next_ % episodes_.size()];
+      ++next_;
+    } else if (py::isinstance<py::int_>(which) && !py::isinstance<py::bool_>(which)) {
+      const long long k = which.cast<long long>();
+      const auto n = static_cast<long long>(episodes_.size());
+      if (k < 0 || k >= n) {
+        throw InputError("Env.reset", "episode",
+                         fmt::format("index {} out of range: the Env has {} episodes", k, n));
+      }
+      e = &episodes_[static_cast<std::size_t>(k)];
+    } else if (py::isinstance<bridge::Episode>(which)) {
+      custom_ = which.cast<bridge::Episode>();
+      e = &custom_;
+    } else {
+      throw InputError("Env.reset", "episode", "expected None, an index or an Episode");
+    }
+    episode_ = *e;
+    current_ = &session(episode_.scan);
+    py::dict obs = current_->reset(episode_, bridge::episodeSeed(seed_, episode_.instr_id));
+    distance_m_ = goalDistance();
+    return withActions(obs);
+  }
+
+  py::tuple step(const py::object& action) {
+    if (!current_) throw InputError("Env.step", "action", "call reset() first");
+    if (current_->done())
+      throw InputError("Env.step", "action", "the episode has ended: call reset()");
+    const auto n = static_cast<int>(current_->embodied().observation().candidates.size());
+    // Action n (action_space_n - 1) is STOP too, so that a discrete policy needs no string.
+    const bool stop_index = py::isinstance<py::int_>(action) &&
+                            !py::isinstance<py::bool_>(action) && action.cast<long long>() == n;
+    const bool stop =
+        stop_index || (py::isinstance<py::str>(action) && action.cast<std::string>() == "stop");
+    const std::size_t actions_before = current_->embodied().record().actions.size();
+    current_->step(stop_index ? py::object(py::str("stop")) : action);
+    const double before = distance_m_;
+    distance_m_ = goalDistance();
+    double reward =
+        std::isfinite(before) && std::isfinite(distance_m_) ? before - distance_m_ : 0.0;
+    const bool done = current_->done();
+    const bridge::EpisodeRecord& rec = current_->embodied().record();
+    if (done && stop && rec.end == bridge::EpisodeEnd::kStop && rec.discrete.success > 0.5)
+      reward += success_reward_;
+    py::dict info;
+    const bool moved = rec.actions.size() > actions_before;
+    info["action"] = moved ? current_->lastAction() : py::object(py::none());
+    info["pose"] = current_->pose();
+    info["distance_to_goal_m"] = distance_m_;
+    info["record"] = done ? current_->record() : py::object(py::none());
+    return py::make_tuple(withActions(current_->observation()), reward, done, info);
+  }
+
+  std::size_t size() const { return episodes_.size(); }
+  py::object episode() const { return current_ ? py::cast(episode_) : py::object(py::none()); }
+  Session* session_now() const { return current_; }
+
+ private:
+  Session& session(const std::string& scan) {
+    auto& s = sessions_[scan];
+    if (!s) {
+      s = std::make_unique<Session>(worlds_, scan, max_actions_, localise_radius_m_, observations_,
+                                    features_, render_config_, feature_file_, agent_);
+    }
+    return *s;
+  }
+  // The graph distance from the node the body is localised on to the goal (+inf: unreachable):
+  // the observation's node, or once done (the observation is then the last before the end) the
+  // record's last localised node.
+  double goalDistance() const {
+    const bridge::NavGraph& g = worlds_.graph(episode_.scan);
+    const bridge::EmbodiedSession& s = current_->embodied();
+    const auto here =
+        g.find(s.done() && !s.record().discrete_path.empty() ? s.record().discrete_path.back()
+                                                             : s.observation().viewpoint_id);
+    const auto goal = g.find(episode_.path.back());
+    if (!here || !goal) return std::numeric_limits<double>::infinity();
+    return g.distance(*here, *goal);
+  }
+  py::dict withActions(py::dict obs) const {
+    obs["episode"] = episode_.instr_id;
+    obs["action_space_n"] = py::len(obs["candidates"]) + 1;
+    return obs;
+  }
+
+  Worlds worlds_;
+  std::vector<bridge::Episode> episodes_;
+  int max_actions_;
+  double localise_radius_m_;
+  std::string observations_, features_;
+  py::object render_config_, feature_file_;
+  std::string agent_;
+  std::uint64_t seed_;
+  double success_reward_;
+  std::map<std::string, std::unique_ptr<Session>> sessions_;
+  Session* current_ = nullptr;
+  bridge::Episode episode_, custom_;
+  std::size_t next_ = 0;
+  double distance_m_ = 0.0;
 };
 
 /// The DAgger expert with the graph view it reads (never moved: held by unique_ptr).
@@ -724,6 +860,28 @@ PYBIND11_MODULE(navbridge, m) {
       .def_property_readonly("pose", &Session::pose)
       .def_property_readonly("last_action", &Session::lastAction)
       .def("record", &Session::record, "The episode record (docs/eval.md), final once done.");
+
+  py::class_<Env>(m, "Env")
+      .def(py::init<const Worlds&, std::vector<bridge::Episode>, int, double, const std::string&,
+                    const std::string&, const py::object&, const py::object&, const std::string&,
+                    std::uint64_t, double>(),
+           py::arg("worlds"), py::arg("episodes"), py::arg("max_actions") = 30,
+           py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
+           py::arg("features") = "", py::arg("render_config") = py::none(),
+           py::arg("feature_file") = py::none(), py::arg("agent") = "", py::arg("seed") = 1,
+           py::arg("success_reward") = 2.0,
+           "A Gym-style environment over episodes (Session's options; docs/python.md, Env).")
+      .def("reset", &Env::reset, py::arg("episode") = py::none(),
+           "Starts an episode (None: the next in order, an index, or an Episode); returns the\n"
+           "first observation.")
+      .def("step", &Env::step, py::arg("action"),
+           "A candidate index, action_space_n - 1 or \"stop\"; returns (obs, reward, done, info).")
+      .def("__len__", &Env::size)
+      .def_property_readonly("episode", &Env::episode, "The episode in progress (or last run).")
+      .def_property_readonly(
+          "session", [](const Env& e) { return e.session_now(); },
+          py::return_value_policy::reference_internal,
+          "The Session of the episode in progress (None before the first reset).");
 
   m.def("run_eval", &runEval, py::arg("worlds"), py::arg("episodes"),
         py::arg("agent") = py::str("oracle"), py::arg("out"), py::arg("seed") = 1,
