@@ -90,7 +90,11 @@ struct EpisodeStart {
   double success_distance_m = 3.0;             ///< the run's success radius around the goal.
 };
 
-/// What the agent sees at each step.
+/// A floor pose: floor point (m, Matterport3D frame) and heading (rad, from +y, clockwise).
+struct FloorPose {
+  double x_m = 0.0, y_m = 0.0, z_m = 0.0, heading_rad = 0.0;
+};
+
 /// What became of the agent's last action, as the bridge recorded it (docs/eval.md).
 struct ActionFeedback {
   std::string target;      ///< the viewpoint the agent chose.
@@ -100,8 +104,14 @@ struct ActionFeedback {
   int contacts = 0;        ///< contact events during the action (physics mode).
   /// The body's true pose after the action: floor point (m, Matterport3D frame) and heading.
   double x_m = 0.0, y_m = 0.0, z_m = 0.0, heading_rad = 0.0;
+  /// The pose the bridge believes after the action (its localisation estimate, which the
+  /// candidates are measured from), only when the noise profile lets the agent see it
+  /// (localisation.agent_sees_belief, bridge/motion/noise.h) in kinematic and physics mode;
+  /// none otherwise.
+  std::optional<FloorPose> believed = std::nullopt;
 };
 
+/// What the agent sees at each step.
 struct Observation {
   int step = 0;                        ///< actions taken so far in the episode.
   std::optional<ActionFeedback> last;  ///< the last action's outcome; none at step 0.

@@ -368,6 +368,11 @@ Json stepFields(const Observation& obs, const std::string& episode,
     j["last"] = {{"target", f.target},     {"outcome", f.outcome},
                  {"reason", f.reason},     {"off_graph", f.off_graph},
                  {"contacts", f.contacts}, {"pose", {f.x_m, f.y_m, f.z_m, f.heading_rad}}};
+    // A minor addition of version 3, only when the noise profile sends it.
+    if (protocol >= 3 && f.believed) {
+      const FloorPose& b = *f.believed;
+      j["last"]["believed"] = {b.x_m, b.y_m, b.z_m, b.heading_rad};
+    }
   }
   if (protocol >= 3) j["off_graph"] = obs.off_graph;
   return j;

@@ -137,6 +137,12 @@ py::dict observationDict(const agent::Observation& o) {
     last["off_graph"] = o.last->off_graph;
     last["contacts"] = o.last->contacts;
     last["pose"] = py::make_tuple(o.last->x_m, o.last->y_m, o.last->z_m, o.last->heading_rad);
+    // The believed pose when the noise profile lets the agent see it (else None).
+    if (const auto& b = o.last->believed) {
+      last["believed"] = py::make_tuple(b->x_m, b->y_m, b->z_m, b->heading_rad);
+    } else {
+      last["believed"] = py::none();
+    }
     d["last"] = last;
   } else {
     d["last"] = py::none();

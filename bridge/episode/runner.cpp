@@ -400,6 +400,10 @@ StepResult EpisodeRunner::step(const agent::Action& action) {
     last.y_m = s.p_W.y();
     last.z_m = s.p_W.z();
     last.heading_rad = s.heading_rad;
+    if (config_.mode != BridgeMode::kTeleport && config_.noise.localisation_agent_sees_belief) {
+      last.believed = agent::FloorPose{s.p_W_believed.x(), s.p_W_believed.y(), s.p_W_believed.z(),
+                                       s.heading_believed_rad};
+    }
     obs_.last = std::move(last);
     obs_.off_graph = done.off_graph;
     if (s.fell) {

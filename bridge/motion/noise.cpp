@@ -154,9 +154,12 @@ NoiseConfig loadNoiseConfig(const std::string& path) {
           c.localisation_position_sigma_m = yaml::number(x, path, f, 0.0, kMaxLengthM);
         else if (k == "yaw_sigma_deg")
           c.localisation_yaw_sigma_rad = yaml::number(x, path, f, 0.0, kMaxAngleDeg) * kDegToRad;
+        else if (k == "agent_sees_belief")
+          c.localisation_agent_sees_belief = yaml::boolean(x, path, f);
         else
           throw InputError(path, f,
-                           "unknown key (accepted: multiplier, position_sigma_m, yaw_sigma_deg)");
+                           "unknown key (accepted: multiplier, position_sigma_m, yaw_sigma_deg, "
+                           "agent_sees_belief)");
       });
     } else if (key == "start") {
       c.start = 1.0;

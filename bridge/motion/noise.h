@@ -40,6 +40,10 @@ struct NoiseConfig {
   double localisation = 0.0;                   ///< multiplier.
   double localisation_position_sigma_m = 0.0;  ///< per axis (x, y).
   double localisation_yaw_sigma_rad = 0.0;
+  /// The agent is told the believed pose after each action (ActionFeedback::believed, the
+  /// cmd: protocol's last.believed) besides the true one; off by default. Not a noise model:
+  /// it sends a pose, draws nothing and is not part of off().
+  bool localisation_agent_sees_belief = false;
   // start pose
   double start = 0.0;  ///< multiplier.
   double start_radius_m = 0.0;

@@ -10,11 +10,13 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "agent/directions.h"
 #include "bridge/episode/observations.h"
@@ -252,6 +254,12 @@ TEST_F(ExternalAgentTest, Protocol2StepsSayWhatBecameOfTheLastActionAndVersion1S
     EXPECT_NEAR(last["pose"][3].get<double>(), m["heading"].get<double>(), 1e-9);
   }
   EXPECT_GT(with_last, 0);
+  // Without a profile that lets the agent see it, no believed pose.
+  for (const Json& m : messages) {
+    if (m.contains("last")) {
+      EXPECT_FALSE(m["last"].contains("believed")) << m.dump();
+    }
+  }
   // An agent that answers the hello with protocol 1 gets the messages of protocol 1.
   const std::string v1 = path("v1.jsonl");
   o.agent = "cmd:python3 " + kMisbehaving + " log " + v1 + " 1";
@@ -335,6 +343,45 @@ TEST(StepMessage, OlderVersionsAndAgentsThatDidNotAskGetNoFeatures) {
                                       "heading", "elevation", "candidates", "history"};
     if (version >= 2) expected.insert("last");
     EXPECT_EQ(keys, expected) << version;
+  }
+}
+
+TEST_F(ExternalAgentTest, TheBelievedPoseIsSentOnlyWhenTheNoiseProfileSaysSoAndNotBeforeVersion3) {
+  const bridge::EvalWorlds kinematic =
+      bridge::EvalWorlds::fromWorldDirs({kWorld}, sim::BodySpec{}, true, false);
+  bridge::EvalOptions o;
+  o.bridge.mode = bridge::BridgeMode::kKinematic;
+  o.bridge.noise.name = "localisation";
+  o.bridge.noise.localisation = 1.0;
+  o.bridge.noise.localisation_position_sigma_m = 0.2;
+  o.bridge.noise.localisation_yaw_sigma_rad = 0.1;
+  o.max_episodes = 2;
+  o.threads = 1;
+  // Each run: (protocol, the profile's agent_sees_belief) -> whether `believed` is sent.
+  int n = 0;
+  for (const auto& [version, sees, sent] : std::vector<std::tuple<int, bool, bool>>{
+           {3, true, true}, {3, false, false}, {2, true, false}}) {
+    const std::string log = path("believed" + std::to_string(n) + ".jsonl");
+    o.bridge.noise.localisation_agent_sees_belief = sees;
+    o.agent = "cmd:python3 " + kMisbehaving + " log " + log + " " + std::to_string(version);
+    bridge::runEvaluation(kinematic, episodes_, o, path("run_believed" + std::to_string(n++)));
+    int with_belief = 0, steps = 0;
+    for (const Json& m : parseJsonLines(readFileText(log), log)) {
+      if (!m.contains("last")) continue;
+      ++steps;
+      const Json& last = m["last"];
+      EXPECT_EQ(last.contains("believed"), sent) << version << " " << sees << " " << m.dump();
+      if (!last.contains("believed")) continue;
+      ++with_belief;
+      ASSERT_EQ(last["believed"].size(), 4u);
+      // A localisation error of sigma 0.2 m per axis: near the true pose, never equal to it.
+      const double dx = last["believed"][0].get<double>() - last["pose"][0].get<double>();
+      const double dy = last["believed"][1].get<double>() - last["pose"][1].get<double>();
+      EXPECT_GT(std::hypot(dx, dy), 0.0);
+      EXPECT_LE(std::hypot(dx, dy), 3.0 * 0.2 * std::sqrt(2.0) + 1e-9);
+    }
+    EXPECT_GT(steps, 0);
+    EXPECT_EQ(with_belief > 0, sent);
   }
 }
 

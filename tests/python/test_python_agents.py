@@ -1,7 +1,8 @@
 """Python agents in run_eval (docs/python.md, "Python agents"): a Python oracle gives the built-in
 oracle's records in teleport and physics mode, with 1 and 2 threads; an exception in the agent
-is that episode's error and the run goes on; KeyboardInterrupt stops the run; the run folder is
-a normal one (navbridge report reads it).
+is that episode's error and the run goes on; KeyboardInterrupt stops the run; obs["last"] has the
+believed pose only when the noise profile says so; the run folder is a normal one (navbridge
+report reads it).
 
     PYTHONPATH=build/python NAVBRIDGE_BINARY_DIR=build python3 tests/python/test_python_agents.py
 """
@@ -166,14 +167,41 @@ def main():
         summary = navbridge.run_eval(worlds, episodes, agent=agent, out=run, resume=True)
         assert summary["episodes"] == len(episodes), summary["episodes"]
 
+        # The believed pose in obs["last"]: only when the noise profile lets the agent see it.
+        kin = navbridge.Worlds(world, mode="kinematic", robot=ROBOT)
+        kgraphs = {sc: kin.graph(sc) for sc in kin.scans()}
+        for sees in (True, False):
+            profile = os.path.join(tmp, "belief_%s.yaml" % sees)
+            with open(profile, "w") as f:
+                f.write("name: belief\nlocalisation:\n  position_sigma_m: 0.2\n"
+                        "  yaw_sigma_deg: 5\n  agent_sees_belief: %s\n"
+                        % ("true" if sees else "false"))
+            lasts = []
+
+            class Watching(PyOracle):
+                def act(self, obs):
+                    if obs["last"] is not None:
+                        lasts.append(obs["last"])
+                    return PyOracle.act(self, obs)
+
+            navbridge.run_eval(kin, episodes[:2], agent=Watching(kgraphs),
+                               out=os.path.join(tmp, "belief_%s" % sees), noise=profile,
+                               threads=1, allow_errors=True)
+            assert lasts
+            for last in lasts:
+                if not sees:
+                    assert last["believed"] is None, last
+                    continue
+                b, p = last["believed"], last["pose"]
+                assert len(b) == 4 and b != p, last
+                assert ((b[0] - p[0]) ** 2 + (b[1] - p[1]) ** 2) ** 0.5 <= 3 * 0.2 * 2 ** 0.5 + 1e-9
+
         # The run folder is a normal one: navbridge report reads it.
-        if os.path.exists(NB):
-            r = subprocess.run([NB, "report", "--quiet", os.path.join(tmp, "flaky")],
-                               capture_output=True, text=True)
-            assert r.returncode == 0, r.stderr
-            assert os.path.exists(os.path.join(tmp, "flaky", "report", "index.html"))
-        else:
-            print("note: %s not built, report not checked" % NB)
+        r = subprocess.run([NB, "report", "--quiet", os.path.join(tmp, "flaky")],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        html = open(os.path.join(tmp, "flaky", "report", "index.html"), encoding="utf-8").read()
+        assert "python:main.&lt;locals&gt;.flaky" in html or "python:main.<locals>.flaky" in html
     finally:
         shutil.rmtree(tmp)
     print("OK")

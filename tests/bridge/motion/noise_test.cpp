@@ -120,6 +120,31 @@ TEST(Noise, ProfileValuesHaveUpperBounds) {
   EXPECT_EQ(profileError("start:\n  radius_m: 10\n  yaw_sigma_deg: 180\n"), "");
 }
 
+TEST(Noise, TheAgentSeesTheBeliefOnlyWhenTheProfileSaysSo) {
+  EXPECT_FALSE(NoiseConfig{}.localisation_agent_sees_belief);
+  EXPECT_FALSE(locobotNoise().localisation_agent_sees_belief);
+  const std::string path = std::filesystem::temp_directory_path() / "navbridge_noise_belief.yaml";
+  for (const bool sees : {true, false}) {
+    {
+      std::ofstream out(path);
+      out << "localisation:\n  position_sigma_m: 0.1\n  agent_sees_belief: "
+          << (sees ? "true" : "false") << "\n";
+    }
+    const NoiseConfig c = loadNoiseConfig(path);
+    EXPECT_EQ(c.localisation_agent_sees_belief, sees);
+    EXPECT_EQ(c.localisation, 1.0);
+    // The section turns localisation noise on, as every section does its model.
+    EXPECT_FALSE(c.off());
+  }
+  std::remove(path.c_str());
+  EXPECT_THAT(profileError("localisation:\n  agent_sees_belief: 3\n"),
+              HasSubstr("navbridge_noise_test.yaml: localisation.agent_sees_belief: expected true "
+                        "or false"));
+  EXPECT_THAT(profileError("localisation:\n  agent_sees: true\n"),
+              HasSubstr("localisation.agent_sees: unknown key (accepted: multiplier, "
+                        "position_sigma_m, yaw_sigma_deg, agent_sees_belief)"));
+}
+
 TEST(Noise, SweepsParseStrictly) {
   const NoiseSweep s = parseNoiseSweep("actuation=2,0.5,1");
   EXPECT_EQ(s.model, "actuation");
