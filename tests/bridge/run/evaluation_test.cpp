@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 
@@ -24,6 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace fx = navbridge::testing;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 
@@ -249,6 +251,64 @@ TEST_F(Evaluation, EpisodesWhoseAgentFailsAreFailuresMeasuredFromTheStart) {
   EXPECT_EQ(evalSummaryJson(summarizeRun(path("crash/episodes.jsonl")),
                             teleport(agent + " crash " + crash)),
             readFileText(path("crash/summary.json")));
+}
+
+// Stops at the episode `stop_at` (RunInterrupted from act), else stops at once.
+class StoppingAgent : public agent::Agent {
+ public:
+  StoppingAgent(std::string episode, std::string stop_at)
+      : episode_(std::move(episode)), stop_at_(std::move(stop_at)) {}
+  std::string name() const override { return "stopping"; }
+  void reset(const agent::EpisodeStart&) override {}
+  agent::Action act(const agent::Observation&) override {
+    if (episode_ == stop_at_) throw RunInterrupted("stop here");
+    return agent::Action::Stop();
+  }
+
+ private:
+  std::string episode_, stop_at_;
+};
+
+TEST_F(Evaluation, AgentsMadeByTheCallerAreRecordedUnderTheRunsAgentName) {
+  EvalOptions o = teleport("python:Mine");
+  o.max_episodes = 3;
+  o.make_agent = [](const Episode& e, const agent::GraphView&) {
+    return std::make_unique<StoppingAgent>(e.instr_id, "");
+  };
+  const EvalSummary s = run(o, "made");
+  EXPECT_EQ(s.episodes, 3);
+  const std::string text = records("made");
+  EXPECT_THAT(text, HasSubstr("\"agent\":\"stopping\""));
+  EXPECT_THAT(readFileText(path("made") + "/run.json"), HasSubstr("python:Mine"));
+}
+
+TEST_F(Evaluation, AStoppedRunKeepsItsRecordsWritesNoSummaryAndResumes) {
+  ASSERT_GE(episodes_.size(), 3u);
+  EvalOptions o = teleport("python:Mine");
+  o.max_episodes = 3;
+  const std::string stop_at = episodes_[1].instr_id;
+  o.make_agent = [&stop_at](const Episode& e, const agent::GraphView&) {
+    return std::make_unique<StoppingAgent>(e.instr_id, stop_at);
+  };
+  EXPECT_THROW(run(o, "stopped"), RunInterrupted);
+  EXPECT_FALSE(fs::exists(path("stopped") + "/summary.json"));
+  EXPECT_THAT(records("stopped"), HasSubstr(episodes_[0].instr_id));
+  EXPECT_THAT(records("stopped"), Not(HasSubstr(stop_at)));
+
+  // The stop flag: no episode starts.
+  const std::atomic<bool> stop{true};
+  EvalOptions f = teleport("oracle");
+  f.stop = &stop;
+  EXPECT_THROW(run(f, "flagged"), RunInterrupted);
+  EXPECT_EQ(records("flagged"), "");
+
+  // A resume runs the rest.
+  o.resume = true;
+  const std::string none;
+  o.make_agent = [&none](const Episode& e, const agent::GraphView&) {
+    return std::make_unique<StoppingAgent>(e.instr_id, none);
+  };
+  EXPECT_EQ(run(o, "stopped").episodes, 3);
 }
 
 TEST_F(Evaluation, BadInputIsFoundBeforeAnyEpisodeRuns) {
