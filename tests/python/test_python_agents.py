@@ -9,6 +9,7 @@ report reads it).
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -64,6 +65,29 @@ class PyOracle:
             return "stop"
         st[3], st[4] = nxt, here
         return ids.index(nxt)
+
+
+# A run whose agent is slow, to be interrupted by SIGINT: prints "started" at its first call and
+# "interrupted" when run_eval raises KeyboardInterrupt.
+CTRL_C_CHILD = """
+import sys, time
+import navbridge
+world, out = sys.argv[1], sys.argv[2]
+started = []
+def slow(obs):
+    if not started:
+        started.append(1)
+        print("started", flush=True)
+    time.sleep(0.05)
+    return 0 if obs["candidates"] and obs["step"] < 20 else "stop"
+episodes = navbridge.world_episodes(world, "val_seen_r2r")
+try:
+    navbridge.run_eval(navbridge.Worlds(world), episodes * 1, agent=slow, out=out, threads=2,
+                       max_actions=20)
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted")
+"""
 
 
 def comparable(records):
@@ -166,6 +190,16 @@ def main():
         agent.armed = False
         summary = navbridge.run_eval(worlds, episodes, agent=agent, out=run, resume=True)
         assert summary["episodes"] == len(episodes), summary["episodes"]
+
+        # Ctrl-C (SIGINT) while a run with 2 workers is going: run_eval raises KeyboardInterrupt.
+        child = subprocess.Popen(
+            [sys.executable, "-c", CTRL_C_CHILD, world, os.path.join(tmp, "ctrl_c")],
+            stdout=subprocess.PIPE, text=True)
+        assert child.stdout.readline().strip() == "started"
+        child.send_signal(signal.SIGINT)
+        out, _ = child.communicate(timeout=120)
+        assert child.returncode == 0 and out.strip() == "interrupted", (child.returncode, out)
+        assert not os.path.exists(os.path.join(tmp, "ctrl_c", "summary.json"))
 
         # The believed pose in obs["last"]: only when the noise profile lets the agent see it.
         kin = navbridge.Worlds(world, mode="kinematic", robot=ROBOT)
