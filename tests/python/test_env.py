@@ -52,7 +52,7 @@ def follow(env, graph, e, stop_with):
 
 
 def main():
-    world = os.path.join(L.WORLDS, "house_0001")
+    world = os.path.join(L.WORLDS, "house0001")
     episodes = navbridge.world_episodes(world, "val_seen_r2r")[:3]
     tmp = tempfile.mkdtemp(prefix="navbridge_py_env_")
     try:

@@ -102,7 +102,7 @@ def comparable(records):
 
 
 def main():
-    world = os.path.join(L.WORLDS, "house_0001")
+    world = os.path.join(L.WORLDS, "house0001")
     episodes = navbridge.world_episodes(world, "val_seen_r2r")[:4]
     tmp = tempfile.mkdtemp(prefix="navbridge_py_agents_")
     try:
