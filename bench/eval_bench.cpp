@@ -4,8 +4,8 @@
 // rendered (36 views at 224 x 224 and the candidates' views, builtin features, in every
 // observation), whole or its first N episodes (the rendered-run budget, issue 24).
 //
-//   build/bin/bench_eval --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
-//       --benchmark_filter='Oracle|Sized/'
+//   build/bin/bench_eval --benchmark_filter='Oracle|Sized/' --benchmark_repetitions=3
+//       --benchmark_report_aggregates_only=true   (one command line)
 //   LP_NUM_THREADS=0 build/bin/bench_eval --benchmark_filter=Rendered/episodes:300
 //
 // The rendered runs report the CPU time of the whole process (all worker threads), so on a
