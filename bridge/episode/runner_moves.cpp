@@ -337,17 +337,7 @@ void EpisodeRunner::drivePlanPhysics(State& s, std::vector<Eigen::Vector3d> path
       if (st != sim::StepStatus::kOk) break;
     }
   }
-  const auto& events = physics_->contactEvents();
-  s.contacts += static_cast<int>(events.size() - events0);
-  for (std::size_t i = events0; i < events.size(); ++i)
-    s.contact_points.push_back({events[i].time_s, events[i].p_W, events[i].object_id});
-  rec.outcome = drive.outcome;
-  rec.reason = drive.reason;
-  if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
-  if (drive.outcome == ActionOutcome::kFell || drive.outcome == ActionOutcome::kNumericalFailure)
-    s.fell = true;
-  if (drive.outcome == ActionOutcome::kFell) s.fell_outcome = true;
-  s.on_node = false;
+  s.takeDrive(physics_->contactEvents(), events0, drive, rec);
   record(s, true);
 }
 

@@ -323,17 +323,7 @@ void EpisodeRunner::physicsPrimitive(State& s, ActionRecord& rec, double turn_ra
                                                 slipping ? slip : nullptr)
                                 : turnInPlace(*physics_, turn_rad, config_.controller, on_step,
                                               slipping ? slip : nullptr);
-  const auto& events = physics_->contactEvents();
-  s.contacts += static_cast<int>(events.size() - events0);
-  for (std::size_t i = events0; i < events.size(); ++i)
-    s.contact_points.push_back({events[i].time_s, events[i].p_W, events[i].object_id});
-  rec.outcome = drive.outcome;
-  rec.reason = drive.reason;
-  if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
-  if (drive.outcome == ActionOutcome::kFell || drive.outcome == ActionOutcome::kNumericalFailure)
-    s.fell = true;
-  if (drive.outcome == ActionOutcome::kFell) s.fell_outcome = true;
-  s.on_node = false;
+  s.takeDrive(physics_->contactEvents(), events0, drive, rec);
   record(s, true);
 }
 

@@ -51,6 +51,23 @@ struct EpisodeRunner::State {
   double heading_believed_rad = 0.0;
   std::mt19937_64 rng;
   double drift_sign = 1.0;
+
+  // What a physics drive left: the contact events from `events0` on, and the drive's outcome,
+  // reason and blocking object in `rec`; a fall or a numerical failure ends the episode. The
+  // body is off its node afterwards.
+  void takeDrive(const std::vector<sim::ContactEvent>& events, std::size_t events0,
+                 const DriveResult& drive, ActionRecord& rec) {
+    contacts += static_cast<int>(events.size() - events0);
+    for (std::size_t i = events0; i < events.size(); ++i)
+      contact_points.push_back({events[i].time_s, events[i].p_W, events[i].object_id});
+    rec.outcome = drive.outcome;
+    rec.reason = drive.reason;
+    if (drive.blocking_object >= 0) rec.blocking_object = drive.blocking_object;
+    if (drive.outcome == ActionOutcome::kFell || drive.outcome == ActionOutcome::kNumericalFailure)
+      fell = true;
+    if (drive.outcome == ActionOutcome::kFell) fell_outcome = true;
+    on_node = false;
+  }
 };
 
 }  // namespace navbridge::bridge

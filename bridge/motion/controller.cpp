@@ -61,6 +61,33 @@ PathProgress track(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector
   return out;
 }
 
+// After one physics step of a drive: the object of the latest contact event (events from
+// `contact_events` on, advanced past them) into `last_object`; true with `result` set when the
+// step ends the move (out of the world, a non-finite state, stuck before arriving).
+bool stepEndsMove(const sim::PhysicsWorld& world, sim::StepStatus status, bool arrived,
+                  std::size_t& contact_events, int& last_object, DriveResult& result) {
+  const auto& events = world.contactEvents();
+  for (; contact_events < events.size(); ++contact_events)
+    last_object = events[contact_events].object_id;
+  if (status == sim::StepStatus::kOutOfWorld) {
+    result.outcome = ActionOutcome::kFell;
+    result.reason = "fell out of the world";
+    return true;
+  }
+  if (status == sim::StepStatus::kNumericalFailure) {
+    result.outcome = ActionOutcome::kNumericalFailure;
+    result.reason = "non-finite body state";
+    return true;
+  }
+  if (status == sim::StepStatus::kStuck && !arrived) {
+    result.outcome = ActionOutcome::kStuck;
+    result.reason = "no motion despite commands";
+    result.blocking_object = last_object;
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 ControllerConfig loadControllerConfig(const std::string& path) {
@@ -204,25 +231,7 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       odo_h = wrapTwoPi(odo_h + wrapPi(after.pose.heading_rad - before_h) / slip->angular_scale);
     }
     on_step(after);
-    const auto& events = world.contactEvents();
-    for (; contact_events < events.size(); ++contact_events)
-      last_object = events[contact_events].object_id;
-    if (status == sim::StepStatus::kOutOfWorld) {
-      result.outcome = ActionOutcome::kFell;
-      result.reason = "fell out of the world";
-      return result;
-    }
-    if (status == sim::StepStatus::kNumericalFailure) {
-      result.outcome = ActionOutcome::kNumericalFailure;
-      result.reason = "non-finite body state";
-      return result;
-    }
-    if (status == sim::StepStatus::kStuck && !arrived) {
-      result.outcome = ActionOutcome::kStuck;
-      result.reason = "no motion despite commands";
-      result.blocking_object = last_object;
-      return result;
-    }
+    if (stepEndsMove(world, status, arrived, contact_events, last_object, result)) return result;
     const double d_goal =
         ((slip ? odo_p : Eigen::Vector2d(after.pose.p_WB().head<2>())) - goal).norm();
     if (d_goal < best_goal_dist - config.progress_m) {
@@ -319,25 +328,7 @@ DriveResult driveMove(sim::PhysicsWorld& world, double distance_m, double turn_r
     odo_s += (after.pose.p_WB().head<2>() - before_p).dot(fwd) / lin;
     odo_turn += wrapPi(after.pose.heading_rad - before_h) / ang;
     on_step(after);
-    const auto& events = world.contactEvents();
-    for (; contact_events < events.size(); ++contact_events)
-      last_object = events[contact_events].object_id;
-    if (status == sim::StepStatus::kOutOfWorld) {
-      result.outcome = ActionOutcome::kFell;
-      result.reason = "fell out of the world";
-      return result;
-    }
-    if (status == sim::StepStatus::kNumericalFailure) {
-      result.outcome = ActionOutcome::kNumericalFailure;
-      result.reason = "non-finite body state";
-      return result;
-    }
-    if (status == sim::StepStatus::kStuck && !arrived) {
-      result.outcome = ActionOutcome::kStuck;
-      result.reason = "no motion despite commands";
-      result.blocking_object = last_object;
-      return result;
-    }
+    if (stepEndsMove(world, status, arrived, contact_events, last_object, result)) return result;
     const double now_rem = std::abs(turning ? turn_rad - odo_turn : distance_m - odo_s);
     if (now_rem < best_rem - std::min(config.progress_m, 0.5 * kStraightToleranceM + 0.005)) {
       best_rem = now_rem;
