@@ -137,8 +137,7 @@ TEST_F(ConvertCli, MatterportLayoutGivesTheSameFilesAsTheWorldFolder) {
   fs::create_directories(path("conn"));
   fs::create_directories(path("scenes/house0002"));
   std::ofstream(path("conn/scans.txt")) << "house0002\n";
-  fs::copy_file(kWorlds + "/house0002/connectivity.json",
-                path("conn/house0002_connectivity.json"));
+  fs::copy_file(kWorlds + "/house0002/connectivity.json", path("conn/house0002_connectivity.json"));
   fs::copy_file(kWorlds + "/house0002/house.glb", path("scenes/house0002/house0002.glb"));
   const std::string rest = " --quiet --robot " + shellQuote(kRobots + "/fetch.yaml") +
                            " --episodes " +
@@ -157,8 +156,7 @@ TEST_F(ConvertCli, MatterportLayoutGivesTheSameFilesAsTheWorldFolder) {
 }
 
 TEST_F(ConvertCli, ReplacesItsOwnOutputOnlyAndNamesBadOptions) {
-  const std::string base = nb() + " convert --quiet --world " +
-                           shellQuote(kWorlds + "/house0001") +
+  const std::string base = nb() + " convert --quiet --world " + shellQuote(kWorlds + "/house0001") +
                            " --episode-set val_seen_rxr --robot " +
                            shellQuote(kRobots + "/vlnce.yaml") + " --out " + shellQuote(path("o"));
   auto r = runCommand(base);

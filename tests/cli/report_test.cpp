@@ -321,9 +321,8 @@ TEST_F(ReportCli, WorldsComeFromTheOptionWhenTheSummaryNamesNone) {
   EXPECT_THAT(html, HasSubstr("No map: the world of scan house0002 is not known"));
   EXPECT_TRUE(expectImagesArePngs(path("run/report"), html).empty());
 
-  const auto given =
-      runCommand(nb() + " report --quiet --worst 2 --world " + shellQuote(kWorlds + "/house0002") +
-                 " " + shellQuote(path("run")));
+  const auto given = runCommand(nb() + " report --quiet --worst 2 --world " +
+                                shellQuote(kWorlds + "/house0002") + " " + shellQuote(path("run")));
   ASSERT_EQ(given.status, 0) << given.output;
   html = readFileText(path("run/report/index.html"));
   EXPECT_EQ(html.find("No map"), std::string::npos);

@@ -215,8 +215,7 @@ TEST_F(ValidateCli, MatterportLayoutGivesTheSameVerdictsAsTheWorldFolder) {
   fs::create_directories(path("conn"));
   fs::create_directories(path("scenes/house0001"));
   std::ofstream(path("conn/scans.txt")) << "house0001\n";
-  fs::copy_file(kWorlds + "/house0001/connectivity.json",
-                path("conn/house0001_connectivity.json"));
+  fs::copy_file(kWorlds + "/house0001/connectivity.json", path("conn/house0001_connectivity.json"));
   fs::copy_file(kWorlds + "/house0001/house.glb", path("scenes/house0001/house0001.glb"));
   const std::string robot = " --robot " + shellQuote(kRobots + "/fetch.yaml");
   auto r = runCommand(nb() + " validate --connectivity " + shellQuote(path("conn")) + " --scenes " +
