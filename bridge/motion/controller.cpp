@@ -88,6 +88,27 @@ bool stepEndsMove(const sim::PhysicsWorld& world, sim::StepStatus status, bool a
   return false;
 }
 
+// After one physics step of a drive: true with `result` set when the body has been in contact
+// without progress for the blocked time (`how_far`: what is left, for the reason), or when the
+// time budget is spent (reached if it `arrived`, else a timeout).
+bool blockedOrOutOfTime(const sim::BodyState& after, bool arrived, double last_progress_t,
+                        double t_start, double budget_s, const ControllerConfig& config,
+                        int last_object, const std::string& how_far, DriveResult& result) {
+  if (!arrived && after.in_contact && after.time_s - last_progress_t > config.blocked_time_s) {
+    result.outcome = ActionOutcome::kBlocked;
+    result.reason =
+        fmt::format("in contact without progress for {:.1f} s, {}", config.blocked_time_s, how_far);
+    result.blocking_object = last_object;
+    return true;
+  }
+  if (after.time_s - t_start > budget_s) {
+    result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
+    if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", budget_s);
+    return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 ControllerConfig loadControllerConfig(const std::string& path) {
@@ -238,19 +259,9 @@ DriveResult drivePath(sim::PhysicsWorld& world, const std::vector<Eigen::Vector3
       best_goal_dist = d_goal;
       last_progress_t = after.time_s;
     }
-    if (!arrived && after.in_contact && after.time_s - last_progress_t > config.blocked_time_s) {
-      result.outcome = ActionOutcome::kBlocked;
-      result.reason =
-          fmt::format("in contact without progress for {:.1f} s, {:.2f} m from the goal",
-                      config.blocked_time_s, d_goal);
-      result.blocking_object = last_object;
+    if (blockedOrOutOfTime(after, arrived, last_progress_t, t_start, budget_s, config, last_object,
+                           fmt::format("{:.2f} m from the goal", d_goal), result))
       return result;
-    }
-    if (after.time_s - t_start > budget_s) {
-      result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
-      if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", budget_s);
-      return result;
-    }
   }
 }
 
@@ -334,18 +345,9 @@ DriveResult driveMove(sim::PhysicsWorld& world, double distance_m, double turn_r
       best_rem = now_rem;
       last_progress_t = after.time_s;
     }
-    if (!arrived && after.in_contact && after.time_s - last_progress_t > config.blocked_time_s) {
-      result.outcome = ActionOutcome::kBlocked;
-      result.reason = fmt::format("in contact without progress for {:.1f} s, {:.2f} m short",
-                                  config.blocked_time_s, now_rem);
-      result.blocking_object = last_object;
+    if (blockedOrOutOfTime(after, arrived, last_progress_t, t_start, budget_s, config, last_object,
+                           fmt::format("{:.2f} m short", now_rem), result))
       return result;
-    }
-    if (after.time_s - t_start > budget_s) {
-      result.outcome = arrived ? ActionOutcome::kReached : ActionOutcome::kTimeout;
-      if (!arrived) result.reason = fmt::format("{:.0f} s budget spent", budget_s);
-      return result;
-    }
   }
 }
 
