@@ -29,6 +29,10 @@ using ::testing::HasSubstr;
 
 const std::string kWorlds = navbridge::testing::sourceDir() + "/worlds/";
 const std::string kRobots = navbridge::testing::sourceDir() + "/configs/robots/";
+// Only the iteration budget ends a query (see the file): a sanitizer build on a loaded machine
+// passes the default 5 s guard on this house's hardest hops.
+const std::string kPlanner =
+    navbridge::testing::sourceDir() + "/tests/common/planner_iterations_only.yaml";
 
 // house0002 (two storeys with stairs): the fetch body meets steps, detours and a start beside
 // a bed.
@@ -37,6 +41,7 @@ ConvertRequest houseRequest(const std::string& robot) {
   r.worlds = {kWorlds + "house0002"};
   r.episode_sets = {"val_seen_r2r", "val_seen_rxr"};
   r.robot = kRobots + robot + ".yaml";
+  r.planner = kPlanner;
   r.quiet = true;
   r.threads = 2;
   return r;
@@ -48,6 +53,7 @@ ValidateRequest validateRequestOf(const ConvertRequest& c) {
   v.robots = {c.robot};
   v.episode_sets = c.episode_sets;
   v.episodes = c.episodes;
+  v.planner = c.planner;
   v.quiet = true;
   v.threads = 1;
   return v;
