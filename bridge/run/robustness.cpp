@@ -8,14 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <random>
 #include <set>
 #include <tuple>
 
 #include "bridge/episode/record.h"
+#include "bridge/run/bootstrap.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
-#include "sim/core/rng.h"
 
 namespace navbridge::bridge {
 
@@ -109,14 +108,9 @@ RobustnessRow aggregateLevel(const std::vector<std::string>& run_dirs, int resam
                                         : std::numeric_limits<double>::quiet_NaN());
     }
   }
-  const std::size_t n = per_episode.size();
-  std::mt19937_64 rng(bootstrap_seed);
-  // One set of resampled episode indices, shared by every metric.
-  std::vector<std::vector<std::size_t>> samples(static_cast<std::size_t>(std::max(0, resamples)));
-  for (auto& s : samples) {
-    s.resize(n);
-    for (auto& i : s) i = random::uniformIndex(rng, n);
-  }
+  // One set of resampled episodes, shared by every metric.
+  const std::vector<std::vector<std::size_t>> samples =
+      bootstrapDraws(per_episode.size(), resamples, bootstrap_seed);
   auto meanOf = [](const std::vector<double>& v, const std::vector<std::size_t>* idx) {
     double sum = 0.0;
     int count = 0;
@@ -134,23 +128,11 @@ RobustnessRow aggregateLevel(const std::vector<std::string>& run_dirs, int resam
     MetricEstimate e;
     e.mean = meanOf(values[m], nullptr);
     std::vector<double> boots;
-    for (const auto& s : samples) {
-      const double b = meanOf(values[m], &s);
-      if (std::isfinite(b)) boots.push_back(b);
-    }
-    if (boots.empty()) {
-      e.lo = e.hi = e.mean;
-    } else {
-      std::sort(boots.begin(), boots.end());
-      auto q = [&](double p) {
-        const double pos = p * static_cast<double>(boots.size() - 1);
-        const std::size_t i = static_cast<std::size_t>(std::floor(pos));
-        const std::size_t j = std::min(i + 1, boots.size() - 1);
-        return boots[i] + (boots[j] - boots[i]) * (pos - static_cast<double>(i));
-      };
-      e.lo = q(0.025);
-      e.hi = q(0.975);
-    }
+    boots.reserve(samples.size());
+    for (const auto& s : samples) boots.push_back(meanOf(values[m], &s));
+    const BootstrapInterval ci = percentileInterval95(std::move(boots), e.mean);
+    e.lo = ci.lo;
+    e.hi = ci.hi;
     row.metrics[metrics[m]] = e;
   }
   return row;
