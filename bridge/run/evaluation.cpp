@@ -344,6 +344,20 @@ EvalSummary mergeRuns(const std::vector<std::string>& run_dirs, const std::strin
     c.localisation = n.value("localisation", 0.0);
     c.start = n.value("start", 0.0);
   }
+  // The rules the rates were counted with are the runs' own, not the defaults.
+  if (first.contains("episode_rates") && first["episode_rates"].is_object()) {
+    const Json& r = first["episode_rates"];
+    if (r.contains("fall_rule"))
+      options.bridge.controller.fall_drop_m = r["fall_rule"].value("drop_m", 0.5);
+    if (r.contains("stuck_rule")) {
+      StuckConfig& st = options.bridge.stuck;
+      const Json& rule = r["stuck_rule"];
+      st.window_actions = rule.value("window_actions", st.window_actions);
+      st.distance_m = rule.value("distance_m", st.distance_m);
+      st.angle_rad = rule.value("angle_deg", st.angle_rad * 180.0 / 3.141592653589793) *
+                     3.141592653589793 / 180.0;
+    }
+  }
   writeSummary(out_dir, summary, options);
   return summary;
 }

@@ -19,13 +19,11 @@ namespace fs = std::filesystem;
 // "SR 0 with NE < 3 m": the success distance d_th of docs/metrics.md.
 constexpr double kFlagDistanceM = 3.0;
 
-namespace {
-
-// Distances are averaged where finite (docs/metrics.md, "Summary means"); every other metric
-// (rates, scores, counts) over every episode, a non-finite value counting 0.
-bool isDistance(const std::string& metric) {
+bool averagedWhereFinite(const std::string& metric) {
   return metric == "trajectory_length" || metric == "navigation_error" || metric == "oracle_error";
 }
+
+namespace {
 
 // Adds one record's metrics to the sums of its family.
 void addMetrics(const std::vector<std::pair<std::string, double>>& values,
@@ -34,7 +32,7 @@ void addMetrics(const std::vector<std::pair<std::string, double>>& values,
     if (std::isfinite(v)) {
       sum[k] += v;
       ++count[k];
-    } else if (!isDistance(k)) {
+    } else if (!averagedWhereFinite(k)) {
       sum[k] += 0.0;
       ++count[k];
     } else {
@@ -184,6 +182,7 @@ std::string evalSummaryJson(const EvalSummary& s, const EvalOptions& options) {
                         {"fell", s.fell},
                         {"stuck", s.stuck},
                         {"collided", s.collided},
+                        {"fall_rule", {{"drop_m", options.bridge.controller.fall_drop_m}}},
                         {"stuck_rule",
                          {{"window_actions", st.window_actions},
                           {"distance_m", st.distance_m},

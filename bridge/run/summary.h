@@ -74,6 +74,11 @@ struct EvalSummary {
   std::map<std::string, ScanSummary> by_split;
 };
 
+/// Whether summaries average `metric` over the episodes where it is finite (the distances:
+/// navigation_error, oracle_error, trajectory_length) rather than over every episode, a
+/// non-finite value counting 0 (every rate, score and count); docs/metrics.md, "Summary means".
+bool averagedWhereFinite(const std::string& metric);
+
 /// The summary of `lines` (readRecordLines of the run's episodes.jsonl, named `episodes_jsonl`
 /// in messages), summed in instruction-id order so that it does not depend on line order.
 EvalSummary summarizeLines(const std::map<std::string, std::string>& lines,

@@ -111,6 +111,31 @@ TEST_F(Evaluation, ThreadsAndShardsDoNotChangeTheRecords) {
   EXPECT_EQ(records("overlap"), records("one"));
 }
 
+TEST_F(Evaluation, AMergedSummaryKeepsTheRulesItsRatesWereCountedWith) {
+  EvalOptions whole = teleport("random", 3);
+  whole.bridge.stuck.window_actions = 4;
+  whole.bridge.stuck.distance_m = 0.3;
+  whole.bridge.controller.fall_drop_m = 0.25;
+  run(whole, "one");
+  EvalOptions a = whole;
+  a.shard = {0, 2};
+  run(a, "a");
+  EvalOptions b = whole;
+  b.shard = {1, 2};
+  run(b, "b");
+  mergeRuns({path("a"), path("b")}, path("merged"));
+  const auto rates = [&](const std::string& name) {
+    return parseJson(readFileText(path(name + "/summary.json")), name)["episode_rates"];
+  };
+  const Json merged = rates("merged");
+  const Json one = rates("one");
+  EXPECT_EQ(merged["fall_rule"], one["fall_rule"]);
+  EXPECT_EQ(merged["fall_rule"]["drop_m"], 0.25);
+  EXPECT_EQ(merged["stuck_rule"]["window_actions"], 4);
+  EXPECT_EQ(merged["stuck_rule"]["distance_m"], 0.3);
+  EXPECT_NEAR(merged["stuck_rule"]["angle_deg"].get<double>(), 15.0, 1e-9);
+}
+
 TEST_F(Evaluation, AResumedRunEqualsAnUninterruptedOne) {
   run(teleport("random", 8), "full");
   EvalOptions part = teleport("random", 8);

@@ -222,5 +222,32 @@ TEST(Summary, ErroredEpisodesAreFailuresListedWithTheirFirstLineAndFailTheExitSt
   EXPECT_EQ(j["errored"]["first"][0]["error"], "agent 01_0 exited with status 3");
 }
 
+TEST(Summary, EpisodeRatesAreSharesOfEveryEpisodeWithTheRulesTheyCount) {
+  std::map<std::string, std::string> lines;
+  EpisodeRecord fell = record("1_0", 0.0, 4.0);
+  fell.fell = true;
+  fell.contacts = 2;
+  EpisodeRecord stuck = record("2_0", 1.0, 0.5);
+  stuck.stuck = true;
+  EpisodeRecord errored = record("3_0", 0.0, 4.0);  // in the denominator, neither fell nor stuck
+  errored.end = EpisodeEnd::kError;
+  errored.error = "agent exited";
+  EpisodeRecord plain = record("4_0", 1.0, 0.5);
+  for (const EpisodeRecord* r : {&fell, &stuck, &errored, &plain})
+    lines[r->instr_id] = recordToJson(*r);
+  EvalOptions options;
+  options.bridge.controller.fall_drop_m = 0.75;
+  options.bridge.stuck.window_actions = 6;
+  const Json j = parseJson(evalSummaryJson(summarizeLines(lines, "e.jsonl"), options),
+                           "summary")["episode_rates"];
+  EXPECT_EQ(j["fall_rate"], 0.25);
+  EXPECT_EQ(j["stuck_rate"], 0.25);
+  EXPECT_EQ(j["collision_rate"], 0.25);
+  EXPECT_EQ(j["fell"], 1);
+  EXPECT_EQ(j["fall_rule"]["drop_m"], 0.75);
+  EXPECT_EQ(j["stuck_rule"]["window_actions"], 6);
+  EXPECT_EQ(j["stuck_rule"]["distance_m"], options.bridge.stuck.distance_m);
+}
+
 }  // namespace
 }  // namespace navbridge::bridge
