@@ -51,7 +51,7 @@ navbridge_library(navbridge_authoring
 # Many episodes: evaluation, shards, validation, conversion to VLN-CE episodes, robustness sweeps,
 # agents by name.
 navbridge_library(navbridge_run
-  SOURCES run/agent_factory.cpp run/bootstrap.cpp run/eval_setup.cpp
+  SOURCES run/agent_factory.cpp run/bootstrap.cpp run/comparison.cpp run/eval_setup.cpp
           run/evaluation.cpp run/robustness.cpp
           run/robustness_sweep.cpp run/run_folder.cpp run/run_inputs.cpp run/shard.cpp
           run/submission.cpp run/summary.cpp run/validate_run.cpp run/validation.cpp
