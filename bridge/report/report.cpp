@@ -15,6 +15,7 @@
 
 #include "bridge/report/map.h"
 #include "bridge/report/robustness_report.h"
+#include "bridge/run/comparison.h"
 #include "bridge/run/run_inputs.h"
 #include "bridge/run/validation.h"
 #include "bridge/world/world.h"
@@ -67,6 +68,7 @@ tr.bad td { background: #fde8e8; }
 img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 .muted { color: #777; } .episode { margin-bottom: 2em; }
 tr.base td { background: #eef4fb; font-weight: 600; }
+tr.rate td { background: #f7f7fb; }
 h1, code { overflow-wrap: anywhere; }
 table.levels td { white-space: nowrap; } table.levels td.l { white-space: normal; }
 figure { display: inline-block; margin: 0.3em 1em 1em 0; vertical-align: top; max-width: 100%; }
@@ -236,10 +238,58 @@ void groupTable(std::string& h, const Json& s, const char* key, const char* titl
   h += "</table>\n";
 }
 
+// summary.json's episode_rates, as the tables name them.
+constexpr std::pair<const char*, const char*> kEpisodeRates[] = {
+    {"fall rate", "fall_rate"}, {"stuck rate", "stuck_rate"}, {"collision rate", "collision_rate"}};
+
+// What the fall, stuck and collision rates of summary.json `s` count, in its own terms: its
+// fall and stuck rules, its counts, and the errored episodes in the denominator.
+std::string episodeRatesNote(const Json& s) {
+  if (!s.contains("episode_rates") || !s["episode_rates"].is_object()) {
+    return "Fall, stuck and collision rates: not recorded (this run's summary.json has no "
+           "episode_rates: a run of an older navbridge).";
+  }
+  const Json& r = s["episode_rates"];
+  const int episodes = s.value("episodes", 0);
+  const auto count = [&](const char* key) {
+    return r.contains(key) && r[key].is_number_integer() ? std::to_string(r[key].get<int>())
+                                                         : std::string("?");
+  };
+  std::string t = fmt::format(
+      "Fall, stuck and collision rates are shares of all {} episodes ({} fell, {} stuck, {} "
+      "collided); the denominator includes the errored episodes ({}), each counted by what its "
+      "record holds from before its error. ",
+      episodes, count("fell"), count("stuck"), count("collided"),
+      summaryCount(s, "errored", "count"));
+  const Json drop = field(r, "fall_rule", "drop_m");
+  t += drop.is_number() ? fmt::format(
+                              "Fell: an action ended with outcome fell, the body more than {:g} m "
+                              "(fall_drop_m) below the floor its move began on while not grounded, "
+                              "or out of the world (only physics mode falls). ",
+                              drop.get<double>())
+                        : std::string(
+                              "Fell: an action ended with outcome fell (the drop that counts as a "
+                              "fall is not recorded in this summary.json; only physics mode "
+                              "falls). ");
+  const Json window = field(r, "stuck_rule", "window_actions");
+  const Json dist = field(r, "stuck_rule", "distance_m");
+  const Json angle = field(r, "stuck_rule", "angle_deg");
+  if (window.is_number() && dist.is_number() && angle.is_number()) {
+    t += fmt::format(
+        "Stuck: over some window of {} consecutive actions the body's true pose at its end was "
+        "less than {:g} m from and less than {:g}° turned from its pose at its start. ",
+        window.get<int>(), dist.get<double>(), angle.get<double>());
+  } else {
+    t += "Stuck: the rule is not recorded in this summary.json. ";
+  }
+  return t + "Collided: at least one contact. (docs/eval.md, \"Fall and stuck\".)";
+}
+
 void evalSection(Context& c) {
   const Json& s = c.summary;
   std::string& h = c.html;
-  h += "<h2>Evaluation</h2>\n<table>";
+  h += c.options.compare.empty() ? "<h2>Evaluation</h2>\n<table>"
+                                 : "<h2>Evaluation of run A</h2>\n<table>";
   for (const char* k : {"episodes", "mode", "agent", "robot", "seed"}) {
     if (s.contains(k))
       h += fmt::format("<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", k,
@@ -247,18 +297,12 @@ void evalSection(Context& c) {
   }
   h += "</table>\n";
   // Summary table: discrete vs continuous.
-  std::vector<std::string> metrics = {"success",
-                                      "oracle_success",
-                                      "spl",
-                                      "ndtw",
-                                      "sdtw",
-                                      "cls",
-                                      "navigation_error",
-                                      "oracle_error",
-                                      "trajectory_length",
-                                      "collisions",
-                                      "steps",
-                                      "spl_ref_length"};
+  std::vector<std::string> metrics = {"success",      "oracle_success",
+                                      "spl",          "collisions",
+                                      "ndtw",         "sdtw",
+                                      "cls",          "navigation_error",
+                                      "oracle_error", "trajectory_length",
+                                      "steps",        "spl_ref_length"};
   std::set<std::string> seen(metrics.begin(), metrics.end());
   for (const char* g : {"discrete", "continuous"}) {
     if (!s.contains(g)) continue;
@@ -285,11 +329,20 @@ void evalSection(Context& c) {
     if (!d && !k) continue;
     h += "<tr><td class=\"l\">" + htmlEscape(m) + "</td><td>" + (d ? mean("discrete", m) : "-") +
          "</td><td>" + (k ? mean("continuous", m) : "-") + "</td></tr>\n";
+    // VLN-PE's rates beside SR and SPL: properties of the body's motion, so continuous only.
+    if (m == "spl") {
+      for (const auto& [name, key] : kEpisodeRates) {
+        const Json v = field(s, "episode_rates", key);
+        h += "<tr class=\"rate\"><td class=\"l\">" + std::string(name) + "</td><td>-</td><td>" +
+             (v.is_number() ? fmtNumber(v) : std::string("not recorded")) + "</td></tr>\n";
+      }
+    }
   }
   h += "</table>\n";
   h += "<p class=\"muted\">Rates and scores are means over every episode, an errored or "
        "unreachable one counting 0; distances (NE, OE, TL) over the episodes where they are "
        "finite, (n/N) when some are not (docs/metrics.md).</p>\n";
+  h += "<p class=\"muted\">" + htmlEscape(episodeRatesNote(s)) + "</p>\n";
   std::vector<std::string> notes;
   if (const int e = summaryCount(s, "errored", "count"); e > 0)
     notes.push_back(fmt::format("{} of {} episodes errored (scored as failures)", e, episodes));
@@ -944,6 +997,71 @@ void validateSection(Context& c) {
   }
 }
 
+// A difference with its sign; 0 without one.
+std::string signedNumber(double v) {
+  const std::string t = fmt::format("{:+.4f}", v);
+  return t == "+0.0000" || t == "-0.0000" ? "0.0000" : t;
+}
+
+// The comparison of the reported run (A) with another (B): one table of the metrics, B − A and
+// its interval, and what was compared.
+void comparisonSection(Context& c, const RunComparison& cmp) {
+  std::string& h = c.html;
+  const std::string a = comparedModeName(cmp.a.mode);
+  const std::string b = comparedModeName(cmp.b.mode);
+  h += "<h2 id=\"comparison\">Comparison: " + htmlEscape(a) + " vs " + htmlEscape(b) + "</h2>\n";
+  h += "<table><tr><th class=\"l\">run</th><th class=\"l\">mode</th><th>episodes</th>"
+       "<th>errored</th><th class=\"l\">folder</th></tr>\n";
+  for (const auto& [name, run] : {std::pair{"A", &cmp.a}, std::pair{"B", &cmp.b}}) {
+    h += fmt::format(
+        "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td>"
+        "<td class=\"l id\">{}</td></tr>\n",
+        name, htmlEscape(comparedModeName(run->mode)), run->episodes, run->errored,
+        htmlEscape(fs::absolute(run->dir).lexically_normal().string()));
+  }
+  h += "</table>\n";
+  h += "<table class=\"compare\"><tr><th class=\"l\">metric</th><th>A: " + htmlEscape(a) +
+       "</th><th>B: " + htmlEscape(b) + "</th><th>B − A</th><th>95 % interval of B − A</th></tr>\n";
+  const auto value = [&](double v, int n) {
+    if (!std::isfinite(v)) return std::string("not recorded");
+    std::string t = fmt::format("{:.4f}", v);
+    if (n < cmp.a.episodes) t += fmt::format(" ({}/{})", n, cmp.a.episodes);
+    return t;
+  };
+  for (const ComparisonRow& r : cmp.rows) {
+    h += "<tr><td class=\"l\">" + htmlEscape(r.name) + "</td>";
+    if (!r.recorded) {
+      h += "<td>" + value(r.a, cmp.a.episodes) + "</td><td>" + value(r.b, cmp.b.episodes) +
+           "</td><td>-</td><td>-</td></tr>\n";
+      continue;
+    }
+    // An interval that holds 0 is drawn plain, one that does not in bold.
+    const bool clear = r.lo > 0.0 || r.hi < 0.0;
+    const std::string diff = signedNumber(r.diff);
+    h += "<td>" + value(r.a, r.a_episodes) + "</td><td>" + value(r.b, r.b_episodes) + "</td><td>" +
+         (clear ? "<strong>" + diff + "</strong>" : diff) + "</td><td>" + "[" + signedNumber(r.lo) +
+         ", " + signedNumber(r.hi) + "]</td></tr>\n";
+  }
+  h += "</table>\n";
+  std::string differing;
+  for (const auto& d : cmp.differing) differing += (differing.empty() ? "" : ", ") + d;
+  h += fmt::format(
+      "<p class=\"muted\">Means from each run's summary.json (the continuous family; the "
+      "rates from episode_rates): rates and scores over all {} episodes, an errored one counting "
+      "as a failure (A {} errored, B {}); "
+      "NE and TL over the episodes where finite, (n/N) when some are not. B − A with a 95 % "
+      "percentile bootstrap interval over the {} paths (the episodes of one path, an R2R path's "
+      "instructions, are resampled together), paired: each of {} draws of paths resamples both "
+      "runs (seed {}). Bold: the interval does not hold 0. The runs have the same episodes and "
+      "settings{} ({}); written to <code>comparison.json</code> beside this page.</p>\n",
+      cmp.a.episodes, cmp.a.errored, cmp.b.errored, cmp.paths, cmp.resamples, cmp.bootstrap_seed,
+      differing.empty() ? std::string() : " except " + htmlEscape(differing),
+      cmp.settings_from_run_json ? "checked in run.json and summary.json"
+                                 : "checked in summary.json only: a run has no run.json");
+  h += "<p>The sections below are run A's; run B's own report: <code>navbridge report " +
+       htmlEscape(fs::absolute(cmp.b.dir).lexically_normal().string()) + "</code>.</p>\n";
+}
+
 void robustnessSection(Context& c) {
   c.html += robustnessReportHtml(c.run.string(), c.images.string(), "images", "..");
 }
@@ -1001,6 +1119,7 @@ void clearReportImages(const fs::path& out, const fs::path& images) {
   };
   refuseLink(out);
   refuseLink(out / "index.html");
+  refuseLink(out / "comparison.json");
   refuseLink(images);
   if (fs::is_directory(images)) {
     for (const auto& entry : fs::directory_iterator(images)) refuseLink(entry.path());
@@ -1013,6 +1132,13 @@ void clearReportImages(const fs::path& out, const fs::path& images) {
   fs::create_directories(images);
 }
 
+void writeTextFile(const fs::path& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  f << text;
+  f.close();
+  if (!f) throw InputError(path.string(), "", "cannot write the report");
+}
+
 }  // namespace
 
 std::string writeReport(const std::string& run_dir, const ReportOptions& options) {
@@ -1023,7 +1149,24 @@ std::string writeReport(const std::string& run_dir, const ReportOptions& options
   c.images = c.out / "images";
   c.options = options;
   c.summary = readSummary(c.run);
+  // Runs that cannot be compared are refused before anything is written.
+  std::optional<RunComparison> comparison;
+  if (!options.compare.empty()) {
+    if (!isEval(c.run, c.summary)) {
+      throw InputError(run_dir, "",
+                       "--compare needs two eval run folders (summary.json with mode, "
+                       "episodes.jsonl); this is a " +
+                           kind + " run");
+    }
+    comparison = compareRuns(run_dir, options.compare);
+  }
   clearReportImages(c.out, c.images);
+  const fs::path comparison_json = c.out / "comparison.json";
+  if (comparison) {
+    writeTextFile(comparison_json, comparisonJson(*comparison));
+  } else {
+    fs::remove(comparison_json);  // an earlier report's comparison does not linger
+  }
 
   std::vector<std::string> world_dirs;
   std::string robot = options.robot;
@@ -1050,16 +1193,14 @@ std::string writeReport(const std::string& run_dir, const ReportOptions& options
       htmlEscape(c.run.filename().string()) + "</title>\n" + kStyle + "</head>\n<body>\n";
   c.html += "<h1>navbridge report: " + htmlEscape(fs::absolute(c.run).lexically_normal().string()) +
             "</h1>\n<p class=\"muted\">Run kind: " + htmlEscape(kind) + ".</p>\n";
+  if (comparison) comparisonSection(c, *comparison);
   if (isEval(c.run, c.summary)) evalSection(c);
   if (isValidate(c.run, c.summary)) validateSection(c);
   if (isRobustness(c.run)) robustnessSection(c);
   c.html += "</body>\n</html>\n";
-  const std::string index = (c.out / "index.html").string();
-  std::ofstream f(index, std::ios::binary | std::ios::trunc);
-  f << c.html;
-  f.close();
-  if (!f) throw InputError(index, "", "cannot write the report");
-  return index;
+  const fs::path index = c.out / "index.html";
+  writeTextFile(index, c.html);
+  return index.string();
 }
 
 }  // namespace navbridge::bridge

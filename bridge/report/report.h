@@ -18,14 +18,19 @@ struct ReportOptions {
   int worst = 6;                    ///< worst episodes drawn with maps.
   int max_rows = 500;               ///< rows of the all-episodes table.
   bool quiet = false;               ///< no progress bar.
+  /// A second eval run folder (run B) to compare the reported one (run A) with: the table of
+  /// bridge/run/comparison.h at the top of the page, and report/comparison.json. Empty: none.
+  std::string compare;
 };
 
 /// What kind of run a folder holds: "eval", "validate", "robustness" (or several, joined by
 /// '+'); throws InputError naming the folder when it holds none of them.
 std::string runKind(const std::string& run_dir);
 
-/// Writes RUN_DIR/report/index.html and its images; returns the path of index.html. Throws
-/// InputError naming the file for an unreadable or malformed input.
+/// Writes RUN_DIR/report/index.html and its images (and, with `options.compare`,
+/// report/comparison.json); returns the path of index.html. Throws InputError naming the file
+/// for an unreadable or malformed input, and, before writing anything, for runs that cannot be
+/// compared (compareRuns).
 std::string writeReport(const std::string& run_dir, const ReportOptions& options = {});
 
 /// `text` with &, <, >, " and ' escaped for HTML.

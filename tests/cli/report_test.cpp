@@ -2,9 +2,11 @@
 // is well-formed static HTML whose every image exists and is a valid PNG; when chromium is
 // installed, headless Chromium loads the page with every image.
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -369,6 +371,140 @@ TEST_F(ReportCli, RemovesOnlyTheImagesItWroteAndNeverFollowsALink) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("map.png: is a symbolic link"));
   EXPECT_EQ(readFileText(path("pictures/holiday.png")), "mine");
+}
+
+// An oracle eval of the first `episodes` validation episodes of `world` (house0002's first 15:
+// 5 paths of 3 instructions) in `mode`, with the robot file `robot`; `extra` adds options.
+std::string oracleRun(const std::string& out, const std::string& mode,
+                      const std::string& extra = "", const std::string& robot = "fetch.yaml",
+                      const std::string& world = "house0002", int episodes = 15) {
+  const auto r = runCommand(
+      nb() + " eval --quiet --agent oracle --world " + shellQuote(kWorlds + "/" + world) +
+      " --episode-set val_seen_r2r --max-episodes " + std::to_string(episodes) + " --mode " + mode +
+      " --robot " + shellQuote(kRobots + "/" + robot) + " " + extra + " --out " + shellQuote(out));
+  EXPECT_EQ(r.status, 0) << r.output;
+  return out;
+}
+
+// The row of the comparison table named `name`, from its <tr> to its </tr>.
+std::string comparisonRow(const std::string& html, const std::string& name) {
+  const std::size_t table = html.find("<table class=\"compare\">");
+  const std::size_t at = html.find("<tr><td class=\"l\">" + name + "</td>", table);
+  if (table == std::string::npos || at == std::string::npos) return "";
+  return html.substr(at, html.find("</tr>", at) - at);
+}
+
+// A difference as the comparison writes it: signed, 4 decimals, 0 without a sign.
+std::string signedCell(double v) {
+  const std::string t = fmt::format("{:+.4f}", v);
+  return t == "+0.0000" || t == "-0.0000" ? "0.0000" : t;
+}
+
+TEST_F(ReportCli, FlashAgainstPhysicsIsOneTableOfBothSummariesAndTheirDifference) {
+  const std::string a = oracleRun(path("flash"), "teleport");
+  const std::string b = oracleRun(path("physics"), "physics");
+  const Json sa = parseJson(readFileText(a + "/summary.json"), "a");
+  const Json sb = parseJson(readFileText(b + "/summary.json"), "b");
+  // The runs differ: the fetch body misses the goal of one path and touches a bed on another
+  // when driven, never when teleported.
+  ASSERT_GT(sa["continuous"]["success"].get<double>(), sb["continuous"]["success"].get<double>());
+  ASSERT_LT(sa["episode_rates"]["collision_rate"].get<double>(),
+            sb["episode_rates"]["collision_rate"].get<double>());
+
+  const auto r =
+      runCommand(nb() + " report --quiet " + shellQuote(a) + " --compare " + shellQuote(b));
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path report = fs::path(a) / "report";
+  const std::string html = readFileText((report / "index.html").string());
+  expectBalanced(html);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_THAT(html,
+              HasSubstr("<h2 id=\"comparison\">Comparison: teleport (flash) vs physics</h2>"));
+  EXPECT_THAT(html, HasSubstr("<th>A: teleport (flash)</th><th>B: physics</th><th>B − A</th>"
+                              "<th>95 % interval of B − A</th>"));
+  const Json j = parseJson(readFileText((report / "comparison.json").string()), "comparison");
+  // The interval is over paths: the records' path ids (instr_id <path_id>_<k>).
+  std::set<std::string> paths;
+  for (const Json& e : parseJsonLines(readFileText(a + "/episodes.jsonl"), "a"))
+    paths.insert(
+        e["instr_id"].get<std::string>().substr(0, e["instr_id"].get<std::string>().rfind('_')));
+  EXPECT_EQ(j["paths"], paths.size());
+  EXPECT_EQ(j["episodes"], 15);
+  EXPECT_EQ(j["run_a"]["mode"], "teleport");
+  EXPECT_EQ(j["run_b"]["mode"], "physics");
+  EXPECT_EQ(j["differing_settings"], Json::array({"mode"}));
+  const std::vector<std::array<std::string, 3>> rows = {
+      {"SR", "continuous", "success"},
+      {"SPL", "continuous", "spl"},
+      {"NE (m)", "continuous", "navigation_error"},
+      {"TL (m)", "continuous", "trajectory_length"},
+      {"nDTW", "continuous", "ndtw"},
+      {"SDTW", "continuous", "sdtw"},
+      {"OSR", "continuous", "oracle_success"},
+      {"fall rate", "episode_rates", "fall_rate"},
+      {"stuck rate", "episode_rates", "stuck_rate"},
+      {"collision rate", "episode_rates", "collision_rate"},
+      {"collisions / episode", "continuous", "collisions"}};
+  ASSERT_EQ(j["metrics"].size(), rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& [name, family, key] = rows[k];
+    const double va = sa[family][key].get<double>();
+    const double vb = sb[family][key].get<double>();
+    const Json& m = j["metrics"][k];
+    EXPECT_EQ(m["name"], name);
+    EXPECT_EQ(m["a"].get<double>(), va) << name;
+    EXPECT_EQ(m["b"].get<double>(), vb) << name;
+    EXPECT_EQ(m["difference"].get<double>(), vb - va) << name;
+    EXPECT_LE(m["lo"].get<double>(), vb - va) << name;
+    EXPECT_GE(m["hi"].get<double>(), vb - va) << name;
+    const std::string row = comparisonRow(html, name);
+    EXPECT_THAT(row, HasSubstr(fmt::format("<td>{:.4f}</td><td>{:.4f}</td>", va, vb))) << name;
+    EXPECT_THAT(row, HasSubstr(signedCell(vb - va) + "<")) << name;
+    EXPECT_THAT(row, HasSubstr("[" + signedCell(m["lo"].get<double>()) + ", " +
+                               signedCell(m["hi"].get<double>()) + "]"))
+        << name;
+  }
+  // B's own report has its rates beside SR and SPL, with the rules it counted them by.
+  ASSERT_EQ(runCommand(nb() + " report --quiet " + shellQuote(b)).status, 0);
+  const std::string own = readFileText(b + "/report/index.html");
+  EXPECT_THAT(own,
+              HasSubstr(fmt::format("<td class=\"l\">collision rate</td><td>-</td><td>{:.4f}</td>",
+                                    sb["episode_rates"]["collision_rate"].get<double>())));
+  EXPECT_THAT(own, HasSubstr("over some window of 10 consecutive actions"));
+  EXPECT_FALSE(fs::exists(b + "/report/comparison.json"));
+  expectLoadsInChromium(report, html);
+}
+
+TEST_F(ReportCli, RunsThatCannotBeComparedAreRefusedNamingWhatDiffers) {
+  const std::string a = oracleRun(path("flash"), "teleport");
+  const auto compare = [&](const std::string& b) {
+    const auto r =
+        runCommand(nb() + " report --quiet " + shellQuote(a) + " --compare " + shellQuote(b));
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_FALSE(fs::exists(a + "/report/index.html")) << "nothing is written for a refusal";
+    return r.output;
+  };
+  // Other episodes: the first 12 of the 15.
+  EXPECT_THAT(compare(oracleRun(path("fewer"), "physics", "", "fetch.yaml", "house0002", 12)),
+              HasSubstr("/fewer/episodes.jsonl: instr_id 200024_0: missing here, but in " + a +
+                        "/episodes.jsonl (15 episodes there, 12 here)"));
+  // Another body, seed, world.
+  EXPECT_THAT(compare(oracleRun(path("locobot"), "physics", "", "locobot.yaml")),
+              HasSubstr("/locobot/summary.json: robot: \"locobot\" here, \"fetch\" in " + a));
+  EXPECT_THAT(compare(oracleRun(path("seed"), "physics", "--seed 2")),
+              HasSubstr("/seed/summary.json: seed: 2 here, 1 in " + a +
+                        "/summary.json: only the mode (and the controller file) may differ"));
+  EXPECT_THAT(compare(oracleRun(path("world"), "physics", "", "fetch.yaml", "house0001")),
+              HasSubstr("/world/summary.json: worlds:"));
+  // An unfinished run: a resume that has not written its summary yet.
+  const std::string b = oracleRun(path("physics"), "physics");
+  std::string lines = readFileText(b + "/episodes.jsonl");
+  lines.resize(lines.rfind('\n', lines.size() - 2) + 1);
+  std::ofstream(b + "/episodes.jsonl", std::ios::trunc) << lines;
+  EXPECT_THAT(compare(b), HasSubstr("/physics/summary.json: episodes: 15, but " + b +
+                                    "/episodes.jsonl holds 14 records: the run is unfinished"));
+  fs::remove(b + "/summary.json");
+  EXPECT_THAT(compare(b), HasSubstr("/physics/summary.json: missing: the run has not finished"));
 }
 
 }  // namespace

@@ -14,7 +14,9 @@ Command addReport(CLI::App& app) {
     bridge::ReportOptions report;
   };
   auto o = std::make_shared<Options>();
-  app.add_option("RUN_DIR", o->run, "An eval, validate or robustness run folder")->required();
+  app.add_option("RUN_DIR", o->run,
+                 "An eval, validate or robustness run folder (run A with --compare)")
+      ->required();
   app.add_option("--world", o->report.worlds,
                  "World folders for the maps, where summary.json names none (repeatable)");
   app.add_option("--robot", o->report.robot,
@@ -26,8 +28,17 @@ Command addReport(CLI::App& app) {
       ->default_val(500)
       ->check(CLI::Range(0, 10000000));
   app.add_flag("--quiet", o->report.quiet, "No progress bar");
+  app.add_option("--compare", o->report.compare,
+                 "A second eval run of the same episodes, differing only in --mode (and the "
+                 "controller file): a table of both runs' SR, SPL, NE, TL, nDTW, SDTW, OSR, fall, "
+                 "stuck and collision rates with B - A and its 95% interval over paths")
+      ->type_name("RUN_B");
   app.footer(
       "Writes RUN_DIR/report/index.html and report/images/: static, no scripts, no network.\n"
+      "With --compare RUN_B, RUN_DIR is run A (e.g. --mode teleport, VLN-PE's flash\n"
+      "controller) and RUN_B run B (e.g. --mode physics): the comparison heads the page and is\n"
+      "written to RUN_DIR/report/comparison.json. Runs of other episodes, worlds, body, agent,\n"
+      "seed or noise, and unfinished runs, are refused (exit status 2, naming what differs).\n"
       "See docs/reports.md.");
   return [o] {
     const std::string index = bridge::writeReport(o->run, o->report);

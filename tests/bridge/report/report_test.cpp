@@ -94,7 +94,7 @@ TEST_F(Report, AnEvalReportHasItsTablesAndEveryImageBesideIt) {
   // A picture of an earlier report does not linger.
   fs::create_directories(run + "/report/images");
   std::ofstream(run + "/report/images/stale.png") << "old";
-  const std::string index = writeReport(run, {{}, {}, 2, 500, true});
+  const std::string index = writeReport(run, {{}, {}, 2, 500, true, {}});
   EXPECT_EQ(index, run + "/report/index.html");
   const std::string html = readFileText(index);
   EXPECT_THAT(html, HasSubstr("<!DOCTYPE html>"));
@@ -154,7 +154,7 @@ TEST_F(Report, WorstEpisodesAreDistinctFailuresNeverSuccessesAndIdsSortNaturally
     lines += recordToJson(r) + "\n";
   }
   std::ofstream(run + "/episodes.jsonl", std::ios::trunc) << lines;
-  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true, {}}));
   // Two shown: the worst no-plan (NE 8) and the blocked one, not the second no-plan, never the
   // success.
   EXPECT_EQ(idsAfter(html, "<div class=\"episode\"><h3>", " ", ids),
@@ -165,7 +165,7 @@ TEST_F(Report, WorstEpisodesAreDistinctFailuresNeverSuccessesAndIdsSortNaturally
 
 TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
   const std::string run = evalRun("run");
-  const std::string html_one = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  const std::string html_one = readFileText(writeReport(run, {{}, {}, 2, 500, true, {}}));
   EXPECT_THAT(html_one, Not(HasSubstr("Per scan")));  // one scan: the means above say it all
   Json summary = parseJson(readFileText(run + "/summary.json"), "summary.json");
   ASSERT_TRUE(summary.contains("by_scan"));
@@ -173,7 +173,7 @@ TEST_F(Report, ARunOverSeveralScansHasAPerScanTable) {
   other["errored"] = 1;
   summary["by_scan"]["<other>"] = other;
   std::ofstream(run + "/summary.json", std::ios::trunc) << summary.dump(2);
-  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true, {}}));
   EXPECT_THAT(html, HasSubstr("<h3>Per scan</h3>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">house0001</td><td>4</td><td>0</td>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">&lt;other&gt;</td><td>4</td><td>1</td>"));
@@ -188,12 +188,13 @@ TEST_F(Report, ARunOverSeveralSplitsHasAPerSplitTable) {
   ASSERT_EQ(summary["by_split"].size(), 1u);
   EXPECT_EQ(summary["by_split"]["val_seen_r2r"]["episodes"], 4);
   EXPECT_EQ(summary["by_split"]["val_seen_r2r"]["discrete"], summary["discrete"]);
-  EXPECT_THAT(readFileText(writeReport(run, {{}, {}, 2, 500, true})), Not(HasSubstr("Per split")));
+  EXPECT_THAT(readFileText(writeReport(run, {{}, {}, 2, 500, true, {}})),
+              Not(HasSubstr("Per split")));
   Json other = summary["by_split"]["val_seen_r2r"];
   other["episodes"] = 3;
   summary["by_split"]["train_r2r"] = other;
   std::ofstream(run + "/summary.json", std::ios::trunc) << summary.dump(2);
-  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true}));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 2, 500, true, {}}));
   EXPECT_THAT(html, HasSubstr("<h3>Per split</h3>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">train_r2r</td><td>3</td><td>0</td>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"l\">val_seen_r2r</td><td>4</td><td>0</td>"));
@@ -213,7 +214,7 @@ TEST_F(Report, ARobustnessReportEscapesNamesAndDrawsSvgPlots) {
   // Pictures of the older reports (PNG copies of plots/) do not come back.
   fs::create_directories(path("sweep/plots"));
   std::ofstream(path("sweep/plots/success.png"), std::ios::binary) << "\x89PNG\r\n\x1a\n";
-  const std::string html = readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true}));
+  const std::string html = readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true, {}}));
   EXPECT_THAT(html, HasSubstr("<h2>Robustness</h2>"));
   EXPECT_THAT(html, HasSubstr("<h3>physics/&lt;odd&gt; &amp; robot</h3>"));
   EXPECT_THAT(html, HasSubstr(">0.500 ± 0.250</td>"));
@@ -229,11 +230,11 @@ TEST_F(Report, ARobustnessReportEscapesNamesAndDrawsSvgPlots) {
   Json j = parseJson(readFileText(path("sweep/robustness.json")), "robustness.json");
   j.erase("settings");
   std::ofstream(path("sweep/robustness.json")) << j.dump();
-  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true})),
+  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true, {}})),
               HasSubstr("not recorded"));
   // A folder with only a CSV (before robustness.json) says what is missing.
   fs::remove(path("sweep/robustness.json"));
-  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true})),
+  EXPECT_THAT(readFileText(writeReport(path("sweep"), {{}, {}, 6, 500, true, {}})),
               HasSubstr("no robustness.json"));
 }
 
@@ -281,7 +282,7 @@ std::string validateRun(const std::string& dir) {
 
 TEST_F(Report, AValidateReportListsWhatIsNotFreeAndWhereEpisodesFailOnTheFirstScreen) {
   const std::string run = validateRun(path("val"));
-  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 500, true}));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 500, true, {}}));
   // The summary first: non-free edges per verdict and robot, then the failing episodes.
   const auto summary = html.find("<h3>Summary</h3>");
   const auto shares = html.find("Edge verdicts (share of edges)");
@@ -341,10 +342,76 @@ TEST_F(Report, AValidateReportListsWhatIsNotFreeAndWhereEpisodesFailOnTheFirstSc
 
 TEST_F(Report, AValidateReportCapsItsTablesAtMaxRowsAndSaysWhereTheRestIs) {
   const std::string run = validateRun(path("val"));
-  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 1, true}));
+  const std::string html = readFileText(writeReport(run, {{}, {}, 6, 1, true, {}}));
   EXPECT_THAT(html, HasSubstr("The first 1 of 3 (--max-rows); all are in edges.jsonl."));
   EXPECT_THAT(html, HasSubstr("The first 1 of 3 (--max-rows); all are in episodes.jsonl."));
   EXPECT_EQ(html.find("id=\"edge-2\""), std::string::npos);
+}
+
+TEST_F(Report, TheRatesStandBesideSrAndSplWithTheirRulesAndOlderRunsSayNotRecorded) {
+  const std::string run = evalRun("run");
+  const std::string html = readFileText(writeReport(run, {{}, {}, 0, 500, true, {}}));
+  const Json summary = parseJson(readFileText(run + "/summary.json"), "summary.json");
+  for (const auto& [name, key] :
+       {std::pair{"fall rate", "fall_rate"}, std::pair{"stuck rate", "stuck_rate"},
+        std::pair{"collision rate", "collision_rate"}}) {
+    const std::string row =
+        fmt::format("<tr class=\"rate\"><td class=\"l\">{}</td><td>-</td><td>{:.4f}</td></tr>",
+                    name, summary["episode_rates"][key].get<double>());
+    EXPECT_THAT(html, HasSubstr(row));
+    // In the headline table, after SPL and before nDTW.
+    EXPECT_GT(html.find(row), html.find("<td class=\"l\">spl</td>"));
+    EXPECT_LT(html.find(row), html.find("<td class=\"l\">ndtw</td>"));
+  }
+  // The rules from summary.json, and the errored episodes in the denominator.
+  EXPECT_THAT(html, HasSubstr("shares of all 4 episodes"));
+  EXPECT_THAT(html, HasSubstr("the denominator includes the errored episodes (0)"));
+  EXPECT_THAT(html, HasSubstr("more than 0.5 m (fall_drop_m) below the floor"));
+  EXPECT_THAT(html, HasSubstr("over some window of 10 consecutive actions the body&#39;s true "
+                              "pose at its end was less than 0.2 m from and less than 15°"));
+
+  // A run of an older navbridge: no episode_rates in its summary.json.
+  Json old = summary;
+  old.erase("episode_rates");
+  std::ofstream(run + "/summary.json", std::ios::trunc) << old.dump(2);
+  const std::string older = readFileText(writeReport(run, {{}, {}, 0, 500, true, {}}));
+  for (const char* name : {"fall rate", "stuck rate", "collision rate"}) {
+    EXPECT_THAT(older, HasSubstr(fmt::format(
+                           "<td class=\"l\">{}</td><td>-</td><td>not recorded</td>", name)));
+  }
+  EXPECT_THAT(older, HasSubstr("rates: not recorded (this run&#39;s summary.json has no "
+                               "episode_rates"));
+}
+
+TEST_F(Report, AComparisonIsWrittenBesideThePageAndAnEarlierOneDoesNotLinger) {
+  const std::string a = evalRun("a");
+  const std::string b = evalRun("b");
+  ReportOptions options{{}, {}, 0, 500, true, {}};
+  options.compare = b;
+  const std::string html = readFileText(writeReport(a, options));
+  EXPECT_THAT(html, HasSubstr("Comparison: teleport (flash) vs teleport (flash)"));
+  EXPECT_THAT(html, HasSubstr("<h2>Evaluation of run A</h2>"));
+  const Json j = parseJson(readFileText(a + "/report/comparison.json"), "comparison.json");
+  EXPECT_EQ(j["episodes"], 4);
+  EXPECT_EQ(j["differing_settings"], Json::array());
+  // B from an older navbridge: its rates are not recorded, A's still are, and there is no
+  // difference.
+  Json old = parseJson(readFileText(b + "/summary.json"), "summary.json");
+  old.erase("episode_rates");
+  std::ofstream(b + "/summary.json", std::ios::trunc) << old.dump(2);
+  EXPECT_THAT(readFileText(writeReport(a, options)),
+              HasSubstr("<tr><td class=\"l\">fall rate</td><td>0.0000</td><td>not recorded</td>"
+                        "<td>-</td><td>-</td></tr>"));
+  // Without --compare the page is run A's alone, and the earlier comparison is gone.
+  writeReport(a, {{}, {}, 0, 500, true, {}});
+  EXPECT_FALSE(fs::exists(a + "/report/comparison.json"));
+  // A folder that is not an eval run cannot be compared, and nothing is written.
+  fs::create_directories(path("sweep"));
+  std::ofstream(path("sweep/robustness.csv")) << "noise,success\n0,1\n";
+  ReportOptions sweep = options;
+  EXPECT_THAT(fx::inputErrorOf([&] { writeReport(path("sweep"), sweep); }),
+              HasSubstr("--compare needs two eval run folders"));
+  EXPECT_FALSE(fs::exists(path("sweep/report")));
 }
 
 TEST_F(Report, AMalformedSummaryNamesTheFile) {
