@@ -20,25 +20,31 @@ int base64Value(char c) {
 
 std::string base64Encode(const std::uint8_t* data, std::size_t size) {
   std::string out;
-  out.reserve((size + 2) / 3 * 4);
+  appendBase64(data, size, out);
+  return out;
+}
+
+void appendBase64(const std::uint8_t* data, std::size_t size, std::string& out) {
+  const std::size_t at = out.size();
+  out.resize(at + (size + 2) / 3 * 4);
+  char* o = out.data() + at;
   std::size_t i = 0;
   for (; i + 3 <= size; i += 3) {
     const std::uint32_t v =
         (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8) | data[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += kAlphabet[(v >> 6) & 63];
-    out += kAlphabet[v & 63];
+    *o++ = kAlphabet[(v >> 18) & 63];
+    *o++ = kAlphabet[(v >> 12) & 63];
+    *o++ = kAlphabet[(v >> 6) & 63];
+    *o++ = kAlphabet[v & 63];
   }
   if (i < size) {
     std::uint32_t v = std::uint32_t{data[i]} << 16;
     if (i + 1 < size) v |= std::uint32_t{data[i + 1]} << 8;
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < size ? kAlphabet[(v >> 6) & 63] : '=';
-    out += '=';
+    *o++ = kAlphabet[(v >> 18) & 63];
+    *o++ = kAlphabet[(v >> 12) & 63];
+    *o++ = i + 1 < size ? kAlphabet[(v >> 6) & 63] : '=';
+    *o++ = '=';
   }
-  return out;
 }
 
 std::optional<std::vector<std::uint8_t>> base64Decode(std::string_view text) {

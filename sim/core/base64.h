@@ -15,6 +15,9 @@ namespace navbridge {
 
 /// Standard base64 of `size` bytes, padded.
 std::string base64Encode(const std::uint8_t* data, std::size_t size);
+/// The same appended to `out`, in its storage (a reused `out` allocates nothing once large
+/// enough).
+void appendBase64(const std::uint8_t* data, std::size_t size, std::string& out);
 /// The bytes of `text`, or nullopt when it is not padded standard base64.
 std::optional<std::vector<std::uint8_t>> base64Decode(std::string_view text);
 
