@@ -111,6 +111,16 @@ struct ActionFeedback {
   std::optional<FloorPose> believed = std::nullopt;
 };
 
+/// One egocentric view: what the body's camera sees at its true pose (true heading, the
+/// camera's elevation), rendered only for agents that ask for it (an external agent's
+/// "images", docs/agent-protocol.md) in a run that renders. Empty (width 0) otherwise.
+struct EgocentricImage {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;  ///< height x width x 3, row-major, top row first; or empty.
+  std::vector<float> depth_m;     ///< height x width, z-depth in metres (0: no hit); or empty.
+};
+
 /// What the agent sees at each step.
 struct Observation {
   int step = 0;                        ///< actions taken so far in the episode.
@@ -135,6 +145,8 @@ struct Observation {
   /// for every episode with a scene (else null); for oracles and experts only, never for agents
   /// that are evaluated. Valid until the next observation.
   const GeodesicView* geodesic = nullptr;
+  /// The egocentric view at the true camera pose, when asked for (BridgeConfig::image_channels).
+  EgocentricImage image = {};
 };
 
 /// The agent's answer: move to candidates[candidate], or stop (graph space); or a move of the

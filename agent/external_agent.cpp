@@ -52,6 +52,65 @@ void ignoreSigpipe() {
 
 }  // namespace
 
+Action spaceAction(ActionSpace space, const std::string& action,
+                   const std::function<ReplyNumber(const char* field)>& number,
+                   std::string& error) {
+  error.clear();
+  if (action == "stop") return Action::Stop();
+  // A finite number of the reply, or the error naming it.
+  const auto finite = [&](const char* field) {
+    const ReplyNumber n = number(field);
+    if (!n.present) {
+      error = std::string("a ") + action + " without \"" + field + "\"";
+    } else if (!n.value) {
+      error = std::string("a ") + action + " whose \"" + field + "\" is not a number";
+    } else if (!std::isfinite(*n.value)) {
+      error = std::string("a ") + action + " whose \"" + field + "\" is not finite";
+    }
+    return n.value && std::isfinite(*n.value) ? *n.value : 0.0;
+  };
+  switch (space) {
+    case ActionSpace::kLowLevel:
+      if (action == "forward") return Action::Forward();
+      if (action == "turn_left") return Action::TurnLeft();
+      if (action == "turn_right") return Action::TurnRight();
+      error = "\"" + action +
+              "\", not an action of the lowlevel space (expected \"forward\", \"turn_left\", "
+              "\"turn_right\" or \"stop\")";
+      return Action::Stop();
+    case ActionSpace::kWaypoint:
+      if (action == "waypoint") {
+        const double h = finite("heading_rad");
+        if (!error.empty()) return Action::Stop();
+        const double d = finite("distance_m");
+        if (!error.empty()) return Action::Stop();
+        if (d < 0.0) {
+          error = "a waypoint whose \"distance_m\" is negative";
+          return Action::Stop();
+        }
+        return Action::Waypoint(h, d);
+      }
+      error = "\"" + action +
+              "\", not an action of the waypoint space (expected \"waypoint\" or \"stop\")";
+      return Action::Stop();
+    case ActionSpace::kCommand:
+      if (action == "command") {
+        const double t = finite("turn_rad");
+        if (!error.empty()) return Action::Stop();
+        const double d = finite("distance_m");
+        if (!error.empty()) return Action::Stop();
+        return Action::Command(t, d);
+      }
+      error = "\"" + action +
+              "\", not an action of the command space (expected \"command\" or \"stop\")";
+      return Action::Stop();
+    case ActionSpace::kGraph:
+      break;
+  }
+  error = "\"" + action + "\", not an action of the graph space";
+  return Action::Stop();
+}
+
 std::vector<std::string> splitCommandLine(const std::string& text) {
   std::vector<std::string> out;
   std::string word;
@@ -149,6 +208,46 @@ void AgentProcess::handshake() {
       fail("answered the hello with \"features\" that is not true or false: " + brief(reply));
     }
     requests_.features = j["features"].get<bool>();
+  }
+  // Version 4: the action space and images. A space needs version 4 (an older agent that names
+  // one would otherwise be run as a graph agent); images before version 4 stay ignored, as
+  // those versions documented.
+  if (j.contains("action_space")) {
+    if (version < 4) {
+      fail("answered the hello with \"action_space\" in protocol " + std::to_string(version) +
+           ": an action space needs protocol 4");
+    }
+    const Json& a = j["action_space"];
+    const std::string name = a.is_string() ? a.get<std::string>() : std::string();
+    if (name == "graph") {
+      requests_.space = ActionSpace::kGraph;
+    } else if (name == "lowlevel") {
+      requests_.space = ActionSpace::kLowLevel;
+    } else if (name == "waypoint") {
+      requests_.space = ActionSpace::kWaypoint;
+    } else if (name == "command") {
+      requests_.space = ActionSpace::kCommand;
+    } else {
+      fail("answered the hello with \"action_space\": " + brief(a.dump()) +
+           ", expected \"graph\", \"lowlevel\", \"waypoint\" or \"command\"");
+    }
+  }
+  if (version >= 4 && j.contains("images")) {
+    const Json& im = j["images"];
+    bool ok = im.is_array();
+    for (const Json& c : ok ? im : Json::array()) {
+      if (c == "rgb") {
+        requests_.rgb = true;
+      } else if (c == "depth") {
+        requests_.depth = true;
+      } else {
+        ok = false;
+      }
+    }
+    if (!ok) {
+      fail("answered the hello with \"images\": " + brief(im.dump()) +
+           ", expected a list of \"rgb\" and \"depth\"");
+    }
   }
 }
 
@@ -272,6 +371,21 @@ std::string AgentProcess::unaskedOutput() {
   return buffer_;
 }
 
+namespace {
+
+// What a hello asked for, for messages: "action_space lowlevel, images rgb+depth, features".
+std::string requestsText(const AgentRequests& r) {
+  std::string out = std::string("action_space ") + actionSpaceName(r.space);
+  if (r.rgb || r.depth) {
+    out += std::string(", images ") + (r.rgb ? "rgb" : "") + (r.rgb && r.depth ? "+" : "") +
+           (r.depth ? "depth" : "");
+  }
+  if (r.features) out += ", features";
+  return out;
+}
+
+}  // namespace
+
 std::unique_ptr<AgentProcess> AgentProcessPool::acquire() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -282,7 +396,35 @@ std::unique_ptr<AgentProcess> AgentProcessPool::acquire() {
     }
     ++started_;
   }
-  return std::make_unique<AgentProcess>(options_);
+  std::unique_ptr<AgentProcess> p;
+  try {
+    p = std::make_unique<AgentProcess>(options_);
+  } catch (const ExternalAgentError&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!requests_) requests_ = AgentRequests{};
+    throw;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!requests_) {
+    requests_ = p->requests();
+  } else if (!(p->requests() == *requests_)) {
+    throw ExternalAgentError("external agent " + escapeInvalidUtf8(options_.argv[0]) + " (pid " +
+                             std::to_string(p->pid()) + ") answered the hello with " +
+                             requestsText(p->requests()) +
+                             ", but the run's agent was started with " + requestsText(*requests_) +
+                             ": every process of an agent must answer the same hello");
+  }
+  return p;
+}
+
+AgentRequests AgentProcessPool::requests() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (requests_) return *requests_;
+  }
+  release(acquire());
+  std::lock_guard<std::mutex> lock(mutex_);
+  return *requests_;
 }
 
 void AgentProcessPool::release(std::unique_ptr<AgentProcess> process) {
@@ -308,6 +450,8 @@ std::string ExternalAgent::name() const {
   const std::string& program = pool_->options().argv.front();
   return "cmd:" + escapeInvalidUtf8(program.substr(program.find_last_of('/') + 1));
 }
+
+ActionSpace ExternalAgent::actionSpace() const { return pool_->requests().space; }
 
 std::string ExternalAgent::program() const {
   return escapeInvalidUtf8(pool_->options().argv.front());
@@ -344,25 +488,30 @@ void ExternalAgent::reset(const EpisodeStart& start) {
 
 namespace {
 
-// The step message's fields but the features, as one JSON object: byte for byte the message of
-// versions 1 and 2.
+// The step message's fields but the features and images, as one JSON object: byte for byte the
+// message of versions 1 and 2. `graph`: the agent chooses candidates (else, version 4, it gets
+// its believed floor point instead).
 Json stepFields(const Observation& obs, const std::string& episode,
-                const std::vector<std::string>& history, int protocol) {
-  Json cands = Json::array();
-  for (const auto& c : obs.candidates) {
-    cands.push_back({{"viewpoint", c.viewpoint_id},
-                     {"heading", c.rel_heading_rad},
-                     {"elevation", c.rel_elevation_rad},
-                     {"distance", c.distance_m}});
-  }
+                const std::vector<std::string>& history, int protocol, bool graph) {
   Json j = {{"type", "step"},
             {"episode", episode},
             {"step", obs.step},
             {"viewpoint", obs.viewpoint_id},
             {"heading", obs.heading_rad},
-            {"elevation", obs.elevation_rad},
-            {"candidates", std::move(cands)},
-            {"history", history}};
+            {"elevation", obs.elevation_rad}};
+  if (graph) {
+    Json cands = Json::array();
+    for (const auto& c : obs.candidates) {
+      cands.push_back({{"viewpoint", c.viewpoint_id},
+                       {"heading", c.rel_heading_rad},
+                       {"elevation", c.rel_elevation_rad},
+                       {"distance", c.distance_m}});
+    }
+    j["candidates"] = std::move(cands);
+  } else {
+    j["position"] = {obs.x_m, obs.y_m, obs.z_m};
+  }
+  j["history"] = history;
   if (protocol >= 2 && obs.last) {
     const ActionFeedback& f = *obs.last;
     j["last"] = {{"target", f.target},     {"outcome", f.outcome},
@@ -378,52 +527,94 @@ Json stepFields(const Observation& obs, const std::string& episode,
   return j;
 }
 
+// Appends `"name":{"dtype":...,"shape":[...],"data":"<base64>"}` of one image array.
+void appendArray(const char* name, const char* dtype, const std::string& shape, std::string& out) {
+  out += '"';
+  out += name;
+  out += "\":{\"dtype\":\"";
+  out += dtype;
+  out += "\",\"shape\":";
+  out += shape;
+  out += ",\"data\":\"";
+}
+
 }  // namespace
 
 void stepMessage(const Observation& obs, const std::string& episode,
                  const std::vector<std::string>& history, int protocol,
                  const AgentRequests& requests, std::string& out) {
+  const bool graph = protocol < 4 || requests.space == ActionSpace::kGraph;
   const bool features = protocol >= 3 && requests.features;
-  Json j = stepFields(obs, episode, history, protocol);
+  const bool images = protocol >= 4 && (requests.rgb || requests.depth);
+  Json j = stepFields(obs, episode, history, protocol, graph);
   out.clear();
-  if (!features) {
+  if (!features && !images) {
     out = j.dump();
     return;
-  }
-  NAVBRIDGE_CHECK(obs.views.size() == 36, "features asked for without views");
-  const std::size_t size = obs.views.front().feature.size();
-  for (const View& v : obs.views) {
-    NAVBRIDGE_CHECK(v.feature.size() == size, "views of different feature sizes");
   }
   // The base64 texts are written straight into `out` rather than handed to the JSON library,
   // whose dump validates and escapes every byte (several ms a step for 36 x 2048 floats;
   // docs/benchmarks.md): base64 needs no escaping. The candidates are dumped one by one, each
   // with its "feature" added before its closing brace.
-  Json cands = std::move(j["candidates"]);
-  j.erase("candidates");
-  out += "{\"candidates\":[";
-  for (std::size_t k = 0; k < cands.size(); ++k) {
-    const Candidate& c = obs.candidates[k];
-    NAVBRIDGE_CHECK(c.feature.size() == size, "a candidate feature of another size");
-    std::string cj = cands[k].dump();
-    cj.pop_back();  // its '}'
-    if (k > 0) out += ',';
-    out += cj;
-    out += ",\"feature\":\"";
+  out += '{';
+  if (features) {
+    NAVBRIDGE_CHECK(obs.views.size() == 36, "features asked for without views");
+    const std::size_t size = obs.views.front().feature.size();
+    for (const View& v : obs.views) {
+      NAVBRIDGE_CHECK(v.feature.size() == size, "views of different feature sizes");
+    }
+    if (graph) {
+      Json cands = std::move(j["candidates"]);
+      j.erase("candidates");
+      out += "\"candidates\":[";
+      for (std::size_t k = 0; k < cands.size(); ++k) {
+        const Candidate& c = obs.candidates[k];
+        NAVBRIDGE_CHECK(c.feature.size() == size, "a candidate feature of another size");
+        std::string cj = cands[k].dump();
+        cj.pop_back();  // its '}'
+        if (k > 0) out += ',';
+        out += cj;
+        out += ",\"feature\":\"";
+        Float32Base64Writer w(out);
+        w.add(c.feature.data(), c.feature.size());
+        w.finish();
+        out += "\"}";
+      }
+      out += "],";
+    }
+    // The 36 rows back to back as one base64 text: one decode on the other side
+    // (numpy.frombuffer(..., "<f4").reshape(36, size)).
+    out += "\"features\":{\"size\":" + std::to_string(size) +
+           ",\"source\":" + Json(obs.features_source).dump() + ",\"views\":\"";
     Float32Base64Writer w(out);
-    w.add(c.feature.data(), c.feature.size());
+    for (const View& v : obs.views) w.add(v.feature.data(), v.feature.size());
     w.finish();
-    out += "\"}";
+    out += "\"},";
   }
-  out += "],";
-  // The 36 rows back to back as one base64 text: one decode on the other side
-  // (numpy.frombuffer(..., "<f4").reshape(36, size)).
-  out += "\"features\":{\"size\":" + std::to_string(size) +
-         ",\"source\":" + Json(obs.features_source).dump() + ",\"views\":\"";
-  Float32Base64Writer w(out);
-  for (const View& v : obs.views) w.add(v.feature.data(), v.feature.size());
-  w.finish();
-  out += "\"},";
+  if (images) {
+    // numpy.frombuffer(base64.b64decode(data), dtype).reshape(shape).
+    const EgocentricImage& im = obs.image;
+    const auto pixels = static_cast<std::size_t>(im.width) * static_cast<std::size_t>(im.height);
+    NAVBRIDGE_CHECK(im.width > 0 && (!requests.rgb || im.rgb.size() == 3 * pixels) &&
+                        (!requests.depth || im.depth_m.size() == pixels),
+                    "images asked for without an image of the asked channels");
+    const std::string hw = std::to_string(im.height) + "," + std::to_string(im.width);
+    out += "\"images\":{";
+    if (requests.rgb) {
+      appendArray("rgb", "uint8", "[" + hw + ",3]", out);
+      appendBase64(im.rgb.data(), im.rgb.size(), out);
+      out += "\"}";
+    }
+    if (requests.depth) {
+      if (requests.rgb) out += ',';
+      appendArray("depth", "<f4", "[" + hw + "]", out);
+      Float32Base64Writer w(out);
+      w.add(im.depth_m.data(), im.depth_m.size());
+      w.finish();
+      out += "\"}";
+    }
+    out += "},";
+  }
   const std::string rest = j.dump();  // "{...}": the other fields, never empty
   out.append(rest, 1, std::string::npos);
 }
@@ -442,6 +633,12 @@ Action ExternalAgent::act(const Observation& obs) {
     fail("external agent " + program() +
          " asked for features in its hello, but this run has none (--observations none): run "
          "it with --observations rendered or --observations lookup --feature-file PATH");
+  }
+  const AgentRequests& requests = process_->requests();
+  if (process_->protocol() >= 4 && (requests.rgb || requests.depth) && obs.image.width == 0) {
+    fail("external agent " + program() +
+         " asked for \"images\" in its hello, but this run renders none: run it with "
+         "--observations rendered (or --render)");
   }
   // One buffer a worker thread (an ExternalAgent is used by one), kept across steps: a message
   // with features is tens to hundreds of kB, and a fresh one each step costs more in page
@@ -479,6 +676,24 @@ Action ExternalAgent::act(const Observation& obs) {
   }
   const Json& a = r["action"];
   if (a.is_string() && a.get<std::string>() == "stop") return Action::Stop();
+  if (const ActionSpace space = process_->requests().space; space != ActionSpace::kGraph) {
+    if (!a.is_string()) {
+      fail(where + "an \"action\" that is not a " + actionSpaceName(space) +
+           " action (the agent's action_space; garbage): " + brief(reply));
+    }
+    std::string error;
+    const Action action = spaceAction(
+        space, a.get<std::string>(),
+        [&r](const char* field) {
+          ReplyNumber n;
+          n.present = r.contains(field);
+          if (n.present && r[field].is_number()) n.value = r[field].get<double>();
+          return n;
+        },
+        error);
+    if (!error.empty()) fail(where + error + " (garbage): " + brief(reply));
+    return action;
+  }
   if (a.is_number_integer()) {
     const auto k = a.get<long long>();
     if (k >= 0 && k < static_cast<long long>(obs.candidates.size())) {

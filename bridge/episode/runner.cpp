@@ -305,6 +305,21 @@ void EpisodeRunner::observe(int step) {
   if (view_observer_) {
     view_observer_->observe(s.p_W + Eigen::Vector3d(0, 0, world_.body.camera_height_m), obs_);
     obs_.features_source = "rendered";
+    if (config_.image_channels != 0) {
+      // What `navbridge render` gives at this camera: the true pose and heading.
+      if (!image_view_) image_view_ = std::make_unique<sim::ViewImage>();
+      const sim::ViewImage& view = *image_view_;
+      view_observer_->renderer().renderView(
+          sim::bodyCamera(s.p_W, s.heading_rad, obs_.elevation_rad, world_.body),
+          config_.image_channels, *image_view_);
+      agent::EgocentricImage& im = obs_.image;
+      im.width = view.width;
+      im.height = view.height;
+      im.rgb.clear();
+      im.depth_m.clear();
+      if (config_.image_channels & sim::kRgb) im.rgb = view.rgb;
+      if (config_.image_channels & sim::kDepth) im.depth_m = view.depth_m;
+    }
   } else if (config_.lookup) {
     // The localised node's features, whatever the body really sees (docs/eval.md).
     config_.lookup->observe(world_.name, obs_);

@@ -36,6 +36,10 @@
 #include "sim/collision.h"
 #include "sim/physics.h"
 
+namespace navbridge::sim {
+struct ViewImage;  // sim/render/render.h
+}
+
 namespace navbridge::bridge {
 
 class ObservationRendering;  // bridge/episode/observations.h
@@ -92,6 +96,11 @@ struct BridgeConfig {
   /// most one of rendering and lookup is set. The runner's constructor throws InputError when
   /// the file lacks an included node of the world's graph.
   std::shared_ptr<const FeatureLookup> lookup;
+  /// The egocentric view at the body's true camera (agent::Observation::image) in every
+  /// observation: the sim::RenderChannel bits (kRgb, kDepth) to render, 0 for none (the
+  /// default). Rendered only with `rendering` set; what an external agent asked for in its
+  /// hello ("images", docs/agent-protocol.md).
+  unsigned image_channels = 0;
 };
 
 /// The read-only world an episode runs in. `collision` and `physics` may be null in teleport
@@ -228,6 +237,7 @@ class EpisodeRunner {
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<sim::PhysicsWorld> physics_;
   std::unique_ptr<ViewObserver> view_observer_;  // null when config_.rendering is
+  std::unique_ptr<sim::ViewImage> image_view_;   // the egocentric view, reused every step
   std::unique_ptr<Localiser> localiser_;
   std::unique_ptr<Geodesic> geodesic_;  // the episode's goal; null without a scene
 

@@ -16,8 +16,9 @@ const char* AgentFactory::kHelp =
     "moves; walker:N after N), noisy:P (the oracle with a wrong move at probability P), "
     "replay:FILE (an "
     "R2R submission), dagger (MARVAL's DAgger expert; also expert) or cmd:PROGRAM ARGS... (an "
-    "external agent over JSON lines, docs/agent-protocol.md; cmd@S:... sets a per-step timeout "
-    "of S seconds, default 30), oracle-lowlevel[:R] (VLN-CE's shortest-path follower in the "
+    "external agent over JSON lines, docs/agent-protocol.md, in the graph action space or the one "
+    "its hello names: lowlevel, waypoint or command; cmd@S:... sets a per-step timeout of S "
+    "seconds, default 30), oracle-lowlevel[:R] (VLN-CE's shortest-path follower in the "
     "lowlevel action space: FORWARD / TURN_LEFT / TURN_RIGHT, STOP within R m of the goal, "
     "default 0.5), oracle-waypoint[:R] (the same with waypoints) or marval:CHECKPOINT (the MARVAL "
     "transformer, e.g. "
@@ -29,7 +30,28 @@ std::optional<agent::marval::FeatureSettings> AgentFactory::viewsNeeded(const st
   return marval.policy_features(*marval.load_policy(spec.substr(7)));
 }
 
-AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes)
+std::shared_ptr<agent::AgentProcessPool> AgentFactory::externalProcesses(const std::string& spec) {
+  if (spec.rfind("cmd:", 0) != 0 && spec.rfind("cmd@", 0) != 0) return nullptr;
+  const std::size_t colon = spec.find(':');
+  agent::ExternalAgentOptions options;
+  if (spec[3] == '@') {
+    const std::string t =
+        spec.substr(4, colon == std::string::npos ? std::string::npos : colon - 4);
+    char* end = nullptr;
+    options.step_timeout_s = std::strtod(t.c_str(), &end);
+    if (colon == std::string::npos || t.empty() || *end != '\0' ||
+        !(options.step_timeout_s > 0.0 && options.step_timeout_s < 1e6)) {
+      throw InputError("--agent", "",
+                       "cmd@S:PROGRAM needs a timeout S in seconds (> 0), got " + spec);
+    }
+  }
+  options.argv = agent::splitCommandLine(spec.substr(colon + 1));
+  if (options.argv.empty()) throw InputError("--agent", "", "cmd:PROGRAM needs a program");
+  return std::make_shared<agent::AgentProcessPool>(std::move(options));
+}
+
+AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& episodes,
+                           std::shared_ptr<agent::AgentProcessPool> processes)
     : spec_(spec) {
   const auto oracleRadius = [&](std::size_t prefix) {
     if (spec.size() == prefix) return;
@@ -87,22 +109,7 @@ AgentFactory::AgentFactory(const std::string& spec, const std::vector<Episode>& 
     kind_ = Kind::kDagger;
   } else if (spec.rfind("cmd:", 0) == 0 || spec.rfind("cmd@", 0) == 0) {
     kind_ = Kind::kExternal;
-    const std::size_t colon = spec.find(':');
-    agent::ExternalAgentOptions options;
-    if (spec[3] == '@') {
-      const std::string t =
-          spec.substr(4, colon == std::string::npos ? std::string::npos : colon - 4);
-      char* end = nullptr;
-      options.step_timeout_s = std::strtod(t.c_str(), &end);
-      if (colon == std::string::npos || t.empty() || *end != '\0' ||
-          !(options.step_timeout_s > 0.0 && options.step_timeout_s < 1e6)) {
-        throw InputError("--agent", "",
-                         "cmd@S:PROGRAM needs a timeout S in seconds (> 0), got " + spec);
-      }
-    }
-    options.argv = agent::splitCommandLine(spec.substr(colon + 1));
-    if (options.argv.empty()) throw InputError("--agent", "", "cmd:PROGRAM needs a program");
-    pool_ = std::make_shared<agent::AgentProcessPool>(std::move(options));
+    pool_ = processes ? std::move(processes) : externalProcesses(spec);
   } else if (spec.rfind("marval:", 0) == 0) {
     kind_ = Kind::kMarval;
     if (spec.size() == 7) throw InputError("--agent", "", "marval:CHECKPOINT needs a file");
@@ -147,6 +154,10 @@ std::unique_ptr<agent::Agent> AgentFactory::make(const Episode& episode,
       return std::make_unique<agent::WaypointOracleAgent>(goal_radius_m_);
   }
   return nullptr;
+}
+
+agent::ActionSpace AgentFactory::actionSpace() const {
+  return kind_ == Kind::kExternal ? pool_->requests().space : actionSpaceOf(spec_);
 }
 
 agent::ActionSpace AgentFactory::actionSpaceOf(const std::string& spec) {

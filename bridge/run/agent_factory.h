@@ -10,7 +10,8 @@
 //   replay:FILE   the trajectories of an R2R submission (one per episode);
 //   dagger        the DAgger expert of MARVAL (agent/dagger_expert.h; also `expert`);
 //   cmd:PROGRAM ARGS...    an external program over JSON lines (docs/agent-protocol.md),
-//                 started directly with argv split on spaces (no quoting, no shell);
+//                 started directly with argv split on spaces (no quoting, no shell); a graph
+//                 agent, or of the action space its hello names (protocol version 4);
 //   cmd@S:PROGRAM ARGS...  the same with a per-step timeout of S seconds (default 30);
 //   oracle-lowlevel[:R]    VLN-CE's shortest-path follower: FORWARD / TURN_LEFT / TURN_RIGHT
 //                 along the geodesic, STOP within R m of the goal (0.5; agent/lowlevel_oracle.h);
@@ -41,8 +42,11 @@ namespace navbridge::bridge {
 /// episode runs. `make` is const and thread-safe: workers call it concurrently.
 class AgentFactory {
  public:
-  /// Throws InputError naming `--agent` (or the file) for a bad spec or missing data.
-  AgentFactory(const std::string& spec, const std::vector<Episode>& episodes);
+  /// Throws InputError naming `--agent` (or the file) for a bad spec or missing data. An
+  /// external agent (cmd:) runs in `processes` when given (externalProcesses of the same spec,
+  /// whose first process may already have answered its hello), else in a pool of its own.
+  AgentFactory(const std::string& spec, const std::vector<Episode>& episodes,
+               std::shared_ptr<agent::AgentProcessPool> processes = nullptr);
   ~AgentFactory();
   AgentFactory(AgentFactory&&) noexcept;
   AgentFactory& operator=(AgentFactory&&) noexcept;
@@ -55,10 +59,16 @@ class AgentFactory {
   /// checkpoint), or nullopt when it needs none. InputError for an unreadable checkpoint.
   static std::optional<agent::marval::FeatureSettings> viewsNeeded(const std::string& spec);
 
-  /// The action space of the agents the factory makes (agent::Agent::actionSpace).
-  agent::ActionSpace actionSpace() const { return actionSpaceOf(spec_); }
-  /// The action space of the agents of `spec`, without making one.
+  /// The action space of the agents the factory makes (agent::Agent::actionSpace); for an
+  /// external agent, the one its hello names (starting its first process if none has started;
+  /// ExternalAgentError when it cannot).
+  agent::ActionSpace actionSpace() const;
+  /// The action space of the agents of `spec`, without making one: graph for an external agent,
+  /// whose hello names its space (externalProcesses, AgentProcessPool::requests).
   static agent::ActionSpace actionSpaceOf(const std::string& spec);
+  /// The process pool of an external agent's spec (cmd:PROGRAM..., cmd@S:PROGRAM...), nothing
+  /// started yet; null for other specs. InputError naming `--agent` for a bad spec.
+  static std::shared_ptr<agent::AgentProcessPool> externalProcesses(const std::string& spec);
 
   /// The accepted forms, for --help and error messages.
   static const char* kHelp;

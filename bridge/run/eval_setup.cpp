@@ -121,7 +121,21 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
     eo.bridge.candidates = parseCandidateOrigin(o.candidates, "--candidates");
   }
   eo.agent = o.agent;
-  const agent::ActionSpace space = AgentFactory::actionSpaceOf(o.agent);
+  agent::ActionSpace space = AgentFactory::actionSpaceOf(o.agent);
+  // An external agent names its space (and the images it wants) in its hello: its first
+  // process is started now and kept for the first episode. When it cannot start, it is run as
+  // a graph agent and its episodes fail as it did (docs/agent-protocol.md).
+  eo.agent_processes = AgentFactory::externalProcesses(o.agent);
+  if (eo.agent_processes) {
+    try {
+      const agent::AgentRequests hello = eo.agent_processes->requests();
+      space = hello.space;
+      eo.bridge.image_channels =
+          (hello.rgb ? unsigned{sim::kRgb} : 0u) | (hello.depth ? unsigned{sim::kDepth} : 0u);
+    } catch (const agent::ExternalAgentError&) {
+      space = agent::ActionSpace::kGraph;
+    }
+  }
   eo.action_space = agent::actionSpaceName(space);
   if (o.max_moves < 1 || o.max_moves > 100000) {
     throw InputError("--max-moves", "",

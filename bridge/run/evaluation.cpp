@@ -174,7 +174,7 @@ EvalSummary runEvaluation(const EvalWorlds& worlds, const std::vector<Episode>& 
   validateEpisodes(episodes, worlds.graphs());
   // The spec's agents, unless the caller makes them (make_agent).
   std::optional<AgentFactory> factory;
-  if (!options.make_agent) factory.emplace(options.agent, episodes);
+  if (!options.make_agent) factory.emplace(options.agent, episodes, options.agent_processes);
   const AgentMaker make_agent =
       options.make_agent ? options.make_agent
                          : AgentMaker([&factory](const Episode& e, const agent::GraphView& g) {

@@ -27,6 +27,10 @@
 #include "bridge/run/shard.h"
 #include "bridge/run/summary.h"
 
+namespace navbridge::agent {
+class AgentProcessPool;  // agent/external_agent.h
+}
+
 namespace navbridge::bridge {
 
 /// The worlds an evaluation runs in: graphs for every scan, and per scan the collision and
@@ -95,6 +99,9 @@ struct EvalOptions {
   /// every episode had been recorded). Not owned; must outlive the run.
   const std::atomic<bool>* stop = nullptr;
   std::string action_space = "graph";  ///< the agent's (agent::actionSpaceName).
+  /// The processes of an external `agent` (AgentFactory::externalProcesses), whose first hello
+  /// gave `action_space` and bridge.image_channels; null: the run makes its own.
+  std::shared_ptr<agent::AgentProcessPool> agent_processes;
   std::uint64_t seed = 1;
   bool resume = false;
   int max_episodes = -1;  ///< < 0: all (of this shard).

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <set>
 #include <thread>
@@ -22,12 +23,14 @@
 #include "bridge/episode/observations.h"
 #include "bridge/episode/runner.h"
 #include "bridge/graph/episodes.h"
+#include "bridge/run/eval_setup.h"
 #include "bridge/run/evaluation.h"
 #include "bridge/run/nav_graph_view.h"
 #include "bridge/world/world.h"
 #include "sim/core/base64.h"
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
+#include "sim/render/render.h"
 #include "tests/common/temp_dir_test.h"
 
 namespace navbridge::agent {
@@ -40,6 +43,8 @@ const std::string kWorld = fx::sourceDir() + "/worlds/house0001";
 const std::string kOracleExample = fx::sourceDir() + "/docs/examples/oracle_agent.py";
 const std::string kRandomExample = fx::sourceDir() + "/docs/examples/random_agent.py";
 const std::string kMisbehaving = fx::sourceDir() + "/tests/agent/misbehaving_agent.py";
+const std::string kSpaceAgent = fx::sourceDir() + "/tests/agent/space_agent.py";
+const std::string kRobot = fx::sourceDir() + "/configs/robots/vlnce.yaml";
 
 std::vector<bridge::Episode> episodes() {
   bridge::WorldLoadOptions wo;
@@ -463,6 +468,327 @@ TEST_F(ExternalAgentFeatures, AnAgentAskingForFeaturesInARunWithoutThemFailsItsE
                 HasSubstr("asked for features in its hello, but this run has none "
                           "(--observations none)"));
   }
+}
+
+// The step messages of versions 1 to 3, byte for byte as those versions always sent them (and a
+// version-4 graph agent gets the version-3 message).
+TEST(StepMessage, Versions1To3AreByteForByteWhatTheyWereAndVersion4GraphIsVersion3) {
+  Observation obs;
+  obs.step = 1;
+  obs.viewpoint_id = "here";
+  obs.heading_rad = 0.5;
+  obs.off_graph = true;
+  obs.x_m = 1.5;
+  Candidate c;
+  c.viewpoint_id = "there";
+  c.rel_heading_rad = -0.25;
+  c.distance_m = 2.0;
+  obs.candidates = {c};
+  ActionFeedback last;
+  last.target = "here";
+  last.outcome = "reached";
+  last.x_m = 1.5;
+  obs.last = last;
+  const std::string cand = R"({"distance":2.0,"elevation":0.0,"heading":-0.25,"viewpoint":"there")";
+  const std::string head = R"("elevation":0.0,"episode":"ep_0","heading":0.5,"history":["start"],)";
+  const std::string tail = R"("step":1,"type":"step","viewpoint":"here"})";
+  const std::string last_json =
+      R"("last":{"contacts":0,"off_graph":false,"outcome":"reached","pose":[1.5,0.0,0.0,0.0],)"
+      R"("reason":"","target":"here"},)";
+  const std::string v1 = "{\"candidates\":[" + cand + "}]," + head + tail;
+  const std::string v2 = "{\"candidates\":[" + cand + "}]," + head + last_json + tail;
+  const std::string v3 =
+      "{\"candidates\":[" + cand + "}]," + head + last_json + "\"off_graph\":true," + tail;
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 1, AgentRequests{}), v1);
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 2, AgentRequests{}), v2);
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 3, AgentRequests{}), v3);
+  // What only later versions can ask for changes nothing before them.
+  AgentRequests later;
+  later.features = true;
+  later.space = ActionSpace::kLowLevel;
+  later.rgb = later.depth = true;
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 1, later), v1);
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 2, later), v2);
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 4, AgentRequests{}), v3);
+  // Version 3 with features: the candidates first, each with its feature, then "features".
+  obs.views.resize(36);
+  for (int v = 0; v < 36; ++v)
+    obs.views[static_cast<std::size_t>(v)].feature = {0.5f * static_cast<float>(v)};
+  obs.candidates[0].feature = {-1.0f};
+  obs.features_source = "lookup";
+  std::vector<float> rows;
+  for (const View& v : obs.views) rows.push_back(v.feature[0]);
+  const std::string v3f = "{\"candidates\":[" + cand + ",\"feature\":\"" +
+                          float32Base64(obs.candidates[0].feature.data(), 1) +
+                          "\"}],\"features\":{\"size\":1,\"source\":\"lookup\",\"views\":\"" +
+                          float32Base64(rows.data(), rows.size()) + "\"}," + head + last_json +
+                          "\"off_graph\":true," + tail;
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 3, AgentRequests{true}), v3f);
+  EXPECT_EQ(stepMessage(obs, "ep_0", {"start"}, 4, AgentRequests{true}), v3f);
+}
+
+TEST(StepMessage, Version4AgentsOffTheGraphGetTheirFloorPointNoCandidatesAndTheImagesAsArrays) {
+  Observation obs = observationWithViews(2);
+  obs.x_m = 1.25;
+  obs.y_m = -2.5;
+  obs.z_m = 0.125;
+  obs.image.width = 3;
+  obs.image.height = 2;
+  for (int i = 0; i < 18; ++i) obs.image.rgb.push_back(static_cast<std::uint8_t>(10 * i));
+  obs.image.depth_m = {0.5f, 1.0f, 1.5f, 2.0f, 0.0f, 4.25f};
+  AgentRequests r;
+  r.features = true;
+  r.space = ActionSpace::kWaypoint;
+  r.rgb = r.depth = true;
+  const Json m = parseJson(stepMessage(obs, "ep_0", {"start"}, 4, r), "v4");
+  EXPECT_FALSE(m.contains("candidates"));
+  EXPECT_EQ(m.at("position"), Json::parse("[1.25,-2.5,0.125]"));
+  EXPECT_EQ(m.at("heading"), 0.5);
+  EXPECT_EQ(m.at("off_graph"), true);
+  EXPECT_EQ(m.at("last").at("outcome"), "reached");
+  EXPECT_EQ(float32FromBase64(m.at("features").at("views").get<std::string>())->size(), 72u);
+  const Json& rgb = m.at("images").at("rgb");
+  EXPECT_EQ(rgb.at("dtype"), "uint8");
+  EXPECT_EQ(rgb.at("shape"), Json::parse("[2,3,3]"));
+  EXPECT_EQ(*base64Decode(rgb.at("data").get<std::string>()), obs.image.rgb);
+  const Json& depth = m.at("images").at("depth");
+  EXPECT_EQ(depth.at("dtype"), "<f4");
+  EXPECT_EQ(depth.at("shape"), Json::parse("[2,3]"));
+  EXPECT_EQ(*float32FromBase64(depth.at("data").get<std::string>()), obs.image.depth_m);
+  // Only what was asked for.
+  r.features = false;
+  r.depth = false;
+  const Json rgb_only = parseJson(stepMessage(obs, "ep_0", {"start"}, 4, r), "rgb");
+  EXPECT_FALSE(rgb_only.contains("features"));
+  EXPECT_FALSE(rgb_only.at("images").contains("depth"));
+  EXPECT_TRUE(rgb_only.at("images").contains("rgb"));
+  r.rgb = false;
+  EXPECT_FALSE(parseJson(stepMessage(obs, "ep_0", {"start"}, 4, r), "none").contains("images"));
+}
+
+TEST(SpaceAction, DecodesEachSpacesMovesAndNamesWhatIsWrong) {
+  std::map<std::string, ReplyNumber> fields;
+  const auto number = [&fields](const char* f) {
+    const auto it = fields.find(f);
+    return it == fields.end() ? ReplyNumber{} : it->second;
+  };
+  std::string error;
+  EXPECT_EQ(spaceAction(ActionSpace::kLowLevel, "forward", number, error).move,
+            LowLevelMove::kForward);
+  EXPECT_EQ(spaceAction(ActionSpace::kLowLevel, "turn_left", number, error).move,
+            LowLevelMove::kTurnLeft);
+  EXPECT_EQ(spaceAction(ActionSpace::kLowLevel, "turn_right", number, error).move,
+            LowLevelMove::kTurnRight);
+  EXPECT_FALSE(spaceAction(ActionSpace::kLowLevel, "turn_right", number, error).stop);
+  EXPECT_EQ(error, "");
+  EXPECT_TRUE(spaceAction(ActionSpace::kCommand, "stop", number, error).stop);
+  EXPECT_EQ(error, "");
+  spaceAction(ActionSpace::kLowLevel, "waypoint", number, error);
+  EXPECT_THAT(error, HasSubstr("\"waypoint\", not an action of the lowlevel space"));
+  spaceAction(ActionSpace::kWaypoint, "waypoint", number, error);
+  EXPECT_EQ(error, "a waypoint without \"heading_rad\"");
+  fields["heading_rad"] = {true, 0.25};
+  fields["distance_m"] = {true, std::nullopt};
+  spaceAction(ActionSpace::kWaypoint, "waypoint", number, error);
+  EXPECT_EQ(error, "a waypoint whose \"distance_m\" is not a number");
+  fields["distance_m"] = {true, std::numeric_limits<double>::infinity()};
+  spaceAction(ActionSpace::kWaypoint, "waypoint", number, error);
+  EXPECT_EQ(error, "a waypoint whose \"distance_m\" is not finite");
+  fields["distance_m"] = {true, -1.0};
+  spaceAction(ActionSpace::kWaypoint, "waypoint", number, error);
+  EXPECT_EQ(error, "a waypoint whose \"distance_m\" is negative");
+  fields["distance_m"] = {true, 1.5};
+  const Action w = spaceAction(ActionSpace::kWaypoint, "waypoint", number, error);
+  EXPECT_EQ(error, "");
+  EXPECT_FALSE(w.stop);
+  EXPECT_EQ(w.heading_rad, 0.25);
+  EXPECT_EQ(w.distance_m, 1.5);
+  spaceAction(ActionSpace::kCommand, "command", number, error);
+  EXPECT_EQ(error, "a command without \"turn_rad\"");
+  fields["turn_rad"] = {true, std::nan("")};
+  spaceAction(ActionSpace::kCommand, "command", number, error);
+  EXPECT_EQ(error, "a command whose \"turn_rad\" is not finite");
+  fields["turn_rad"] = {true, -0.5};
+  const Action c = spaceAction(ActionSpace::kCommand, "command", number, error);
+  EXPECT_EQ(error, "");
+  EXPECT_EQ(c.heading_rad, -0.5);
+  EXPECT_EQ(c.distance_m, 1.5);
+  spaceAction(ActionSpace::kCommand, "forward", number, error);
+  EXPECT_THAT(error, HasSubstr("not an action of the command space"));
+}
+
+// Runs tests/agent/space_agent.py as `navbridge eval` would (evalOptions: the hello decides the
+// space, --max-moves applies), in teleport mode on house0001's scene.
+class ExternalAgentSpaces : public fx::TempDirTest {
+ protected:
+  bridge::EvalSummary runSpace(
+      const std::string& name, const std::string& hello, const std::string& reply, int steps = 3,
+      int episodes = 2, std::shared_ptr<const bridge::ObservationRendering> rendering = nullptr) {
+    bridge::EvalSettings settings;
+    settings.worlds = {kWorld};
+    settings.mode = "teleport";
+    settings.robot = kRobot;
+    settings.max_moves = 5;
+    settings.agent = "cmd:python3 " + kSpaceAgent + " " + log(name) + " " + hello + " " + reply +
+                     " " + std::to_string(steps);
+    sim::BodySpec body;
+    bridge::EvalOptions o = bridge::evalOptions(settings, body);
+    o.max_episodes = episodes;
+    o.threads = 1;
+    o.bridge.rendering = std::move(rendering);
+    return bridge::runEvaluation(worlds_, episodes_, o, path(name));
+  }
+  std::string log(const std::string& name) { return path(name + ".jsonl"); }
+  std::vector<Json> messages(const std::string& name) {
+    return parseJsonLines(readFileText(log(name)), log(name));
+  }
+  void expectErrors(const std::string& name, const std::string& what) {
+    for (const auto& [id, r] : records(path(name))) {
+      EXPECT_EQ(r.at("end"), "error") << name;
+      EXPECT_THAT(r.value("error", ""), HasSubstr(what)) << name;
+    }
+  }
+  std::vector<bridge::Episode> episodes_ = episodes();
+  sim::BodySpec body_ = sim::loadBodySpec(kRobot);
+  bridge::EvalWorlds worlds_ = bridge::EvalWorlds::fromWorldDirs({kWorld}, body_, true, false);
+};
+
+TEST_F(ExternalAgentSpaces, TheHelloNamesTheSpaceAndTheRunActsInIt) {
+  struct Case {
+    const char* space;
+    const char* reply;
+    const char* move;
+    double heading_rad, distance_m;
+  };
+  const double turn = body_.turn_angle_rad;
+  for (const Case& c : std::vector<Case>{
+           {"lowlevel", R"({"action":"turn_left"})", "turn-left", -turn, 0.0},
+           {"lowlevel", R"({"action":"forward"})", "forward", 0.0, body_.forward_step_m},
+           {"waypoint", R"({"action":"waypoint","heading_rad":0.5,"distance_m":0.25})", "waypoint",
+            0.5, 0.25},
+           {"command", R"({"action":"command","turn_rad":-0.5,"distance_m":0.0})", "command", -0.5,
+            0.0}}) {
+    const std::string name = std::string(c.space) + "_" + c.move;
+    const auto s =
+        runSpace(name, std::string(R"({"action_space":")") + c.space + "\"}", c.reply, 2, 2);
+    EXPECT_EQ(s.episodes, 2) << name;
+    EXPECT_EQ(s.outcomes.count("episode-error"), 0u) << name;
+    for (const auto& [id, r] : records(path(name))) {
+      EXPECT_EQ(r.at("action_space"), c.space) << name;
+      ASSERT_EQ(r.at("actions").size(), 2u) << name << " " << r.dump();
+      for (const Json& a : r.at("actions")) {
+        EXPECT_EQ(a.at("move"), c.move) << name;
+        if (std::string(c.move) != "forward") {
+          EXPECT_NEAR(a.at("move_heading_rad").get<double>(), c.heading_rad, 1e-12) << name;
+        }
+        EXPECT_NEAR(a.value("move_distance_m", 0.0), c.distance_m, 1e-12) << name;
+      }
+    }
+    // Steps off the graph: the believed floor point, never candidates to choose.
+    for (const Json& m : messages(name)) {
+      EXPECT_FALSE(m.contains("candidates")) << m.dump();
+      EXPECT_EQ(m.at("position").size(), 3u) << m.dump();
+      EXPECT_TRUE(m.contains("off_graph"));
+    }
+  }
+  // A graph agent of version 4 is a graph agent (candidates in every step).
+  const auto g = runSpace("graph", R"({"action_space":"graph"})", R"({"action":"stop"})", 0, 1);
+  EXPECT_EQ(g.outcomes.count("episode-error"), 0u);
+  for (const Json& m : messages("graph")) EXPECT_TRUE(m.contains("candidates"));
+  EXPECT_EQ(records(path("graph")).begin()->second.value("action_space", "graph"), "graph");
+}
+
+TEST_F(ExternalAgentSpaces, MaxMovesStopsAgentsOffTheGraph) {
+  const auto s =
+      runSpace("max", R"({"action_space":"lowlevel"})", R"({"action":"turn_right"})", 1000, 1);
+  EXPECT_EQ(s.outcomes.count("episode-error"), 0u);
+  const Json r = records(path("max")).begin()->second;
+  EXPECT_EQ(r.at("actions").size(), 5u);  // settings.max_moves
+  EXPECT_EQ(r.at("end"), "max-actions");
+}
+
+TEST_F(ExternalAgentSpaces, BadHellosAndRepliesFailTheirEpisodesNamingTheField) {
+  struct Case {
+    const char* name;
+    const char* hello;
+    const char* reply;
+    const char* error;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"unknown", R"({"action_space":"flying"})", R"({"action":"stop"})",
+            R"(answered the hello with "action_space": "flying", expected "graph", "lowlevel", )"
+            R"("waypoint" or "command")"},
+           {"old", R"({"protocol":3,"action_space":"lowlevel"})", R"({"action":"stop"})",
+            R"(answered the hello with "action_space" in protocol 3: an action space needs )"
+            R"(protocol 4)"},
+           {"images", R"({"images":["rgb","infrared"]})", R"({"action":"stop"})",
+            R"(answered the hello with "images": ["rgb","infrared"], expected a list of "rgb" )"
+            R"(and "depth")"},
+           {"index", R"({"action_space":"lowlevel"})", R"({"action":2})",
+            R"(answered step 0 with an "action" that is not a lowlevel action)"},
+           {"other_space", R"({"action_space":"lowlevel"})",
+            R"({"action":"waypoint","heading_rad":0,"distance_m":1})",
+            R"(answered step 0 with "waypoint", not an action of the lowlevel space)"},
+           {"missing", R"({"action_space":"waypoint"})", R"({"action":"waypoint","heading_rad":0})",
+            R"(answered step 0 with a waypoint without "distance_m" (garbage))"},
+           {"not_number", R"({"action_space":"command"})",
+            R"({"action":"command","turn_rad":"left","distance_m":1})",
+            R"(answered step 0 with a command whose "turn_rad" is not a number (garbage))"},
+           {"graph_forward", R"({"action_space":"graph"})", R"({"action":"forward"})",
+            R"(answered step 0 with an action that is neither "stop" nor a candidate index)"}}) {
+    const auto s = runSpace(c.name, c.hello, c.reply, 3, 2);
+    EXPECT_EQ(s.episodes, 2) << c.name;  // the run goes on
+    EXPECT_EQ(s.outcomes.at("episode-error"), 2) << c.name;
+    expectErrors(c.name, c.error);
+  }
+}
+
+TEST_F(ExternalAgentSpaces, ImagesAreRefusedInARunThatDoesNotRender) {
+  runSpace("noimages", R"({"action_space":"lowlevel","images":["rgb"]})", R"({"action":"stop"})");
+  expectErrors("noimages",
+               "asked for \"images\" in its hello, but this run renders none: run it with "
+               "--observations rendered (or --render)");
+}
+
+TEST_F(ExternalAgentSpaces, ImagesAreTheViewsRenderedAtTheTrueCamera) {
+  bridge::ObservationConfig config;
+  config.render.width = 40;
+  config.render.height = 30;
+  auto rendering = std::make_shared<bridge::ObservationRendering>(config);
+  const bridge::World world = bridge::loadWorld(kWorld);
+  rendering->addScene(world.name(), std::make_shared<const sim::Scene>(*world.scene));
+  const auto s = runSpace("images", R"({"action_space":"lowlevel","images":["rgb","depth"]})",
+                          R"({"action":"turn_left"})", 2, 1, rendering);
+  EXPECT_EQ(s.outcomes.count("episode-error"), 0u);
+  const Json r = records(path("images")).begin()->second;
+  // What `navbridge render` gives at the body's camera (sim::bodyCamera of the true pose).
+  sim::Renderer renderer(*world.scene, config.render);
+  const auto msgs = messages("images");
+  ASSERT_EQ(msgs.size(), 3u);
+  for (const Json& m : msgs) {
+    const Json pose = m.contains("last")
+                          ? m["last"]["pose"]
+                          : Json::array({r["trajectory"][0][1], r["trajectory"][0][2],
+                                         r["trajectory"][0][3], r["trajectory"][0][4]});
+    sim::ViewImage view;
+    renderer.renderView(
+        sim::bodyCamera({pose[0].get<double>(), pose[1].get<double>(), pose[2].get<double>()},
+                        pose[3].get<double>(), 0.0, body_),
+        sim::kRgb | sim::kDepth, view);
+    const Json& rgb = m.at("images").at("rgb");
+    EXPECT_EQ(rgb.at("shape"), Json::parse("[30,40,3]"));
+    EXPECT_EQ(rgb.at("dtype"), "uint8");
+    const auto bytes = base64Decode(rgb.at("data").get<std::string>());
+    ASSERT_TRUE(bytes.has_value());
+    EXPECT_EQ(*bytes, view.rgb) << "step " << m["step"];
+    const Json& depth = m.at("images").at("depth");
+    EXPECT_EQ(depth.at("shape"), Json::parse("[30,40]"));
+    const auto depth_m = float32FromBase64(depth.at("data").get<std::string>());
+    ASSERT_TRUE(depth_m.has_value());
+    EXPECT_EQ(*depth_m, view.depth_m) << "step " << m["step"];
+  }
+  // The turns change the view.
+  EXPECT_NE(msgs[0]["images"]["rgb"]["data"], msgs[2]["images"]["rgb"]["data"]);
 }
 
 }  // namespace

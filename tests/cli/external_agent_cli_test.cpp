@@ -59,5 +59,23 @@ TEST_F(ExternalAgentCli, ACrashingAgentFailsItsEpisodesAndTheRunFinishes) {
   EXPECT_THAT(lines, HasSubstr("exited with status 2"));
 }
 
+TEST_F(ExternalAgentCli, AnAgentWhoseHelloNamesASpaceOffTheGraphNeedsARobotAndActsInIt) {
+  // No quoting in cmd: (no spaces in the JSON arguments); tests/agent/space_agent.py.
+  const std::string agent = "cmd:python3 " + kSrc + "/tests/agent/space_agent.py " +
+                            path("steps.jsonl") +
+                            R"( {"action_space":"lowlevel"} {"action":"turn_right"} 2)";
+  auto r = eval(agent, "norobot");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--robot: required for agents of the lowlevel action space"));
+  r = runCommand(navbridge::testing::navbridgeCommand() + " eval --quiet --world " +
+                 shellQuote(kSrc + "/worlds/house0002") +
+                 " --episode-set val_seen_r2r --mode kinematic --max-episodes 2 --robot " +
+                 shellQuote(kSrc + "/configs/robots/vlnce.yaml") + " --agent " + shellQuote(agent) +
+                 " --out " + shellQuote(path("lowlevel")));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(summary("lowlevel")["action_space"], "lowlevel");
+  EXPECT_EQ(summary("lowlevel")["outcomes"].value("episode-error", 0), 0);
+}
+
 }  // namespace
 }  // namespace navbridge
