@@ -21,6 +21,7 @@
 
 #include "agent/dagger_expert.h"
 #include "agent/directions.h"
+#include "agent/external_agent.h"
 #include "agent/marval_loader.h"
 #include "bridge/episode/observations.h"
 #include "bridge/episode/session.h"
@@ -94,7 +95,10 @@ py::bytes float32Bytes(const float* values, std::size_t count) {
   return py::bytes(reinterpret_cast<const char*>(bytes.data()), bytes.size());
 }
 
-py::dict observationDict(const agent::Observation& o) {
+// The observation as a dict, with the fields of the cmd: protocol's step message for an agent
+// of `space`: candidates for graph agents, the believed floor point ("position") for the others.
+py::dict observationDict(const agent::Observation& o,
+                         agent::ActionSpace space = agent::ActionSpace::kGraph) {
   py::dict d;
   d["step"] = o.step;
   d["viewpoint"] = o.viewpoint_id;
@@ -102,17 +106,21 @@ py::dict observationDict(const agent::Observation& o) {
   d["elevation"] = o.elevation_rad;
   d["off_graph"] = o.off_graph;
   const bool features = o.views.size() == 36;
-  py::list cands;
-  for (const auto& c : o.candidates) {
-    py::dict cd;
-    cd["viewpoint"] = c.viewpoint_id;
-    cd["heading"] = c.rel_heading_rad;
-    cd["elevation"] = c.rel_elevation_rad;
-    cd["distance"] = c.distance_m;
-    if (features) cd["feature"] = float32Bytes(c.feature.data(), c.feature.size());
-    cands.append(cd);
+  if (space == agent::ActionSpace::kGraph) {
+    py::list cands;
+    for (const auto& c : o.candidates) {
+      py::dict cd;
+      cd["viewpoint"] = c.viewpoint_id;
+      cd["heading"] = c.rel_heading_rad;
+      cd["elevation"] = c.rel_elevation_rad;
+      cd["distance"] = c.distance_m;
+      if (features) cd["feature"] = float32Bytes(c.feature.data(), c.feature.size());
+      cands.append(cd);
+    }
+    d["candidates"] = cands;
+  } else {
+    d["position"] = py::make_tuple(o.x_m, o.y_m, o.z_m);
   }
-  d["candidates"] = cands;
   // The 36 views' features, row v = view index v, as the cmd: protocol's "features" (version 3)
   // with bytes for its base64; None without observations.
   if (features) {
@@ -162,6 +170,12 @@ py::dict actionDict(const bridge::ActionRecord& r) {
   d["path_length_m"] = r.path_length_m;
   d["sim_time_s"] = r.sim_time_s;
   d["contacts"] = r.contacts;
+  // A move off the graph (docs/eval.md, "Action spaces"), as the record has it.
+  if (!r.move.empty()) {
+    d["move"] = r.move;
+    d["move_heading_rad"] = r.move_heading_rad;
+    d["move_distance_m"] = r.move_distance_m;
+  }
   return d;
 }
 
@@ -183,13 +197,67 @@ bridge::EvalSettings worldSettings(const Worlds& w) {
   return settings;
 }
 
+// An action_space argument: "graph", "lowlevel", "waypoint" or "command"; ValueError naming
+// `where`.action_space otherwise.
+agent::ActionSpace actionSpaceArg(const std::string& name, const std::string& where) {
+  for (const auto space : {agent::ActionSpace::kGraph, agent::ActionSpace::kLowLevel,
+                           agent::ActionSpace::kWaypoint, agent::ActionSpace::kCommand}) {
+    if (name == agent::actionSpaceName(space)) return space;
+  }
+  throw InputError(where, "action_space",
+                   "expected graph, lowlevel, waypoint or command, got '" + name + "'");
+}
+
+// A Python agent's answer in the non-graph `space`: "forward" (a str: the action alone) or a
+// dict like the cmd: protocol's reply ({"action": "waypoint", "heading_rad": ..., "distance_m":
+// ...}), decoded as that reply is (agent::spaceAction). What is wrong, naming the field, into
+// `error`.
+agent::Action pythonSpaceAction(agent::ActionSpace space, const py::handle& answer,
+                                std::string& error) {
+  if (py::isinstance<py::str>(answer)) {
+    return agent::spaceAction(
+        space, answer.cast<std::string>(), [](const char*) { return agent::ReplyNumber{}; }, error);
+  }
+  if (!py::isinstance<py::dict>(answer)) {
+    error = std::string("expected an action of the ") + agent::actionSpaceName(space) +
+            " space: a str or a dict with \"action\"";
+    return agent::Action::Stop();
+  }
+  const py::dict d = py::reinterpret_borrow<py::dict>(answer);
+  if (!d.contains("action") || !py::isinstance<py::str>(d["action"])) {
+    error = "a dict without an \"action\" str";
+    return agent::Action::Stop();
+  }
+  return agent::spaceAction(
+      space, d["action"].cast<std::string>(),
+      [&d](const char* field) {
+        agent::ReplyNumber n;
+        n.present = d.contains(field);
+        if (!n.present) return n;
+        const py::object v = d[field];
+        // A float, an int or what converts like one (numpy's numbers); not a bool.
+        if (!py::isinstance<py::bool_>(v) && PyNumber_Check(v.ptr()) &&
+            !py::isinstance<py::str>(v)) {
+          const double x = PyFloat_AsDouble(v.ptr());
+          if (!(x == -1.0 && PyErr_Occurred())) {
+            n.value = x;
+          } else {
+            PyErr_Clear();  // named in the error
+          }
+        }
+        return n;
+      },
+      error);
+}
+
 /// The bridge step by step on one scan.
 class Session {
  public:
   Session(const Worlds& worlds, const std::string& scan, int max_actions, double localise_radius_m,
           const std::string& observations, const std::string& features,
-          const py::object& render_config, const py::object& feature_file, const std::string& agent)
-      : worlds_(worlds.worlds) {
+          const py::object& render_config, const py::object& feature_file, const std::string& agent,
+          const std::string& action_space)
+      : worlds_(worlds.worlds), space_(actionSpaceArg(action_space, "Session")) {
     if (max_actions < 1 || max_actions > 10000) {
       throw InputError(
           "Session", "max_actions",
@@ -229,13 +297,19 @@ class Session {
     bridge::validateEpisodes({e}, worlds_->graphs());
     {
       py::gil_scoped_release release;
-      session_->reset(e, seed, "python");
+      session_->reset(e, seed, "python", space_);
     }
-    return observationDict(session_->observation());
+    return observationDict(session_->observation(), space_);
   }
   bool step(const py::object& action) {
     agent::Action a;
-    if (py::isinstance<py::str>(action) && action.cast<std::string>() == "stop") {
+    if (space_ != agent::ActionSpace::kGraph) {
+      std::string error;
+      a = pythonSpaceAction(space_, action, error);
+      if (!error.empty()) {
+        throw InputError("step", "action", error + ", got " + py::repr(action).cast<std::string>());
+      }
+    } else if (py::isinstance<py::str>(action) && action.cast<std::string>() == "stop") {
       a = agent::Action::Stop();
     } else if (py::isinstance<py::int_>(action)) {
       const int k = action.cast<int>();
@@ -251,7 +325,8 @@ class Session {
     return session_->step(a);
   }
   bool done() const { return session_->done(); }
-  py::dict observation() const { return observationDict(session_->observation()); }
+  py::dict observation() const { return observationDict(session_->observation(), space_); }
+  agent::ActionSpace space() const { return space_; }
   py::tuple pose() const {
     const auto& p = session_->pose();
     return py::make_tuple(p.p_W.x(), p.p_W.y(), p.p_W.z(), p.heading_rad);
@@ -265,6 +340,7 @@ class Session {
 
  private:
   std::shared_ptr<const bridge::EvalWorlds> worlds_;
+  agent::ActionSpace space_;
   std::unique_ptr<bridge::EmbodiedSession> session_;
 };
 
@@ -275,7 +351,7 @@ class Env {
   Env(const Worlds& worlds, std::vector<bridge::Episode> episodes, int max_actions,
       double localise_radius_m, const std::string& observations, const std::string& features,
       const py::object& render_config, const py::object& feature_file, const std::string& agent,
-      std::uint64_t seed, double success_reward)
+      std::uint64_t seed, double success_reward, const std::string& action_space)
       : worlds_(worlds),
         episodes_(std::move(episodes)),
         max_actions_(max_actions),
@@ -286,7 +362,9 @@ class Env {
         feature_file_(feature_file),
         agent_(agent),
         seed_(seed),
-        success_reward_(success_reward) {
+        success_reward_(success_reward),
+        action_space_(action_space) {
+    actionSpaceArg(action_space, "Env");  // ValueError before anything loads
     if (!(std::isfinite(success_reward) && success_reward >= 0.0 && success_reward <= 1.0e6)) {
       throw InputError("Env", "success_reward",
                        fmt::format("must be in [0, 1e6], got {}", success_reward));
@@ -328,12 +406,16 @@ class Env {
     if (!current_) throw InputError("Env.step", "action", "call reset() first");
     if (current_->done())
       throw InputError("Env.step", "action", "the episode has ended: call reset()");
+    const bool graph = current_->space() == agent::ActionSpace::kGraph;
     const auto n = static_cast<int>(current_->embodied().observation().candidates.size());
     // Action n (action_space_n - 1) is STOP too, so that a discrete policy needs no string.
-    const bool stop_index = py::isinstance<py::int_>(action) &&
+    const bool stop_index = graph && py::isinstance<py::int_>(action) &&
                             !py::isinstance<py::bool_>(action) && action.cast<long long>() == n;
-    const bool stop =
-        stop_index || (py::isinstance<py::str>(action) && action.cast<std::string>() == "stop");
+    const bool stop = stop_index ||
+                      (py::isinstance<py::str>(action) && action.cast<std::string>() == "stop") ||
+                      (py::isinstance<py::dict>(action) &&
+                       py::reinterpret_borrow<py::dict>(action).contains("action") &&
+                       py::str(action["action"]).cast<std::string>() == "stop");
     const std::size_t actions_before = current_->embodied().record().actions.size();
     current_->step(stop_index ? py::object(py::str("stop")) : action);
     const double before = distance_m_;
@@ -362,7 +444,8 @@ class Env {
     auto& s = sessions_[scan];
     if (!s) {
       s = std::make_unique<Session>(worlds_, scan, max_actions_, localise_radius_m_, observations_,
-                                    features_, render_config_, feature_file_, agent_);
+                                    features_, render_config_, feature_file_, agent_,
+                                    action_space_);
     }
     return *s;
   }
@@ -381,7 +464,8 @@ class Env {
   }
   py::dict withActions(py::dict obs) const {
     obs["episode"] = episode_.instr_id;
-    obs["action_space_n"] = py::len(obs["candidates"]) + 1;
+    // Graph agents choose among the candidates and STOP; the other spaces have no such count.
+    if (obs.contains("candidates")) obs["action_space_n"] = py::len(obs["candidates"]) + 1;
     return obs;
   }
 
@@ -394,6 +478,7 @@ class Env {
   std::string agent_;
   std::uint64_t seed_;
   double success_reward_;
+  std::string action_space_;
   std::map<std::string, std::unique_ptr<Session>> sessions_;
   Session* current_ = nullptr;
   bridge::Episode episode_, custom_;
@@ -424,10 +509,11 @@ std::string pythonErrorText(const py::error_already_set& e) {
 class PythonAgent : public agent::Agent {
  public:
   PythonAgent(py::handle target, const std::string& name, const bridge::Episode& episode,
-              const std::atomic<bool>* stop)
-      : target_(target), name_(name), reference_(episode.path), stop_(stop) {}
+              const std::atomic<bool>* stop, agent::ActionSpace space)
+      : target_(target), name_(name), reference_(episode.path), stop_(stop), space_(space) {}
 
   std::string name() const override { return name_; }
+  agent::ActionSpace actionSpace() const override { return space_; }
 
   void reset(const agent::EpisodeStart& start) override {
     episode_ = start.instr_id;
@@ -447,10 +533,17 @@ class PythonAgent : public agent::Agent {
   agent::Action act(const agent::Observation& obs) override {
     if (stop_ && stop_->load()) throw bridge::RunInterrupted("run_eval: interrupted");
     py::gil_scoped_acquire gil;
-    py::dict d = observationDict(obs);
+    py::dict d = observationDict(obs, space_);
     d["episode"] = episode_;
     py::object answer;
     call([&] { answer = py::hasattr(target_, "act") ? target_.attr("act")(d) : target_(d); });
+    if (space_ != agent::ActionSpace::kGraph) {
+      std::string error;
+      const agent::Action a = pythonSpaceAction(space_, answer, error);
+      if (error.empty()) return a;
+      throw std::runtime_error(fmt::format("agent {} returned {} at step {}: {}", name_,
+                                           py::repr(answer).cast<std::string>(), obs.step, error));
+    }
     const auto n = static_cast<int>(obs.candidates.size());
     if (py::isinstance<py::str>(answer) && answer.cast<std::string>() == "stop")
       return agent::Action::Stop();
@@ -482,6 +575,7 @@ class PythonAgent : public agent::Agent {
   std::string name_;
   std::vector<std::string> reference_;
   const std::atomic<bool>* stop_;
+  agent::ActionSpace space_;
   std::string episode_;
 };
 
@@ -545,7 +639,9 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                    const py::object& controller, const py::object& noise, int threads,
                    const std::string& shard, bool render, const py::object& render_config,
                    const std::string& features, bool allow_errors, const std::string& observations,
-                   const py::object& feature_file, const std::string& candidates) {
+                   const py::object& feature_file, const std::string& candidates,
+                   const std::string& action_space) {
+  const agent::ActionSpace space = actionSpaceArg(action_space, "run_eval");
   bridge::EvalSettings settings = worldSettings(w);
   settings.candidates = candidates;
   const bool in_python = !py::isinstance<py::str>(agent);
@@ -556,6 +652,17 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                          py::repr(agent).cast<std::string>());
   }
   settings.agent = in_python ? pythonAgentName(agent) : agent.cast<std::string>();
+  if (!in_python && space != agent::ActionSpace::kGraph) {
+    throw InputError("run_eval", "action_space",
+                     "is for Python agents: the agents of an --agent spec have their own space "
+                     "(a cmd: agent names it in its hello), got " +
+                         action_space + " with " + settings.agent);
+  }
+  if (space != agent::ActionSpace::kGraph && w.robot.empty()) {
+    throw InputError("robot", "",
+                     "required for agents of the " + action_space +
+                         " action space, in every mode: load the Worlds with a robot");
+  }
   settings.observations = observations;
   settings.feature_file = optionalPath(feature_file);
   settings.planner = optionalPath(planner);
@@ -577,9 +684,10 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
   o.bridge.lookup = bridge::observationLookup(settings, episodes, w.worlds->graphs());
   std::atomic<bool> stop{false};
   if (in_python) {
-    o.make_agent = [target = py::handle(agent), name = settings.agent, &stop](
+    o.action_space = agent::actionSpaceName(space);
+    o.make_agent = [target = py::handle(agent), name = settings.agent, &stop, space](
                        const bridge::Episode& e, const agent::GraphView&) {
-      return std::make_unique<PythonAgent>(target, name, e, &stop);
+      return std::make_unique<PythonAgent>(target, name, e, &stop, space);
     };
   }
   const bridge::EvalSummary s = runInterruptibly(*w.worlds, episodes, o, out_dir, stop);
@@ -849,18 +957,23 @@ PYBIND11_MODULE(navbridge, m) {
 
   py::class_<Session>(m, "Session")
       .def(py::init<const Worlds&, const std::string&, int, double, const std::string&,
-                    const std::string&, const py::object&, const py::object&, const std::string&>(),
+                    const std::string&, const py::object&, const py::object&, const std::string&,
+                    const std::string&>(),
            py::arg("worlds"), py::arg("scan"), py::arg("max_actions") = 30,
            py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
            py::arg("features") = "", py::arg("render_config") = py::none(),
            py::arg("feature_file") = py::none(), py::arg("agent") = "",
+           py::arg("action_space") = "graph",
            "The bridge step by step. observations: none, rendered or lookup (eval's\n"
            "--observations; features, render_config, feature_file as eval's); agent: an --agent\n"
-           "spec whose needs decide the defaults as in eval (marval:CKPT: its trained views).")
+           "spec whose needs decide the defaults as in eval (marval:CKPT: its trained views);\n"
+           "action_space: graph, lowlevel, waypoint or command (docs/python.md).")
       .def("reset", &Session::reset, py::arg("episode"), py::arg("seed") = 1,
            "Starts an episode; returns the first observation (a dict).")
       .def("step", &Session::step, py::arg("action"),
-           "\"stop\" or a candidate index; returns False once the episode has ended.")
+           "\"stop\" or a candidate index (graph), or a move of the Session's action_space\n"
+           "(\"forward\", {\"action\": \"waypoint\", ...}); returns False once the episode has\n"
+           "ended.")
       .def_property_readonly("done", &Session::done)
       .def_property_readonly("observation", &Session::observation)
       .def_property_readonly("pose", &Session::pose)
@@ -870,12 +983,12 @@ PYBIND11_MODULE(navbridge, m) {
   py::class_<Env>(m, "Env")
       .def(py::init<const Worlds&, std::vector<bridge::Episode>, int, double, const std::string&,
                     const std::string&, const py::object&, const py::object&, const std::string&,
-                    std::uint64_t, double>(),
+                    std::uint64_t, double, const std::string&>(),
            py::arg("worlds"), py::arg("episodes"), py::arg("max_actions") = 30,
            py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
            py::arg("features") = "", py::arg("render_config") = py::none(),
            py::arg("feature_file") = py::none(), py::arg("agent") = "", py::arg("seed") = 1,
-           py::arg("success_reward") = 2.0,
+           py::arg("success_reward") = 2.0, py::arg("action_space") = "graph",
            "A Gym-style environment over episodes (Session's options; docs/python.md, Env).")
       .def("reset", &Env::reset, py::arg("episode") = py::none(),
            "Starts an episode (None: the next in order, an index, or an Episode); returns the\n"
@@ -897,9 +1010,13 @@ PYBIND11_MODULE(navbridge, m) {
         py::arg("render") = false, py::arg("render_config") = py::none(), py::arg("features") = "",
         py::arg("allow_errors") = false, py::arg("observations") = "",
         py::arg("feature_file") = py::none(), py::arg("candidates") = "",
+        py::arg("action_space") = "graph",
         "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
         "agent: an --agent spec, a callable f(obs) -> index | 'stop', or an object with\n"
         "act(obs) and optionally reset(start) (called holding the GIL; docs/python.md).\n"
+        "action_space (Python agents): graph, or lowlevel, waypoint or command, whose agents\n"
+        "answer 'forward', 'turn_left', 'turn_right', 'stop' or a dict like the cmd: protocol's\n"
+        "reply ({'action': 'waypoint', 'heading_rad': H, 'distance_m': D}).\n"
         "Raises RuntimeError (after writing both) when an episode errored, unless allow_errors.\n"
         "The worlds give the mode and robot; the other settings are eval's options of the same\n"
         "names (planner, controller, noise: settings files; shard 'i/K'; observations, render,\n"

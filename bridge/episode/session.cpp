@@ -21,13 +21,13 @@ void EmbodiedSession::fail(const Episode& episode, const std::string& agent_name
 }
 
 void EmbodiedSession::reset(const Episode& episode, std::uint64_t seed,
-                            const std::string& agent_name) {
+                            const std::string& agent_name, agent::ActionSpace space) {
   if (!done()) step(agent::Action::Stop());
   error_.reset();
   episode_ = episode;
   agent_name_ = agent_name;
   try {
-    runner_.reset(episode, seed, agent_name);
+    runner_.reset(episode, seed, agent_name, space);
   } catch (const std::exception& e) {
     fail(episode, agent_name, e.what());
   }

@@ -26,10 +26,13 @@ class EmbodiedSession {
 
   /// Starts `episode` (its path is the reference: front = start, back = goal; a one-node path
   /// is fine when there is no reference). A running episode is ended first, as a STOP. `seed`
-  /// seeds every draw, as in EpisodeRunner::run.
-  void reset(const Episode& episode, std::uint64_t seed, const std::string& agent_name = "session");
-  /// Executes `action` (a candidate of observation(), or STOP). Returns false when the episode
-  /// has ended (then record() is final). An action after the end is ignored.
+  /// seeds every draw, as in EpisodeRunner::run. The actions of the episode are in `space`
+  /// (agent::Agent::actionSpace; a space other than graph needs the world's scene).
+  void reset(const Episode& episode, std::uint64_t seed, const std::string& agent_name = "session",
+             agent::ActionSpace space = agent::ActionSpace::kGraph);
+  /// Executes `action` (a candidate of observation(), or STOP; or a move of the episode's
+  /// space). Returns false when the episode has ended (then record() is final). An action after
+  /// the end is ignored.
   bool step(const agent::Action& action);
 
   /// Whether the episode has ended.
