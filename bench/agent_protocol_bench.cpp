@@ -1,6 +1,7 @@
 // The cost of the cmd: protocol's features (docs/agent-protocol.md, version 3): encoding one step
 // message with the 36 views' features and the candidates' as base64 of float32, and sending it
-// down a pipe to a reader that drains it (what AgentProcess::send does with the agent's stdin).
+// down a pipe to a reader that drains it (what AgentProcess::send does with the agent's stdin);
+// and of version 4's images (the egocentric RGB and depth arrays as base64).
 //
 //   build/bin/bench_agent_protocol [--benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true]
@@ -79,6 +80,45 @@ void BM_Float32Base64(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * n * 4));
 }
 BENCHMARK(BM_Float32Base64)->Arg(128)->Arg(512)->Arg(2048)->Unit(benchmark::kMicrosecond);
+
+// Version 4's images (docs/agent-protocol.md): a lowlevel agent's step with the egocentric view
+// of Arg x Arg pixels, RGB (Arg 1 = 1) or RGB and depth (Arg 1 = 2), as base64 of the raw arrays;
+// Arg 0 = 0 is the same step without images (the baseline).
+void BM_StepMessageImages(benchmark::State& state) {
+  const int px = static_cast<int>(state.range(0));
+  Observation obs = observation(1);
+  obs.views.clear();
+  obs.candidates.clear();
+  AgentRequests r;
+  r.space = ActionSpace::kLowLevel;
+  if (px > 0) {
+    const auto pixels = static_cast<std::size_t>(px) * static_cast<std::size_t>(px);
+    obs.image.width = obs.image.height = px;
+    obs.image.rgb.resize(3 * pixels);
+    for (std::size_t i = 0; i < obs.image.rgb.size(); ++i)
+      obs.image.rgb[i] = static_cast<std::uint8_t>(i * 7);
+    r.rgb = true;
+    if (state.range(1) == 2) {
+      obs.image.depth_m.resize(pixels);
+      for (std::size_t i = 0; i < pixels; ++i)
+        obs.image.depth_m[i] = 0.01f * static_cast<float>(i % 1000);
+      r.depth = true;
+    }
+  }
+  std::size_t bytes = 0;
+  std::string m;  // reused, as ExternalAgent reuses its buffer
+  for (auto _ : state) {
+    stepMessage(obs, "4522_0", kHistory, 4, r, m);
+    bytes = m.size();
+    benchmark::DoNotOptimize(m.data());
+  }
+  state.counters["message_bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_StepMessageImages)
+    ->Args({0, 1})
+    ->Args({224, 1})
+    ->Args({224, 2})
+    ->Unit(benchmark::kMicrosecond);
 
 // Encoding and writing the line to a pipe whose other end a thread reads and drops.
 void BM_StepMessageSent(benchmark::State& state) {
