@@ -135,6 +135,12 @@ EvalOptions evalOptions(const EvalSettings& o, sim::BodySpec& body) {
     } catch (const agent::ExternalAgentError&) {
       space = agent::ActionSpace::kGraph;
     }
+    if (eo.bridge.image_channels != 0 && observationSource(o) != ObservationSource::kRendered) {
+      throw InputError("--observations", "",
+                       "the external agent " + o.agent +
+                           " asked for \"images\" in its hello, but this run renders none: run "
+                           "it with --observations rendered (or --render)");
+    }
   }
   eo.action_space = agent::actionSpaceName(space);
   if (o.max_moves < 1 || o.max_moves > 100000) {

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -31,6 +32,7 @@
 #include "sim/core/error.h"
 #include "sim/core/json_input.h"
 #include "sim/render/render.h"
+#include "tests/common/input_error.h"
 #include "tests/common/temp_dir_test.h"
 
 namespace navbridge::agent {
@@ -631,6 +633,7 @@ class ExternalAgentSpaces : public fx::TempDirTest {
     settings.max_moves = 5;
     settings.agent = "cmd:python3 " + kSpaceAgent + " " + log(name) + " " + hello + " " + reply +
                      " " + std::to_string(steps);
+    if (rendering) settings.observations = "rendered";
     sim::BodySpec body;
     bridge::EvalOptions o = bridge::evalOptions(settings, body);
     o.max_episodes = episodes;
@@ -744,8 +747,24 @@ TEST_F(ExternalAgentSpaces, BadHellosAndRepliesFailTheirEpisodesNamingTheField) 
 }
 
 TEST_F(ExternalAgentSpaces, ImagesAreRefusedInARunThatDoesNotRender) {
-  runSpace("noimages", R"({"action_space":"lowlevel","images":["rgb"]})", R"({"action":"stop"})");
-  expectErrors("noimages",
+  // At the hello, before the run (navbridge eval exits 2 naming the option).
+  const std::string error = fx::inputErrorOf([&] {
+    runSpace("noimages", R"({"action_space":"lowlevel","images":["rgb"]})", R"({"action":"stop"})");
+  });
+  EXPECT_THAT(error, HasSubstr("--observations: the external agent cmd:python3 "));
+  EXPECT_THAT(error, HasSubstr("asked for \"images\" in its hello, but this run renders none: "
+                               "run it with --observations rendered (or --render)"));
+  EXPECT_FALSE(std::filesystem::exists(path("noimages")));
+  // A run set up without that check (no evalOptions) fails the agent's episodes instead.
+  bridge::EvalOptions o;
+  o.bridge.mode = bridge::BridgeMode::kTeleport;
+  o.agent = "cmd:python3 " + kSpaceAgent + " " + log("direct") +
+            R"( {"images":["depth"]} {"action":"stop"})";
+  o.max_episodes = 2;
+  o.threads = 1;
+  const auto s = bridge::runEvaluation(worlds_, episodes_, o, path("direct"));
+  EXPECT_EQ(s.outcomes.at("episode-error"), 2);
+  expectErrors("direct",
                "asked for \"images\" in its hello, but this run renders none: run it with "
                "--observations rendered (or --render)");
 }

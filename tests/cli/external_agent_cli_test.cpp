@@ -75,6 +75,13 @@ TEST_F(ExternalAgentCli, AnAgentWhoseHelloNamesASpaceOffTheGraphNeedsARobotAndAc
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(summary("lowlevel")["action_space"], "lowlevel");
   EXPECT_EQ(summary("lowlevel")["outcomes"].value("episode-error", 0), 0);
+  // Images in a run that does not render: refused at the hello, before any episode.
+  r = eval("cmd:python3 " + kSrc + "/tests/agent/space_agent.py " + path("steps.jsonl") +
+               R"( {"images":["rgb"]} {"action":"stop"})",
+           "images");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("asked for \"images\" in its hello, but this run renders none: "
+                                  "run it with --observations rendered (or --render)"));
 }
 
 }  // namespace
