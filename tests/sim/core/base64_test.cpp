@@ -25,6 +25,19 @@ TEST(Base64, KnownVectorsOfRfc4648) {
   EXPECT_FALSE(base64Decode("Zm9*").has_value());
 }
 
+TEST(Base64, AppendWritesAfterWhatIsThereForEveryLength) {
+  const std::string text = "foobar";
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(text.data());
+  std::string out = "prefix:";
+  for (std::size_t n = 0; n <= text.size(); ++n) {
+    const std::size_t before = out.size();
+    appendBase64(bytes, n, out);
+    EXPECT_EQ(out.substr(before), base64Encode(bytes, n)) << n;
+    EXPECT_EQ(*base64Decode(out.substr(before)), std::vector<std::uint8_t>(bytes, bytes + n)) << n;
+  }
+  EXPECT_EQ(out.substr(0, 7), "prefix:");
+}
+
 TEST(Float32Base64, IsTheBase64OfTheLittleEndianBytesForEveryLength) {
   // 1.0f is 00 00 80 3F little-endian: "AACAPw==".
   const float one = 1.0f;
