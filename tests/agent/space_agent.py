@@ -8,6 +8,8 @@ as told, logs every step message, and answers each step with the same reply.
         REPLY  the JSON line answered to each step, e.g. '{"action": "turn_left"}'
         STEPS  answer REPLY at the first STEPS steps of an episode, then {"action": "stop"}
                (default 3)
+
+cmd: splits its command line on spaces without quoting: HELLO and REPLY must have no spaces.
 """
 import json
 import sys
