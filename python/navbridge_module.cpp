@@ -121,6 +121,28 @@ py::dict observationDict(const agent::Observation& o,
   } else {
     d["position"] = py::make_tuple(o.x_m, o.y_m, o.z_m);
   }
+  // The egocentric view when asked for (images=), as the cmd: protocol's "images" with bytes for
+  // its base64: numpy.frombuffer(a["data"], a["dtype"]).reshape(a["shape"]).
+  if (o.image.width > 0) {
+    const auto h = static_cast<std::size_t>(o.image.height);
+    const auto w = static_cast<std::size_t>(o.image.width);
+    py::dict images;
+    if (!o.image.rgb.empty()) {
+      py::dict a;
+      a["dtype"] = "uint8";
+      a["shape"] = py::make_tuple(h, w, 3);
+      a["data"] = py::bytes(reinterpret_cast<const char*>(o.image.rgb.data()), o.image.rgb.size());
+      images["rgb"] = a;
+    }
+    if (!o.image.depth_m.empty()) {
+      py::dict a;
+      a["dtype"] = "<f4";
+      a["shape"] = py::make_tuple(h, w);
+      a["data"] = float32Bytes(o.image.depth_m.data(), o.image.depth_m.size());
+      images["depth"] = a;
+    }
+    d["images"] = images;
+  }
   // The 36 views' features, row v = view index v, as the cmd: protocol's "features" (version 3)
   // with bytes for its base64; None without observations.
   if (features) {
@@ -197,6 +219,28 @@ bridge::EvalSettings worldSettings(const Worlds& w) {
   return settings;
 }
 
+// An images argument (a list of "rgb" and "depth", as the cmd: protocol's hello asks) as
+// sim::RenderChannel bits; ValueError naming `where`.images otherwise, or when the observations
+// are not rendered.
+unsigned imagesArg(const std::vector<std::string>& images, const std::string& where,
+                   bool rendered) {
+  unsigned channels = 0;
+  for (const auto& c : images) {
+    if (c == "rgb") {
+      channels |= sim::kRgb;
+    } else if (c == "depth") {
+      channels |= sim::kDepth;
+    } else {
+      throw InputError(where, "images", "expected a list of \"rgb\" and \"depth\", got " + c);
+    }
+  }
+  if (channels != 0 && !rendered) {
+    throw InputError(where, "images",
+                     "need rendered observations: observations=\"rendered\" (or render=True)");
+  }
+  return channels;
+}
+
 // An action_space argument: "graph", "lowlevel", "waypoint" or "command"; ValueError naming
 // `where`.action_space otherwise.
 agent::ActionSpace actionSpaceArg(const std::string& name, const std::string& where) {
@@ -256,7 +300,7 @@ class Session {
   Session(const Worlds& worlds, const std::string& scan, int max_actions, double localise_radius_m,
           const std::string& observations, const std::string& features,
           const py::object& render_config, const py::object& feature_file, const std::string& agent,
-          const std::string& action_space)
+          const std::string& action_space, const std::vector<std::string>& images)
       : worlds_(worlds.worlds), space_(actionSpaceArg(action_space, "Session")) {
     if (max_actions < 1 || max_actions > 10000) {
       throw InputError(
@@ -289,6 +333,7 @@ class Session {
     here.scan = scan;
     worlds_->graphs().scan(scan);  // InputError for an unknown scan, before anything renders
     cfg.rendering = bridge::observationRendering(settings, {here}, body);
+    cfg.image_channels = imagesArg(images, "Session", cfg.rendering != nullptr);
     cfg.lookup = bridge::observationLookup(settings, {here}, worlds_->graphs());
     session_ = std::make_unique<bridge::EmbodiedSession>(worlds_->world(scan), cfg);
   }
@@ -351,7 +396,8 @@ class Env {
   Env(const Worlds& worlds, std::vector<bridge::Episode> episodes, int max_actions,
       double localise_radius_m, const std::string& observations, const std::string& features,
       const py::object& render_config, const py::object& feature_file, const std::string& agent,
-      std::uint64_t seed, double success_reward, const std::string& action_space)
+      std::uint64_t seed, double success_reward, const std::string& action_space,
+      std::vector<std::string> images)
       : worlds_(worlds),
         episodes_(std::move(episodes)),
         max_actions_(max_actions),
@@ -363,7 +409,8 @@ class Env {
         agent_(agent),
         seed_(seed),
         success_reward_(success_reward),
-        action_space_(action_space) {
+        action_space_(action_space),
+        images_(std::move(images)) {
     actionSpaceArg(action_space, "Env");  // ValueError before anything loads
     if (!(std::isfinite(success_reward) && success_reward >= 0.0 && success_reward <= 1.0e6)) {
       throw InputError("Env", "success_reward",
@@ -444,8 +491,8 @@ class Env {
     auto& s = sessions_[scan];
     if (!s) {
       s = std::make_unique<Session>(worlds_, scan, max_actions_, localise_radius_m_, observations_,
-                                    features_, render_config_, feature_file_, agent_,
-                                    action_space_);
+                                    features_, render_config_, feature_file_, agent_, action_space_,
+                                    images_);
     }
     return *s;
   }
@@ -479,6 +526,7 @@ class Env {
   std::uint64_t seed_;
   double success_reward_;
   std::string action_space_;
+  std::vector<std::string> images_;
   std::map<std::string, std::unique_ptr<Session>> sessions_;
   Session* current_ = nullptr;
   bridge::Episode episode_, custom_;
@@ -640,7 +688,7 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
                    const std::string& shard, bool render, const py::object& render_config,
                    const std::string& features, bool allow_errors, const std::string& observations,
                    const py::object& feature_file, const std::string& candidates,
-                   const std::string& action_space) {
+                   const std::string& action_space, const std::vector<std::string>& images) {
   const agent::ActionSpace space = actionSpaceArg(action_space, "run_eval");
   bridge::EvalSettings settings = worldSettings(w);
   settings.candidates = candidates;
@@ -682,6 +730,13 @@ py::object runEval(const Worlds& w, const std::vector<bridge::Episode>& episodes
   o.resume = resume;
   o.bridge.rendering = bridge::observationRendering(settings, episodes, body);
   o.bridge.lookup = bridge::observationLookup(settings, episodes, w.worlds->graphs());
+  if (!images.empty()) {
+    if (!in_python) {
+      throw InputError("run_eval", "images",
+                       "is for Python agents: a cmd: agent asks for images in its hello");
+    }
+    o.bridge.image_channels = imagesArg(images, "run_eval", o.bridge.rendering != nullptr);
+  }
   std::atomic<bool> stop{false};
   if (in_python) {
     o.action_space = agent::actionSpaceName(space);
@@ -958,16 +1013,17 @@ PYBIND11_MODULE(navbridge, m) {
   py::class_<Session>(m, "Session")
       .def(py::init<const Worlds&, const std::string&, int, double, const std::string&,
                     const std::string&, const py::object&, const py::object&, const std::string&,
-                    const std::string&>(),
+                    const std::string&, const std::vector<std::string>&>(),
            py::arg("worlds"), py::arg("scan"), py::arg("max_actions") = 30,
            py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
            py::arg("features") = "", py::arg("render_config") = py::none(),
            py::arg("feature_file") = py::none(), py::arg("agent") = "",
-           py::arg("action_space") = "graph",
+           py::arg("action_space") = "graph", py::arg("images") = std::vector<std::string>{},
            "The bridge step by step. observations: none, rendered or lookup (eval's\n"
            "--observations; features, render_config, feature_file as eval's); agent: an --agent\n"
            "spec whose needs decide the defaults as in eval (marval:CKPT: its trained views);\n"
-           "action_space: graph, lowlevel, waypoint or command (docs/python.md).")
+           "action_space: graph, lowlevel, waypoint or command; images: [\"rgb\", \"depth\"],\n"
+           "the egocentric view in every observation (rendered observations; docs/python.md).")
       .def("reset", &Session::reset, py::arg("episode"), py::arg("seed") = 1,
            "Starts an episode; returns the first observation (a dict).")
       .def("step", &Session::step, py::arg("action"),
@@ -983,12 +1039,13 @@ PYBIND11_MODULE(navbridge, m) {
   py::class_<Env>(m, "Env")
       .def(py::init<const Worlds&, std::vector<bridge::Episode>, int, double, const std::string&,
                     const std::string&, const py::object&, const py::object&, const std::string&,
-                    std::uint64_t, double, const std::string&>(),
+                    std::uint64_t, double, const std::string&, std::vector<std::string>>(),
            py::arg("worlds"), py::arg("episodes"), py::arg("max_actions") = 30,
            py::arg("localise_radius_m") = 1.0, py::arg("observations") = "",
            py::arg("features") = "", py::arg("render_config") = py::none(),
            py::arg("feature_file") = py::none(), py::arg("agent") = "", py::arg("seed") = 1,
            py::arg("success_reward") = 2.0, py::arg("action_space") = "graph",
+           py::arg("images") = std::vector<std::string>{},
            "A Gym-style environment over episodes (Session's options; docs/python.md, Env).")
       .def("reset", &Env::reset, py::arg("episode") = py::none(),
            "Starts an episode (None: the next in order, an index, or an Episode); returns the\n"
@@ -1010,13 +1067,14 @@ PYBIND11_MODULE(navbridge, m) {
         py::arg("render") = false, py::arg("render_config") = py::none(), py::arg("features") = "",
         py::arg("allow_errors") = false, py::arg("observations") = "",
         py::arg("feature_file") = py::none(), py::arg("candidates") = "",
-        py::arg("action_space") = "graph",
+        py::arg("action_space") = "graph", py::arg("images") = std::vector<std::string>{},
         "navbridge eval: writes OUT/episodes.jsonl and OUT/summary.json; returns the summary.\n"
         "agent: an --agent spec, a callable f(obs) -> index | 'stop', or an object with\n"
         "act(obs) and optionally reset(start) (called holding the GIL; docs/python.md).\n"
         "action_space (Python agents): graph, or lowlevel, waypoint or command, whose agents\n"
         "answer 'forward', 'turn_left', 'turn_right', 'stop' or a dict like the cmd: protocol's\n"
-        "reply ({'action': 'waypoint', 'heading_rad': H, 'distance_m': D}).\n"
+        "reply ({'action': 'waypoint', 'heading_rad': H, 'distance_m': D}); images (Python\n"
+        "agents, rendered runs): ['rgb', 'depth'], the egocentric view in every obs.\n"
         "Raises RuntimeError (after writing both) when an episode errored, unless allow_errors.\n"
         "The worlds give the mode and robot; the other settings are eval's options of the same\n"
         "names (planner, controller, noise: settings files; shard 'i/K'; observations, render,\n"

@@ -1,7 +1,7 @@
 """Session, Env and run_eval with action_space= (docs/python.md, "Agents off the graph"): moves
 of each space execute as the records say, observations have the believed floor point and no
 candidates, and wrong actions raise (Session, Env) or fail the episode (run_eval) naming what
-is wrong.
+is wrong; images= gives the egocentric view in rendered runs only.
 
     PYTHONPATH=build/python NAVBRIDGE_BINARY_DIR=build python3 tests/python/test_session_spaces.py
 """
@@ -75,6 +75,24 @@ def main():
     g = navbridge.Session(worlds, scan)
     assert "candidates" in g.reset(episodes[0])
 
+    # Images: the egocentric view at the true camera in every observation, as the protocol's
+    # "images" with bytes; only with rendered observations.
+    raises(lambda: navbridge.Session(worlds, scan, action_space="lowlevel", images=["rgb"]),
+           "Session: images", 'need rendered observations: observations="rendered"')
+    raises(lambda: navbridge.Session(worlds, scan, observations="rendered", images=["ir"]),
+           "Session: images", 'expected a list of "rgb" and "depth", got ir')
+    r = navbridge.Session(worlds, scan, action_space="lowlevel", observations="rendered",
+                          images=["rgb", "depth"])
+    first = r.reset(episodes[0])["images"]
+    rgb, depth = first["rgb"], first["depth"]
+    assert rgb["dtype"] == "uint8" and rgb["shape"] == (224, 224, 3), rgb["shape"]
+    assert len(rgb["data"]) == 224 * 224 * 3 and len(set(rgb["data"])) > 10
+    assert depth["dtype"] == "<f4" and depth["shape"] == (224, 224)
+    assert len(depth["data"]) == 224 * 224 * 4
+    r.step("turn_left")
+    assert r.observation["images"]["rgb"]["data"] != rgb["data"]  # it turned
+    assert "images" not in s.observation  # not asked for
+
     env = navbridge.Env(worlds, episodes, action_space="lowlevel")
     obs = env.reset()
     assert "action_space_n" not in obs and "position" in obs, obs
@@ -96,6 +114,18 @@ def main():
         raises(lambda: navbridge.run_eval(worlds, episodes, agent="oracle", out=tmp + "/x",
                                           action_space="lowlevel"),
                "run_eval: action_space", "is for Python agents")
+        raises(lambda: navbridge.run_eval(worlds, episodes, agent=lambda o: "stop", out=tmp + "/z",
+                                          action_space="lowlevel", images=["rgb"]),
+               "run_eval: images", "need rendered observations")
+        shapes = []
+
+        def look(obs):
+            shapes.append(obs["images"]["rgb"]["shape"])
+            return "turn_right" if obs["step"] < 1 else "stop"
+
+        navbridge.run_eval(worlds, episodes[:1], agent=look, out=tmp + "/seen", threads=1,
+                           action_space="lowlevel", observations="rendered", images=["rgb"])
+        assert shapes == [(224, 224, 3)] * 2, shapes
         teleport = navbridge.Worlds(WORLD)
         raises(lambda: navbridge.run_eval(teleport, episodes, agent=lambda o: "stop",
                                           out=tmp + "/y", action_space="waypoint"),
