@@ -57,6 +57,7 @@ Action spaceAction(ActionSpace space, const std::string& action,
                    std::string& error) {
   error.clear();
   if (action == "stop") return Action::Stop();
+  // An unknown action is quoted in the error briefly (brief: at most 200 bytes, valid UTF-8).
   // A finite number of the reply, or the error naming it.
   const auto finite = [&](const char* field) {
     const ReplyNumber n = number(field);
@@ -74,7 +75,7 @@ Action spaceAction(ActionSpace space, const std::string& action,
       if (action == "forward") return Action::Forward();
       if (action == "turn_left") return Action::TurnLeft();
       if (action == "turn_right") return Action::TurnRight();
-      error = "\"" + action +
+      error = "\"" + brief(action) +
               "\", not an action of the lowlevel space (expected \"forward\", \"turn_left\", "
               "\"turn_right\" or \"stop\")";
       return Action::Stop();
@@ -90,7 +91,7 @@ Action spaceAction(ActionSpace space, const std::string& action,
         }
         return Action::Waypoint(h, d);
       }
-      error = "\"" + action +
+      error = "\"" + brief(action) +
               "\", not an action of the waypoint space (expected \"waypoint\" or \"stop\")";
       return Action::Stop();
     case ActionSpace::kCommand:
@@ -101,13 +102,13 @@ Action spaceAction(ActionSpace space, const std::string& action,
         if (!error.empty()) return Action::Stop();
         return Action::Command(t, d);
       }
-      error = "\"" + action +
+      error = "\"" + brief(action) +
               "\", not an action of the command space (expected \"command\" or \"stop\")";
       return Action::Stop();
     case ActionSpace::kGraph:
       break;
   }
-  error = "\"" + action + "\", not an action of the graph space";
+  error = "\"" + brief(action) + "\", not an action of the graph space";
   return Action::Stop();
 }
 
