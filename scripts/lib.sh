@@ -14,7 +14,7 @@ NAVBRIDGE_PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
   libopencv-dev
   clang clang-format libclang-rt-14-dev
-  libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev libhdf5-dev
+  libopenmpi-dev openmpi-bin libopencv-dev libosmesa6-dev libmeshoptimizer-dev libhdf5-dev
   pybind11-dev python3-dev python3-numpy
   libtorch-dev libsentencepiece-dev libopenblas0-pthread
 )

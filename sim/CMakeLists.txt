@@ -13,6 +13,7 @@ pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(meshoptimizer REQUIRED)
 
 navbridge_library(navbridge_core
   SOURCES core/base64.cpp core/error.cpp core/json_input.cpp core/library.cpp core/progress.cpp core/rng.cpp
@@ -29,5 +30,6 @@ navbridge_library(navbridge_render
   SOURCES render/contact_sheet.cpp render/render.cpp render/render_config.cpp
           render/render_cubemap.cpp render/render_upload.cpp
   PUBLIC navbridge_sim
-  PRIVATE fmt::fmt yaml-cpp PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE fmt::fmt yaml-cpp PkgConfig::OSMESA opencv_core opencv_imgproc opencv_imgcodecs
+          meshoptimizer::meshoptimizer)
 target_include_directories(navbridge_render SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -77,6 +77,12 @@ double panoramaViewElevation(int view_index) {
   return degToRad(30.0) * (view_index / kPanoramaHeadings - 1);
 }
 
+double render_internal::lodErrorRad(double tan_half, int pixels) {
+  // A pixel at the image centre spans 2 tan_half / pixels radians, at the edge's midpoint
+  // cos^2 of the half angle of that.
+  return tan_half / (pixels * (1.0 + tan_half * tan_half));
+}
+
 namespace render_internal::gl {
 
 #define NAVBRIDGE_GL_POINTER(name) decltype(&::gl##name) name = nullptr;
@@ -262,14 +268,28 @@ void Renderer::Impl::drawScene(const PassCamera& cam) {
     draw_offsets.clear();
     for (; i < ranges.size() && ranges[i].material == m; ++i) {
       const RenderScene::Impl::Range& r = ranges[i];
-      if (!chunk_visible[static_cast<std::size_t>(r.chunk)]) continue;
+      const std::size_t c = static_cast<std::size_t>(r.chunk);
+      if (!chunk_visible[c]) continue;
+      GLsizei count = r.count;
+      std::size_t offset_bytes = r.offset_bytes;
+      if (r.lod_count > 0 && cam.lod_error_rad > 0.0) {
+        const double bound_m =
+            cam.lod_error_rad * scene->chunk_bounds[c].exteriorDistance(cam.p_WC);
+        for (int k = 0; k < r.lod_count; ++k) {
+          const RenderScene::Impl::Lod& lod =
+              scene->lods[static_cast<std::size_t>(r.first_lod + k)];
+          if (lod.error_m > bound_m) break;
+          count = lod.count;
+          offset_bytes = lod.offset_bytes;
+        }
+      }
       // Consecutive visible ranges are contiguous in the index buffer: merge them.
-      const void* off = reinterpret_cast<const void*>(r.offset_bytes);
+      const void* off = reinterpret_cast<const void*>(offset_bytes);
       if (!draw_counts.empty() &&
           static_cast<const char*>(draw_offsets.back()) + draw_counts.back() * 4 == off) {
-        draw_counts.back() += r.count;
+        draw_counts.back() += count;
       } else {
-        draw_counts.push_back(r.count);
+        draw_counts.push_back(count);
         draw_offsets.push_back(off);
       }
     }
@@ -353,6 +373,7 @@ void Renderer::Impl::renderPinhole(const CameraPose& pose, unsigned channels, Vi
   cam.p_WC = pose.p_WC;
   cam.tan_half_y = std::tan(0.5 * degToRad(config.vfov_deg));
   cam.tan_half_x = cam.tan_half_y * config.width / config.height;
+  cam.lod_error_rad = render_internal::lodErrorRad(cam.tan_half_y, config.height);
   beginPass(view_target, channels);
   drawScene(cam);
   sizeView(out, config.width, config.height, channels);

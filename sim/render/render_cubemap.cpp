@@ -66,6 +66,7 @@ void Renderer::Impl::renderCube(const Eigen::Vector3d& p_WC, unsigned channels) 
   cam.p_WC = p_WC;
   // The face covers 90 degrees over face_px pixels; the border extends it by one pixel a side.
   cam.tan_half_x = cam.tan_half_y = static_cast<double>(face_stride) / face_px;
+  cam.lod_error_rad = render_internal::lodErrorRad(cam.tan_half_y, face_stride);
   beginPass(cube_target, channels);
   gl::Enable(GL_SCISSOR_TEST);
   for (int f = 0; f < 6; ++f) {

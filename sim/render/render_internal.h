@@ -65,7 +65,15 @@ struct PassCamera {
   Eigen::Vector3d p_WC;
   double tan_half_x = 1.0;
   double tan_half_y = 1.0;
+  // The error a simplified chunk may have per metre of its distance from the camera (radians,
+  // lodErrorRad); 0 draws every chunk in full.
+  double lod_error_rad = 0.0;
 };
+
+// Half the angle of a pixel at the midpoint of an image edge, for an image of `pixels` across
+// 2 tan_half (the smallest pixels but those towards the corners): the error bound of simplified
+// geometry per metre of distance, in radians.
+double lodErrorRad(double tan_half, int pixels);
 
 // Resampling maps from the cube atlas to one image.
 struct CubeMaps {
@@ -112,8 +120,21 @@ struct RenderScene::Impl {
     int chunk;
     GLsizei count;
     std::size_t offset_bytes;
+    // Its simplified versions, lods[first_lod, first_lod + lod_count), finest first.
+    int first_lod = 0;
+    int lod_count = 0;
   };
   std::vector<Range> ranges;
+  // A simplified version of a range (meshoptimizer, borders kept): its indices and
+  // meshoptimizer's estimate of its error (distance from the full surface, normals weighed in:
+  // simplifyRanges), in metres. A pass draws the coarsest level whose error is under its bound
+  // at the chunk's distance from the camera.
+  struct Lod {
+    float error_m;
+    GLsizei count;
+    std::size_t offset_bytes;
+  };
+  std::vector<Lod> lods;
   std::vector<Eigen::AlignedBox3d> chunk_bounds;
   std::vector<Eigen::Vector4f> material_color;  // sRGB-encoded base colour
   std::vector<GLuint> material_texture;         // 0: none
@@ -126,6 +147,8 @@ struct RenderScene::Impl {
 
   // render_upload.cpp.
   void upload(const Scene& scene);
+  void simplifyRanges(const std::vector<render_internal::GpuVertex>& verts,
+                      std::vector<std::uint32_t>& indices);
   GLuint loadTexture(const std::string& path, bool& has_alpha);
 };
 

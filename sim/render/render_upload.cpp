@@ -7,6 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <meshoptimizer.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -121,6 +123,7 @@ void RenderScene::Impl::upload(const Scene& scene) {
     ranges.back().count += 3;
   }
   stats.draw_chunks = ranges.size();
+  simplifyRanges(verts, indices);
 
   // The element array binding is vertex-array state: a vertex array of this context holds it
   // while the buffers are filled (each renderer makes its own over the same buffers).
@@ -168,6 +171,66 @@ void RenderScene::Impl::upload(const Scene& scene) {
   gl::BindVertexArray(0);
   gl::DeleteVertexArrays(1, &upload_vao);
   gl::BindTexture(GL_TEXTURE_2D, 0);
+}
+
+// Levels of detail: each range simplified to errors of 1, 2, 4, ... 32 mm (its borders locked,
+// so that neighbouring chunks and materials drawn at other levels meet without cracks), a level
+// kept where it has at most 3/4 of the triangles of the one before; appended to `indices` after
+// the full ranges. The error is measured on the vertices moved along their normals by
+// kNormalWeight_m, so that it counts changes of the interpolated normals (the shading) too: a
+// simplified smooth surface whose normals turn by 0.1 weighs as 5 mm of displacement.
+void RenderScene::Impl::simplifyRanges(const std::vector<render_internal::GpuVertex>& verts,
+                                       std::vector<std::uint32_t>& indices) {
+  constexpr std::size_t kMinIndices = 3 * 64;
+  constexpr int kLevels = 6;
+  constexpr float kFinestError_m = 0.001f;
+  constexpr float kNormalWeight_m = 0.05f;
+  lods.clear();
+  std::vector<int> local_of(verts.size(), -1);
+  std::vector<std::uint32_t> global_of, local, simplified;
+  std::vector<float> positions;
+  for (Range& r : ranges) {
+    r.first_lod = static_cast<int>(lods.size());
+    r.lod_count = 0;
+    const std::size_t n = static_cast<std::size_t>(r.count);
+    if (n < kMinIndices) continue;
+    // The range's own vertices, numbered from 0.
+    const std::size_t first = r.offset_bytes / sizeof(std::uint32_t);
+    global_of.clear();
+    positions.clear();
+    local.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t g = indices[first + k];
+      int& l = local_of[g];
+      if (l < 0) {
+        l = static_cast<int>(global_of.size());
+        global_of.push_back(g);
+        for (int a = 0; a < 3; ++a) {
+          positions.push_back(verts[g].p[a] + kNormalWeight_m * verts[g].n[a]);
+        }
+      }
+      local[k] = static_cast<std::uint32_t>(l);
+    }
+    for (const std::uint32_t g : global_of) local_of[g] = -1;
+    const std::size_t n_verts = global_of.size();
+    const float scale = meshopt_simplifyScale(positions.data(), n_verts, 3 * sizeof(float));
+    if (!(scale > 0.0f)) continue;
+    std::size_t last = n;
+    simplified.resize(n);
+    for (int level = 0; level < kLevels; ++level) {
+      const float target_m = kFinestError_m * static_cast<float>(1 << level);
+      float error = 0.0f;
+      const std::size_t m = meshopt_simplify(simplified.data(), local.data(), n, positions.data(),
+                                             n_verts, 3 * sizeof(float), 0, target_m / scale,
+                                             meshopt_SimplifyLockBorder, &error);
+      if (4 * m > 3 * last) continue;
+      lods.push_back(
+          {error * scale, static_cast<GLsizei>(m), indices.size() * sizeof(std::uint32_t)});
+      for (std::size_t k = 0; k < m; ++k) indices.push_back(global_of[simplified[k]]);
+      ++r.lod_count;
+      last = m;
+    }
+  }
 }
 
 GLuint RenderScene::Impl::loadTexture(const std::string& path, bool& has_alpha) {
