@@ -3,8 +3,12 @@
 # NAVBRIDGE_PACKAGES lists every Debian 12 package the build, the tests and the tools need.
 
 NAVBRIDGE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-# ccache hits across clones in different folders (CI clones afresh).
+# ccache hits across clones in different folders (CI clones afresh): paths below the root are
+# hashed relative to it, and builds with debug information (the sanitizer and fuzz builds,
+# -g) leave the working directory out of the hash, as ccache otherwise puts it in for -g. A
+# cached object's debug information may then name another clone's folder as its build folder.
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$NAVBRIDGE_ROOT}"
+export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 
 NAVBRIDGE_PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git python3
