@@ -9,6 +9,9 @@ NAVBRIDGE_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # cached object's debug information may then name another clone's folder as its build folder.
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$NAVBRIDGE_ROOT}"
 export CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
+# The Release, sanitizer and fuzz builds together take about 5 GB of cache: ccache's default
+# 5 GB would evict one build's objects to hold the next.
+export CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-12G}"
 
 NAVBRIDGE_PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git python3
